@@ -1,0 +1,75 @@
+cmake_minimum_required(VERSION 3.18)
+project(rac VERSION 0.1.0 DESCRIPTION "Robust adaptive task-space control of manipulators" LANGUAGES CXX)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/FindEigenFallback.cmake)
+
+if(DEFINED SKBUILD)
+  set(_rac_default_python ON)
+else()
+  set(_rac_default_python OFF)
+endif()
+option(RAC_BUILD_PYTHON "Build the Python extension rac._core" ${_rac_default_python})
+option(RAC_BUILD_TESTS "Build the C++ tests (CTest)" OFF)
+option(RAC_BUILD_BENCH "Build the C++ benchmarks" OFF)
+option(RAC_BUILD_EXAMPLES "Build the real-time example" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+if(RAC_BUILD_PYTHON)
+  find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+else()
+  find_package(Python 3.9 COMPONENTS Interpreter QUIET)
+endif()
+rac_find_eigen()
+
+# The header-only library.
+add_library(rac INTERFACE)
+add_library(rac::rac ALIAS rac)
+target_include_directories(rac INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(rac INTERFACE Eigen3::Eigen)
+target_compile_features(rac INTERFACE cxx_std_17)
+
+# Install: headers + CMake package config, so that `find_package(rac CONFIG)` works.
+# Inside the wheel everything lands under the package folder `rac/`.
+if(DEFINED SKBUILD)
+  set(RAC_INSTALL_INCLUDEDIR rac/include)
+  set(RAC_INSTALL_CMAKEDIR rac/share/cmake/rac)
+else()
+  set(RAC_INSTALL_INCLUDEDIR ${CMAKE_INSTALL_INCLUDEDIR})
+  set(RAC_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/rac)
+endif()
+set_target_properties(rac PROPERTIES EXPORT_NAME rac)
+target_include_directories(rac INTERFACE $<INSTALL_INTERFACE:${RAC_INSTALL_INCLUDEDIR}>)
+install(DIRECTORY cpp/include/rac DESTINATION ${RAC_INSTALL_INCLUDEDIR})
+install(TARGETS rac EXPORT racTargets)
+install(EXPORT racTargets NAMESPACE rac:: DESTINATION ${RAC_INSTALL_CMAKEDIR})
+configure_package_config_file(cmake/racConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/racConfig.cmake
+  INSTALL_DESTINATION ${RAC_INSTALL_CMAKEDIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/racConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion ARCH_INDEPENDENT)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/racConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/racConfigVersion.cmake
+  cmake/FindEigenFallback.cmake DESTINATION ${RAC_INSTALL_CMAKEDIR})
+
+if(RAC_BUILD_PYTHON)
+  find_package(pybind11 CONFIG REQUIRED)
+  pybind11_add_module(_core MODULE python/src/bindings.cpp)
+  target_link_libraries(_core PRIVATE rac::rac)
+  install(TARGETS _core DESTINATION rac)
+endif()
+
+if(RAC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests/cpp)
+endif()
+if(RAC_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(RAC_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()

@@ -1,0 +1,403 @@
+// rac/controller.hpp: the robust adaptive task-space controller of eq. (38),
+// implemented with the corrections of ERRATA "The controller":
+//
+//   e      = Xd - X,  Xdot = J qd (eq. 6) unless measured
+//   Xdot_p = alpha e + Xd_dot                                   (eq. 11)
+//   Z_x    = Xdot_p - Xdot                                       (eq. 12)
+//   qd_p   = J^-1 Xdot_p                                         (eq. 14)
+//   qdd_p  = J^-1 (alpha (Xd_dot - Xdot) + Xd_ddot - Jdot qd_p)  (eq. 15, ERRATA 1)
+//   Z_q    = qd_p - qd                                           (eq. 16)
+//   tau    = M_k qdd_p + C_k qd_p + G_k + K Z_q + J^T e + u_a + u_r           (eq. 38)
+//          = Ysl(q, qd, qd_p, qdd_p) theta_k + K Z_q + J^T e + u_a + u_r
+//   u_a    = W P_hat,  W = Ysl(q, qd, qd_p, qdd_p) (default, ERRATA 2)
+//                      or Y(q, qd, qdd_hat) (printed eq. 26, qdd_hat a backward difference)
+//   u_r    = rho Z_q / |Z_q| (eq. 36) or rho Z_q / max(|Z_q|, eps) (boundary layer, ERRATA 6)
+//   rho    = constant (Table 2) or xi_f0 + xi_f1 |qd| + xi_t (eq. 33, ERRATA 5)
+//   P_hat' = Gamma W^T Z_q (eq. 36 with Gamma, ERRATA 4)
+//
+// The adaptive law is integrated at the controller rate by explicit Euler,
+// P_hat[k+1] = P_hat[k] + dt Gamma W[k]^T Z_q[k], after u_a[k] = W[k] P_hat[k] is
+// formed; the optional box projection clips P_hat[k+1] to [P_min, P_max].
+//
+// The same class runs the baselines of the comparison study (Law): they reuse the
+// same measurements, sliding variables and status rules.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Cholesky>
+
+#include "rac/arm_parameters.hpp"
+#include "rac/dynamics.hpp"
+#include "rac/kinematics.hpp"
+#include "rac/path.hpp"
+#include "rac/regressor.hpp"
+
+namespace rac {
+
+/// Which control law step() runs.
+enum class Law : int {
+  proposed = 0,         ///< eq. (38): nominal model + K Z_q + J^T e + adaptive u_a + robust u_r
+  computed_torque = 1,  ///< nominal model + K Z_q + J^T e; no adaptation, no robust term
+  adaptive = 2,         ///< Slotine-Li adaptive: eq. (38) without u_r
+  robust = 3,           ///< sliding mode: eq. (38) without u_a (no adaptation)
+  pd_gravity = 4,       ///< task-space PD: J^T (Kp e + Kd edot) + G_k(q)
+};
+
+/// Regressor W used by the adaptive term (eq. 26).
+enum class RegressorForm : int {
+  slotine_li = 0,    ///< W = Ysl(q, qd, qd_p, qdd_p): the sound form (default, ERRATA 2)
+  acceleration = 1,  ///< W = Y(q, qd, qdd_hat), printed form; qdd_hat by backward difference. Unstable.
+};
+
+enum class RhoMode : int {
+  constant = 0,  ///< rho as given (Table 2: 30)
+  bound = 1,     ///< eq. (33): rho = xi_f0 + xi_f1 |qd| + xi_t
+};
+
+enum class RobustMode : int {
+  discontinuous = 0,   ///< eq. (36): rho Z_q / |Z_q|
+  boundary_layer = 1,  ///< rho Z_q / max(|Z_q|, boundary_layer)
+};
+
+/// Everything the controller needs, validated once by Controller's constructor.
+/// Defaults are Table 2 with the corrected equations (the `paper` scenario).
+struct ControllerConfig {
+  Law law = Law::proposed;
+  ArmParameters known = table2_known_arm();  ///< nominal model M_k, C_k, G_k (Table 2)
+  Vec2 jacobian_lengths = Vec2(1.0, 1.0);    ///< l1, l2 used for J and Jdot (true: 1, 1; nominal: 0.9, 0.9)
+  double alpha = 0.4;                        ///< eq. (11) [1/s]
+  Vec2 K = Vec2(100.0, 100.0);               ///< gain on Z_q per joint [N m s/rad]
+  RhoMode rho_mode = RhoMode::constant;
+  double rho = 30.0;                         ///< constant robust gain [N m]
+  double xi_f0 = 0.0, xi_f1 = 0.0, xi_t = 0.0;  ///< eq. (33) bounds
+  RobustMode robust_mode = RobustMode::discontinuous;
+  double boundary_layer = 0.01;              ///< eps of the boundary layer [rad/s]
+  Mat5 Gamma = Mat5::Identity();             ///< adaptation gain, symmetric positive definite
+  Vec5 P_hat0 = Vec5::Zero();                ///< initial estimate of P = theta - theta_k
+  bool projection = false;                   ///< clip P_hat to [P_min, P_max] after each update
+  Vec5 P_min = Vec5::Constant(-1e3);
+  Vec5 P_max = Vec5::Constant(1e3);
+  bool torque_limit = false;                 ///< clip tau to [-tau_max, tau_max]
+  Vec2 tau_max = Vec2(1e3, 1e3);             ///< [N m]
+  bool freeze_adaptation_when_saturated = false;  ///< skip the P_hat update on saturated samples
+  RegressorForm regressor = RegressorForm::slotine_li;
+  double qdd_filter_time_constant = 0.0;     ///< low-pass of qdd_hat (acceleration form) [s]; 0 = none
+  double dt = 1e-3;                          ///< controller period [s]
+  double singular_det = 0.05;                ///< |det J| [m^2] below which the damped inverse is used
+  double damping = 0.05;                     ///< damping lambda at det J = 0 [m]
+  double input_limit = 1e6;                  ///< any |input| above this is a range fault
+  Vec2 Kp = Vec2(400.0, 400.0);              ///< pd_gravity: task-space stiffness [N/m]
+  Vec2 Kd = Vec2(40.0, 40.0);                ///< pd_gravity: task-space damping [N s/m]
+  bool has_true_parameters = false;          ///< theta_true known (simulation): V of eq. (28) is reported
+  Vec5 theta_true = Vec5::Zero();
+
+  bool adapts() const noexcept { return law == Law::proposed || law == Law::adaptive; }
+  bool uses_robust() const noexcept { return law == Law::proposed || law == Law::robust; }
+
+  /// Throws std::invalid_argument naming the field and the rule it breaks.
+  void validate() const {
+    const std::string w = "ControllerConfig.";
+    auto need = [&](bool ok, const std::string& name, const std::string& rule) {
+      if (!ok) throw std::invalid_argument(w + name + " " + rule);
+    };
+    const int lw = static_cast<int>(law);
+    need(lw >= 0 && lw <= 4, "law", "must be one of proposed, computed_torque, adaptive, robust, pd_gravity");
+    known.validate(w + "known");
+    need(all_finite(jacobian_lengths) && (jacobian_lengths.array() > 0.0).all(), "jacobian_lengths",
+         "must be finite and > 0");
+    need(std::isfinite(alpha) && alpha > 0.0, "alpha", "must be finite and > 0");
+    need(all_finite(K) && (K.array() > 0.0).all(), "K", "must be finite and > 0 per joint");
+    const int rm = static_cast<int>(rho_mode), bm = static_cast<int>(robust_mode), rf = static_cast<int>(regressor);
+    need(rm == 0 || rm == 1, "rho_mode", "must be constant or bound");
+    need(bm == 0 || bm == 1, "robust_mode", "must be discontinuous or boundary_layer");
+    need(rf == 0 || rf == 1, "regressor", "must be slotine_li or acceleration");
+    need(std::isfinite(rho) && rho >= 0.0, "rho", "must be finite and >= 0");
+    need(std::isfinite(xi_f0) && xi_f0 >= 0.0, "xi_f0", "must be finite and >= 0");
+    need(std::isfinite(xi_f1) && xi_f1 >= 0.0, "xi_f1", "must be finite and >= 0");
+    need(std::isfinite(xi_t) && xi_t >= 0.0, "xi_t", "must be finite and >= 0");
+    need(std::isfinite(boundary_layer) && boundary_layer > 0.0, "boundary_layer", "must be finite and > 0");
+    need(all_finite(Gamma), "Gamma", "must be finite");
+    if (adapts()) {
+      need((Gamma - Gamma.transpose()).cwiseAbs().maxCoeff() <= 1e-12 * (1.0 + Gamma.cwiseAbs().maxCoeff()),
+           "Gamma", "must be symmetric");
+      Eigen::LLT<Mat5> llt(Gamma);
+      need(llt.info() == Eigen::Success, "Gamma", "must be positive definite");
+    }
+    need(all_finite(P_hat0), "P_hat0", "must be finite");
+    need(all_finite(P_min) && all_finite(P_max) && (P_min.array() <= P_max.array()).all(), "P_min/P_max",
+         "must be finite with P_min <= P_max");
+    if (projection)
+      need((P_hat0.array() >= P_min.array()).all() && (P_hat0.array() <= P_max.array()).all(), "P_hat0",
+           "must lie inside [P_min, P_max] when projection is on");
+    need(all_finite(tau_max) && (tau_max.array() > 0.0).all(), "tau_max", "must be finite and > 0");
+    need(std::isfinite(qdd_filter_time_constant) && qdd_filter_time_constant >= 0.0, "qdd_filter_time_constant",
+         "must be finite and >= 0");
+    need(std::isfinite(dt) && dt > 0.0 && dt <= 1.0, "dt", "must be finite, > 0 and <= 1 s");
+    need(std::isfinite(singular_det) && singular_det > 0.0, "singular_det", "must be finite and > 0");
+    need(std::isfinite(damping) && damping > 0.0, "damping", "must be finite and > 0");
+    need(std::isfinite(input_limit) && input_limit > 0.0, "input_limit", "must be finite and > 0");
+    need(all_finite(Kp) && (Kp.array() >= 0.0).all(), "Kp", "must be finite and >= 0");
+    need(all_finite(Kd) && (Kd.array() >= 0.0).all(), "Kd", "must be finite and >= 0");
+    need(all_finite(theta_true), "theta_true", "must be finite");
+  }
+};
+
+/// What the controller measures each period: q [rad], qd [rad/s], X [m] and,
+/// if `has_X_dot`, X_dot [m/s] (else X_dot = J qd, eq. 6).
+struct Measurement {
+  Vec2 q = Vec2::Zero();
+  Vec2 qd = Vec2::Zero();
+  Vec2 X = Vec2::Zero();
+  Vec2 X_dot = Vec2::Zero();
+  bool has_X_dot = false;
+};
+
+/// The torque, the status and the diagnostics of one step.
+struct ControlOutput {
+  Vec2 tau = Vec2::Zero();       ///< joint torque to apply [N m]
+  std::uint32_t status = status::kOk;  ///< bits of rac::status
+  Vec2 e = Vec2::Zero();         ///< task error Xd - X [m]
+  Vec2 e_dot = Vec2::Zero();     ///< Xd_dot - Xdot [m/s]
+  Vec2 Z_x = Vec2::Zero();       ///< eq. (12) [m/s]
+  Vec2 Z_q = Vec2::Zero();       ///< eq. (16) [rad/s]
+  Vec2 q_dot_p = Vec2::Zero();   ///< eq. (14) [rad/s]
+  Vec2 q_ddot_p = Vec2::Zero();  ///< eq. (15) [rad/s^2]
+  Vec2 u_a = Vec2::Zero();       ///< adaptive term [N m]
+  Vec2 u_r = Vec2::Zero();       ///< robust term [N m]
+  double rho = 0.0;              ///< robust gain used [N m]
+  double V = 0.0;                ///< eq. (28) with Gamma^-1; 0 unless has_true_parameters
+  bool saturated = false;        ///< torque limit acted
+  bool projected = false;        ///< P_hat projection acted
+};
+
+/// Robust adaptive task-space controller (eq. 38) and its baselines.
+/// Construct with a validated config (throws std::invalid_argument); then call
+/// step() once per period: noexcept, no allocation, never a non-finite torque.
+class Controller {
+ public:
+  explicit Controller(const ControllerConfig& config = ControllerConfig{}) : cfg_(config) {
+    cfg_.validate();
+    theta_k_ = theta(cfg_.known);
+    if (cfg_.adapts()) Gamma_inv_ = cfg_.Gamma.llt().solve(Mat5::Identity());
+    else Gamma_inv_.setZero();
+    Gamma_diagonal_ = cfg_.Gamma.isDiagonal(0.0);
+    Gamma_diag_ = cfg_.Gamma.diagonal();
+    const double tf = cfg_.qdd_filter_time_constant;
+    qdd_beta_ = tf > 0.0 ? cfg_.dt / (tf + cfg_.dt) : 1.0;
+    reset();
+  }
+
+  /// Restore the initial state (P_hat = P_hat0, filters cleared). No allocation.
+  void reset() noexcept {
+    P_hat_ = cfg_.P_hat0;
+    qd_prev_.setZero();
+    qdd_hat_.setZero();
+    have_prev_ = false;
+    q_safe_.setZero();
+    have_safe_ = false;
+    out_ = ControlOutput{};
+  }
+
+  /// One control period. Returns the output (valid until the next call).
+  const ControlOutput& step(const Measurement& m, const Reference& r) noexcept {
+    ControlOutput& o = out_;
+    o.saturated = o.projected = false;
+    o.status = status::kOk;
+
+    // Faults: leave P_hat and filters untouched, return the safe torque.
+    const bool xdot_ok = !m.has_X_dot || all_finite(m.X_dot);
+    if (!(all_finite(m.q) && all_finite(m.qd) && all_finite(m.X) && xdot_ok && all_finite(r.Xd) &&
+          all_finite(r.Xd_dot) && all_finite(r.Xd_ddot)))
+      return fault(m, status::kFaultNonFinite);
+    const double L = cfg_.input_limit;
+    if (m.q.cwiseAbs().maxCoeff() > L || m.qd.cwiseAbs().maxCoeff() > L || m.X.cwiseAbs().maxCoeff() > L ||
+        (m.has_X_dot && m.X_dot.cwiseAbs().maxCoeff() > L) || r.Xd.cwiseAbs().maxCoeff() > L ||
+        r.Xd_dot.cwiseAbs().maxCoeff() > L || r.Xd_ddot.cwiseAbs().maxCoeff() > L)
+      return fault(m, status::kFaultRange);
+
+    const Trig tr = trig(m.q);
+    const double lj1 = cfg_.jacobian_lengths[0], lj2 = cfg_.jacobian_lengths[1];
+    const Mat2 J = jacobian(lj1, lj2, tr);
+    const Vec2 Xdot = m.has_X_dot ? m.X_dot : Vec2(J * m.qd);  // eq. (6)
+    o.e = r.Xd - m.X;
+    o.e_dot = r.Xd_dot - Xdot;
+
+    Vec2 tau;
+    std::uint32_t st = status::kOk;
+    Vec5 P_dot = Vec5::Zero();
+    if (cfg_.law == Law::pd_gravity) {
+      tau = J.transpose() * (cfg_.Kp.cwiseProduct(o.e) + cfg_.Kd.cwiseProduct(o.e_dot)) + gravity(theta_k_, tr);
+      o.Z_x = cfg_.alpha * o.e + o.e_dot;
+      o.Z_q.setZero();
+      o.q_dot_p.setZero();
+      o.q_ddot_p.setZero();
+      o.u_a.setZero();
+      o.u_r.setZero();
+      o.rho = 0.0;
+    } else {
+      const Vec2 Xdot_p = cfg_.alpha * o.e + r.Xd_dot;          // eq. (11)
+      o.Z_x = Xdot_p - Xdot;                                    // eq. (12)
+      const Vec2 Xddot_p = cfg_.alpha * o.e_dot + r.Xd_ddot;    // derivative of eq. (11)
+      Mat2 Jinv;
+      if (pseudo_inverse(J, jacobian_det(lj1, lj2, tr), Jinv)) st |= status::kSingular;
+      const Mat2 Jd = jacobian_dot(lj1, lj2, tr, m.qd);
+      o.q_dot_p = Jinv * Xdot_p;                                // eq. (14)
+      o.q_ddot_p = Jinv * (Xddot_p - Jd * o.q_dot_p);           // eq. (15), ERRATA 1
+      o.Z_q = o.q_dot_p - m.qd;                                 // eq. (16)
+
+      const Mat25 Ysl = regressor_slotine_li(tr, m.qd, o.q_dot_p, o.q_ddot_p);
+      // Nominal part M_k qdd_p + C_k qd_p + G_k = Ysl theta_k (linearity in theta).
+      tau = Ysl * theta_k_ + cfg_.K.cwiseProduct(o.Z_q) + J.transpose() * o.e;
+
+      if (cfg_.adapts()) {
+        if (cfg_.regressor == RegressorForm::slotine_li) {
+          o.u_a = Ysl * P_hat_;
+          P_dot = gamma_times(Ysl.transpose() * o.Z_q);
+        } else {
+          // Printed eq. (26): qdd from a backward difference of qd, optionally low-passed.
+          const Vec2 raw = have_prev_ ? Vec2((m.qd - qd_prev_) / cfg_.dt) : Vec2::Zero();
+          qdd_next_ = qdd_hat_ + qdd_beta_ * (raw - qdd_hat_);
+          const Mat25 W = regressor(tr, m.qd, qdd_next_);
+          o.u_a = W * P_hat_;
+          P_dot = gamma_times(W.transpose() * o.Z_q);
+        }
+        tau += o.u_a;
+      } else {
+        o.u_a.setZero();
+      }
+
+      if (cfg_.uses_robust()) {
+        o.rho = cfg_.rho_mode == RhoMode::constant ? cfg_.rho
+                                                   : cfg_.xi_f0 + cfg_.xi_f1 * m.qd.norm() + cfg_.xi_t;  // eq. (33)
+        const double n = o.Z_q.norm();
+        if (cfg_.robust_mode == RobustMode::discontinuous)
+          o.u_r = n > 0.0 ? Vec2(o.rho / n * o.Z_q) : Vec2::Zero();  // eq. (36)
+        else
+          o.u_r = (o.rho / std::max(n, cfg_.boundary_layer)) * o.Z_q;  // ERRATA 6
+        tau += o.u_r;
+      } else {
+        o.u_r.setZero();
+        o.rho = 0.0;
+      }
+    }
+
+    if (cfg_.torque_limit) {
+      const Vec2 clipped = tau.cwiseMax(-cfg_.tau_max).cwiseMin(cfg_.tau_max);
+      if (clipped != tau) {
+        o.saturated = true;
+        st |= status::kSaturated;
+      }
+      tau = clipped;
+    }
+
+    Vec5 P_next = P_hat_;
+    if (cfg_.adapts() && !(o.saturated && cfg_.freeze_adaptation_when_saturated)) {
+      P_next += cfg_.dt * P_dot;
+      if (cfg_.projection) {
+        const Vec5 c = P_next.cwiseMax(cfg_.P_min).cwiseMin(cfg_.P_max);
+        if (c != P_next) {
+          o.projected = true;
+          st |= status::kProjected;
+        }
+        P_next = c;
+      }
+    }
+
+    if (!(all_finite(tau) && all_finite(P_next))) return fault(m, status::kFaultNumerical);
+
+    if (cfg_.has_true_parameters)
+      o.V = lyapunov(o.e, o.Z_q, mass_matrix(cfg_.theta_true, tr), (cfg_.theta_true - theta_k_) - P_hat_);
+    else
+      o.V = 0.0;
+
+    o.tau = tau;
+    o.status = st;
+    P_hat_ = P_next;
+    if (cfg_.regressor == RegressorForm::acceleration) {
+      qdd_hat_ = qdd_next_;
+      qd_prev_ = m.qd;
+      have_prev_ = true;
+    }
+    q_safe_ = m.q;
+    have_safe_ = true;
+    return o;
+  }
+
+  /// eq. (28) with Gamma^-1: V = e'e/2 + Z_q' M Z_q / 2 + P_tilde' Gamma^-1 P_tilde / 2
+  /// (the last term only for the adaptive laws).
+  double lyapunov(const Vec2& e, const Vec2& Z_q, const Mat2& M, const Vec5& P_tilde) const noexcept {
+    double V = 0.5 * e.squaredNorm() + 0.5 * Z_q.dot(M * Z_q);
+    if (cfg_.adapts()) V += 0.5 * P_tilde.dot(Gamma_inv_ * P_tilde);
+    return V;
+  }
+
+  const ControlOutput& output() const noexcept { return out_; }
+  const Vec5& P_hat() const noexcept { return P_hat_; }
+  /// Overwrite the estimate (e.g. warm start); the caller keeps it finite.
+  void set_P_hat(const Vec5& P) noexcept { P_hat_ = P; }
+  const Vec5& theta_known() const noexcept { return theta_k_; }
+  const ControllerConfig& config() const noexcept { return cfg_; }
+
+ private:
+  // J^-1, or near a singularity the damped least-squares inverse
+  // J^T (J J^T + lambda^2 I)^-1 with lambda^2 = damping^2 (1 - (det/singular_det)^2).
+  // Returns true when damping acted.
+  bool pseudo_inverse(const Mat2& J, double det, Mat2& Jinv) const noexcept {
+    const double d0 = cfg_.singular_det;
+    if (std::abs(det) >= d0) {
+      Jinv << J(1, 1), -J(0, 1), -J(1, 0), J(0, 0);
+      Jinv /= det;
+      return false;
+    }
+    const double ratio = det / d0;
+    const double lambda2 = cfg_.damping * cfg_.damping * (1.0 - ratio * ratio);
+    Mat2 A = J * J.transpose();
+    A(0, 0) += lambda2;
+    A(1, 1) += lambda2;
+    const double inv_det_A = 1.0 / (A(0, 0) * A(1, 1) - A(0, 1) * A(1, 0));
+    Mat2 Ainv;
+    Ainv << A(1, 1), -A(0, 1), -A(1, 0), A(0, 0);
+    Jinv = J.transpose() * (Ainv * inv_det_A);
+    return true;
+  }
+
+  Vec5 gamma_times(const Vec5& v) const noexcept {
+    if (Gamma_diagonal_) return Gamma_diag_.cwiseProduct(v);
+    return cfg_.Gamma * v;
+  }
+
+  const ControlOutput& fault(const Measurement& m, std::uint32_t bit) noexcept {
+    ControlOutput& o = out_;
+    // Safe torque: nominal gravity compensation G_k at the measured q when it is
+    // usable, else at the last valid q, else zero; clipped to the torque limit.
+    const bool q_ok = all_finite(m.q) && m.q.cwiseAbs().maxCoeff() <= cfg_.input_limit;
+    Vec2 tau = Vec2::Zero();
+    if (q_ok) tau = gravity(theta_k_, trig(m.q));
+    else if (have_safe_) tau = gravity(theta_k_, trig(q_safe_));
+    if (cfg_.torque_limit) tau = tau.cwiseMax(-cfg_.tau_max).cwiseMin(cfg_.tau_max);
+    o = ControlOutput{};
+    o.tau = tau;
+    o.status = bit;
+    return o;
+  }
+
+  ControllerConfig cfg_;
+  Vec5 theta_k_;
+  Mat5 Gamma_inv_;
+  Vec5 Gamma_diag_;
+  bool Gamma_diagonal_ = true;
+  double qdd_beta_ = 1.0;
+  Vec5 P_hat_;
+  Vec2 qd_prev_, qdd_hat_, qdd_next_ = Vec2::Zero();
+  bool have_prev_ = false;
+  Vec2 q_safe_;
+  bool have_safe_ = false;
+  ControlOutput out_;
+};
+
+}  // namespace rac

@@ -1,0 +1,293 @@
+// rac/simulation.hpp: the closed loop (ERRATA point 10): the controller sampled at
+// its period with zero-order hold, the plant integrated by RK4 between samples,
+// X measured from the plant's true kinematics through a sensor model, every signal
+// logged into buffers sized once for the run, divergence detected and reported.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "rac/controller.hpp"
+#include "rac/path.hpp"
+#include "rac/plant.hpp"
+
+namespace rac {
+
+/// What the controller sees of the plant. Defaults: perfect, undelayed.
+struct SensorModel {
+  int delay_samples = 0;             ///< measurement delay in controller periods
+  double x_noise_std = 0.0;          ///< Gaussian noise on each component of X [m]
+  double encoder_resolution = 0.0;   ///< joint-angle quantisation step [rad]; 0 = none
+  std::uint64_t seed = 1;            ///< seed of the noise (runs are reproducible)
+  bool measure_x_dot = false;        ///< pass X_dot measured (true J qd) instead of J qd from the controller
+};
+
+/// A change of the plant during the run: m1, m2 scaled at `time` (a payload).
+struct PayloadEvent {
+  bool enabled = false;
+  double time = 5.0;        ///< [s]
+  double m1_scale = 1.0;
+  double m2_scale = 1.5;
+};
+
+/// Everything one closed-loop run needs.
+struct Scenario {
+  ArmParameters arm = table1_arm();  ///< true arm (Table 1)
+  UnstructuredTerms terms;           ///< friction and disturbance (Table 1)
+  ControllerConfig controller;       ///< Table 2 by default
+  Path path;                         ///< circle of ERRATA point 10
+  PlantState initial;                ///< q(0), qd(0)
+  int substeps = 1;                  ///< RK4 steps per controller period
+  SensorModel sensor;
+  PayloadEvent payload;
+  double duration = 10.0;            ///< [s]
+  int log_every = 1;                 ///< keep every n-th sample (decimation for long runs)
+  double max_joint_speed = 100.0;    ///< |qd| beyond this counts as divergence [rad/s]
+
+  void validate() const {
+    arm.validate("Scenario.arm");
+    terms.validate("Scenario.terms");
+    controller.validate();
+    path.validate("Scenario.path");
+    auto need = [](bool ok, const char* name, const char* rule) {
+      if (!ok) throw std::invalid_argument(std::string("Scenario.") + name + " " + rule);
+    };
+    need(all_finite(initial.q) && all_finite(initial.qd), "initial", "must be finite");
+    need(substeps >= 1 && substeps <= 1000, "substeps", "must be in [1, 1000]");
+    need(sensor.delay_samples >= 0 && sensor.delay_samples <= 10000, "sensor.delay_samples", "must be in [0, 10000]");
+    need(std::isfinite(sensor.x_noise_std) && sensor.x_noise_std >= 0.0, "sensor.x_noise_std", "must be finite and >= 0");
+    need(std::isfinite(sensor.encoder_resolution) && sensor.encoder_resolution >= 0.0, "sensor.encoder_resolution",
+         "must be finite and >= 0");
+    need(std::isfinite(payload.time), "payload.time", "must be finite");
+    need(std::isfinite(payload.m1_scale) && payload.m1_scale > 0.0, "payload.m1_scale", "must be finite and > 0");
+    need(std::isfinite(payload.m2_scale) && payload.m2_scale > 0.0, "payload.m2_scale", "must be finite and > 0");
+    need(std::isfinite(duration) && duration > 0.0 && duration <= 1e6, "duration", "must be finite, > 0 and <= 1e6 s");
+    need(log_every >= 1, "log_every", "must be >= 1");
+    need(std::isfinite(max_joint_speed) && max_joint_speed > 0.0, "max_joint_speed", "must be finite and > 0");
+  }
+};
+
+enum class Divergence : int { none = 0, non_finite_state = 1, speed_bound = 2 };
+
+inline const char* divergence_name(Divergence d) noexcept {
+  switch (d) {
+    case Divergence::none: return "none";
+    case Divergence::non_finite_state: return "non-finite plant state";
+    case Divergence::speed_bound: return "joint speed beyond max_joint_speed";
+  }
+  return "unknown";
+}
+
+/// Logged signals, row-major, one row per kept sample. Sized once before the loop;
+/// after a divergence `n` is the number of rows actually written.
+struct SimulationLog {
+  std::size_t n = 0;
+  std::vector<double> t;       ///< [s]              (n)
+  std::vector<double> q;       ///< [rad]            (n x 2)
+  std::vector<double> qd;      ///< [rad/s]          (n x 2)
+  std::vector<double> X;       ///< true X [m]       (n x 2)
+  std::vector<double> Xd;      ///< [m]              (n x 2)
+  std::vector<double> e;       ///< Xd - X true [m]  (n x 2)
+  std::vector<double> tau;     ///< applied [N m]    (n x 2)
+  std::vector<double> P_hat;   ///<                  (n x 5)
+  std::vector<double> V;       ///< eq. (28)         (n)
+  std::vector<std::uint32_t> status;  ///< bits of rac::status (n)
+  bool diverged = false;
+  double divergence_time = std::numeric_limits<double>::quiet_NaN();
+  Divergence reason = Divergence::none;
+  std::uint32_t status_union = 0;  ///< OR of every sample's status, logged or not
+  double dt = 0.0;                 ///< controller period [s]
+
+  void reserve_rows(std::size_t rows) {
+    t.assign(rows, 0.0);
+    q.assign(2 * rows, 0.0);
+    qd.assign(2 * rows, 0.0);
+    X.assign(2 * rows, 0.0);
+    Xd.assign(2 * rows, 0.0);
+    e.assign(2 * rows, 0.0);
+    tau.assign(2 * rows, 0.0);
+    P_hat.assign(5 * rows, 0.0);
+    V.assign(rows, 0.0);
+    status.assign(rows, 0u);
+  }
+  void shrink(std::size_t rows) {
+    n = rows;
+    t.resize(rows);
+    q.resize(2 * rows);
+    qd.resize(2 * rows);
+    X.resize(2 * rows);
+    Xd.resize(2 * rows);
+    e.resize(2 * rows);
+    tau.resize(2 * rows);
+    P_hat.resize(5 * rows);
+    V.resize(rows);
+    status.resize(rows);
+  }
+};
+
+/// Deterministic Gaussian source (splitmix64 + Box-Muller), the same on every platform.
+class Gaussian {
+ public:
+  explicit Gaussian(std::uint64_t seed) noexcept : s_(seed) {}
+  double operator()() noexcept {
+    if (have_) {
+      have_ = false;
+      return spare_;
+    }
+    const double u1 = (static_cast<double>(next() >> 11) + 0.5) * 0x1.0p-53;
+    const double u2 = static_cast<double>(next() >> 11) * 0x1.0p-53;
+    const double r = std::sqrt(-2.0 * std::log(u1)), a = 6.283185307179586 * u2;
+    spare_ = r * std::sin(a);
+    have_ = true;
+    return r * std::cos(a);
+  }
+
+ private:
+  std::uint64_t next() noexcept {
+    std::uint64_t z = (s_ += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  }
+  std::uint64_t s_;
+  double spare_ = 0.0;
+  bool have_ = false;
+};
+
+/// Measurement the sensor model makes of the plant's true state.
+inline Measurement measure(const Plant& plant, const SensorModel& s, Gaussian& noise) noexcept {
+  Measurement m;
+  const PlantState& x = plant.state();
+  m.q = x.q;
+  if (s.encoder_resolution > 0.0)
+    for (int i = 0; i < 2; ++i) m.q[i] = s.encoder_resolution * std::round(x.q[i] / s.encoder_resolution);
+  m.qd = x.qd;
+  m.X = plant.X();
+  if (s.x_noise_std > 0.0) {
+    m.X[0] += s.x_noise_std * noise();
+    m.X[1] += s.x_noise_std * noise();
+  }
+  m.has_X_dot = s.measure_x_dot;
+  if (s.measure_x_dot) m.X_dot = plant.X_dot();
+  return m;
+}
+
+/// The closed loop as a stepper: construct (allocates the log and the delay line),
+/// then run(). Separated so that benchmarks and tests can rerun without reallocating.
+class Simulation {
+ public:
+  explicit Simulation(const Scenario& sc) : sc_(sc), ctrl_((sc.validate(), sc.controller)),
+      plant_(sc.arm, sc.terms, sc.substeps) {
+    steps_ = static_cast<std::size_t>(std::llround(sc_.duration / sc_.controller.dt));
+    rows_ = steps_ / static_cast<std::size_t>(sc_.log_every) + 1;
+    delay_.assign(static_cast<std::size_t>(sc_.sensor.delay_samples) + 1, Measurement{});
+    log_.reserve_rows(rows_);
+  }
+
+  /// Run the whole scenario from its initial state; returns the log.
+  const SimulationLog& run() noexcept {
+    const double dt = sc_.controller.dt;
+    ctrl_.reset();
+    Plant& p = plant_;
+    p.set_masses(sc_.arm.m1, sc_.arm.m2);
+    p.set_state(sc_.initial);
+    p.set_time(0.0);
+    Gaussian noise(sc_.sensor.seed);
+    const Vec5 theta_k = ctrl_.theta_known();
+    bool payload_done = !sc_.payload.enabled;
+    const std::size_t D = delay_.size();
+    SimulationLog& L = log_;
+    L.diverged = false;
+    L.divergence_time = std::numeric_limits<double>::quiet_NaN();
+    L.reason = Divergence::none;
+    L.status_union = 0;
+    L.dt = dt;
+    std::size_t row = 0;
+    const std::size_t every = static_cast<std::size_t>(sc_.log_every);
+    for (std::size_t k = 0;; ++k) {
+      const double t = static_cast<double>(k) * dt;
+      if (!payload_done && t >= sc_.payload.time) {
+        p.set_masses(sc_.arm.m1 * sc_.payload.m1_scale, sc_.arm.m2 * sc_.payload.m2_scale);
+        payload_done = true;
+      }
+      // Delay line: slot k mod D receives the current measurement; the controller
+      // reads the one taken delay_samples periods ago (the initial one at first).
+      const Measurement now = measure(p, sc_.sensor, noise);
+      if (k == 0)
+        for (auto& slot : delay_) slot = now;
+      delay_[k % D] = now;
+      const Measurement& m = delay_[(k + 1) % D];
+      const Reference ref = sc_.path(t);
+      const Vec5 P_used = ctrl_.P_hat();
+      const ControlOutput& out = ctrl_.step(m, ref);
+      L.status_union |= out.status;
+
+      if (k % every == 0) {
+        const PlantState& x = p.state();
+        const Vec2 X = p.X();
+        L.t[row] = t;
+        for (int i = 0; i < 2; ++i) {
+          L.q[2 * row + i] = x.q[i];
+          L.qd[2 * row + i] = x.qd[i];
+          L.X[2 * row + i] = X[i];
+          L.Xd[2 * row + i] = ref.Xd[i];
+          L.e[2 * row + i] = ref.Xd[i] - X[i];
+          L.tau[2 * row + i] = out.tau[i];
+        }
+        // Logged P_hat is the estimate used at this sample (before its update).
+        for (int i = 0; i < 5; ++i) L.P_hat[5 * row + i] = P_used[i];
+        const Vec2 eq = ref.Xd - X;
+        L.V[row] = status::is_fault(out.status)
+                       ? std::numeric_limits<double>::quiet_NaN()
+                       : ctrl_.lyapunov(eq, out.Z_q, mass_matrix(p.theta_true(), trig(x.q)),
+                                        (p.theta_true() - theta_k) - P_used);
+        L.status[row] = out.status;
+        ++row;
+      }
+      if (k >= steps_) break;
+      p.step(out.tau, dt);
+      const PlantState& x = p.state();
+      if (!(all_finite(x.q) && all_finite(x.qd))) {
+        L.diverged = true;
+        L.reason = Divergence::non_finite_state;
+      } else if (x.qd.cwiseAbs().maxCoeff() > sc_.max_joint_speed) {
+        L.diverged = true;
+        L.reason = Divergence::speed_bound;
+      }
+      if (L.diverged) {
+        L.divergence_time = static_cast<double>(k + 1) * dt;
+        break;
+      }
+    }
+    L.n = row;
+    return L;
+  }
+
+  SimulationLog& log() noexcept { return log_; }
+  const Scenario& scenario() const noexcept { return sc_; }
+  std::size_t steps() const noexcept { return steps_; }
+  std::size_t rows() const noexcept { return rows_; }
+
+ private:
+  Scenario sc_;
+  Controller ctrl_;
+  Plant plant_;
+  std::size_t steps_ = 0, rows_ = 0;
+  std::vector<Measurement> delay_;
+  SimulationLog log_;
+};
+
+/// Run a scenario and return its log, trimmed to the rows written.
+inline SimulationLog simulate(const Scenario& sc) {
+  Simulation s(sc);
+  s.run();
+  SimulationLog out = std::move(s.log());
+  out.shrink(out.n);
+  return out;
+}
+
+}  // namespace rac

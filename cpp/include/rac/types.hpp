@@ -1,0 +1,59 @@
+// rac/types.hpp: fixed-size Eigen types and the status bits shared by every header.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+
+#include <Eigen/Core>
+
+namespace rac {
+
+using Vec2 = Eigen::Matrix<double, 2, 1>;
+using Mat2 = Eigen::Matrix<double, 2, 2>;
+using Vec5 = Eigen::Matrix<double, 5, 1>;
+using Mat5 = Eigen::Matrix<double, 5, 5>;
+using Mat25 = Eigen::Matrix<double, 2, 5>;  // regressor: 2 joints x 5 parameters
+
+/// Bits of the status word returned by every controller step (0 = nominal).
+/// Bits below `kFaultMask` are informational; bits in it mean the torque is the
+/// documented safe torque and the adaptive state was left untouched.
+namespace status {
+constexpr std::uint32_t kOk = 0;
+constexpr std::uint32_t kSingular = 1u << 0;        ///< damped Jacobian inverse in use (q2 near 0 or pi)
+constexpr std::uint32_t kSaturated = 1u << 1;       ///< torque clipped to the configured limit
+constexpr std::uint32_t kProjected = 1u << 2;       ///< box projection of P_hat acted
+constexpr std::uint32_t kFaultNonFinite = 1u << 3;  ///< a measurement or reference was NaN or Inf
+constexpr std::uint32_t kFaultRange = 1u << 4;      ///< an input exceeded the configured magnitude limit
+constexpr std::uint32_t kFaultNumerical = 1u << 5;  ///< the computed torque or update was not finite
+constexpr std::uint32_t kFaultMask = kFaultNonFinite | kFaultRange | kFaultNumerical;
+
+/// True when any fault bit is set.
+constexpr bool is_fault(std::uint32_t s) noexcept { return (s & kFaultMask) != 0; }
+}  // namespace status
+
+/// Sines and cosines of one configuration, computed once per evaluation point:
+/// one sin/cos pair per joint angle, the sums by the addition theorems.
+struct Trig {
+  double c1, s1, c2, s2, c12, s12;
+};
+
+inline Trig trig(const Vec2& q) noexcept {
+  Trig t;
+  t.s1 = std::sin(q[0]);
+  t.c1 = std::cos(q[0]);
+  t.s2 = std::sin(q[1]);
+  t.c2 = std::cos(q[1]);
+  t.c12 = t.c1 * t.c2 - t.s1 * t.s2;
+  t.s12 = t.s1 * t.c2 + t.c1 * t.s2;
+  return t;
+}
+
+/// All entries finite (no NaN, no Inf); cheaper than Eigen's allFinite on 2-vectors.
+template <typename Derived>
+inline bool all_finite(const Eigen::MatrixBase<Derived>& v) noexcept {
+  for (Eigen::Index i = 0; i < v.size(); ++i)
+    if (!std::isfinite(v.coeff(i))) return false;
+  return true;
+}
+
+}  // namespace rac
