@@ -1,0 +1,312 @@
+"""Closed-loop results as numpy arrays, their summary, and save/load."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path as _FsPath
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from . import _core
+
+_ARRAYS = ("t", "q", "qd", "X", "Xd", "e", "tau", "P_hat", "V", "status")
+
+_STATUS_NAMES = {
+    _core.status.SINGULAR: "singular",
+    _core.status.SATURATED: "saturated",
+    _core.status.PROJECTED: "projected",
+    _core.status.FAULT_NONFINITE: "fault_nonfinite",
+    _core.status.FAULT_RANGE: "fault_range",
+    _core.status.FAULT_NUMERICAL: "fault_numerical",
+}
+
+
+def status_names(word: int) -> list[str]:
+    """Names of the bits set in a status word (``[]`` for nominal)."""
+    return [name for bit, name in _STATUS_NAMES.items() if int(word) & bit]
+
+
+@dataclass
+class Summary:
+    """Figures of merit of one run (errors in mm, torques in N m).
+
+    settle_time_s
+        Time after which both task errors stay below ``threshold_mm`` to the end
+        (``nan`` if they never do, or if the run diverged).
+    max_error_mm, rms_error_mm
+        Per axis (x, y), over samples with ``t >= after_s``.
+    peak_tau_Nm
+        max |tau_i| per joint over the run.
+    chattering_Nm
+        mean |tau[k] - tau[k-1]| per joint over samples with t >= 0.1 s (per logged
+        sample: with ``log_every > 1`` it is per kept sample).
+    """
+
+    name: str
+    duration_s: float
+    threshold_mm: float
+    after_s: float
+    settle_time_s: float
+    max_error_mm: list[float]
+    rms_error_mm: list[float]
+    peak_tau_Nm: list[float]
+    chattering_Nm: list[float]
+    diverged: bool
+    divergence_time_s: float
+    divergence_reason: str
+    fault_samples: int
+    status_flags: list[str] = field(default_factory=list)
+
+    @property
+    def meets_claim(self) -> bool:
+        """Both errors below the threshold from ``after_s`` on, no divergence, no fault."""
+        return (
+            not self.diverged
+            and self.fault_samples == 0
+            and math.isfinite(self.settle_time_s)
+            and self.settle_time_s <= self.after_s
+        )
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["meets_claim"] = self.meets_claim
+        return d
+
+    def to_json(self) -> str:
+        def clean(v):
+            if isinstance(v, float) and not math.isfinite(v):
+                return None
+            if isinstance(v, list):
+                return [clean(x) for x in v]
+            return v
+
+        return json.dumps({k: clean(v) for k, v in self.to_dict().items()}, indent=2)
+
+    def to_markdown(self) -> str:
+        def f(v, nd=3):
+            return "n/a" if not math.isfinite(v) else f"{v:.{nd}f}"
+
+        def pair(v, nd=3):
+            return ", ".join(f(x, nd) for x in v)
+
+        rows = [
+            ("duration [s]", f(self.duration_s, 2)),
+            (f"settle time, both \\|e\\| < {self.threshold_mm:g} mm to the end [s]", f(self.settle_time_s)),
+            (f"max \\|e\\| for t >= {self.after_s:g} s (x, y) [mm]", pair(self.max_error_mm)),
+            (f"RMS e for t >= {self.after_s:g} s (x, y) [mm]", pair(self.rms_error_mm)),
+            ("peak \\|tau\\| (joint 1, 2) [N m]", pair(self.peak_tau_Nm, 2)),
+            ("chattering mean \\|dtau\\| per sample (1, 2) [N m]", pair(self.chattering_Nm, 3)),
+            ("diverged", "yes at %.3f s (%s)" % (self.divergence_time_s, self.divergence_reason) if self.diverged else "no"),
+            ("fault samples", str(self.fault_samples)),
+            ("status flags seen", ", ".join(self.status_flags) or "none"),
+            ("meets the paper's claim", "yes" if self.meets_claim else "no"),
+        ]
+        out = [f"### {self.name}", "", "| figure | value |", "|---|---|"]
+        out += [f"| {k} | {v} |" for k, v in rows]
+        return "\n".join(out) + "\n"
+
+
+@dataclass
+class SimulationResult:
+    """Logged signals of one closed-loop run, one row per kept sample.
+
+    Arrays: ``t`` (n,) [s]; ``q`` (n, 2) [rad]; ``qd`` (n, 2) [rad/s]; ``X``, ``Xd``
+    (n, 2) [m] (true end-effector and desired); ``e = Xd - X`` (n, 2) [m]; ``tau``
+    (n, 2) [N m] applied over the following period; ``P_hat`` (n, 5) estimate used at
+    the sample; ``V`` (n,) Lyapunov function of eq. (28); ``status`` (n,) bits of
+    :mod:`rac.status`. After a divergence the arrays stop at the last finite sample
+    and ``diverged``, ``divergence_time``, ``divergence_reason`` say when and why.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    X: np.ndarray
+    Xd: np.ndarray
+    e: np.ndarray
+    tau: np.ndarray
+    P_hat: np.ndarray
+    V: np.ndarray
+    status: np.ndarray
+    diverged: bool = False
+    divergence_time: float = float("nan")
+    divergence_reason: str = ""
+    status_union: int = 0
+    dt: float = 1e-3
+    name: str = ""
+    P_true: np.ndarray | None = None
+
+    @classmethod
+    def from_core(cls, d: dict, name: str = "", P_true=None) -> "SimulationResult":
+        return cls(
+            **{k: d[k] for k in _ARRAYS},
+            diverged=bool(d["diverged"]),
+            divergence_time=float(d["divergence_time"]),
+            divergence_reason=str(d["divergence_reason"]),
+            status_union=int(d["status_union"]),
+            dt=float(d["dt"]),
+            name=name,
+            P_true=None if P_true is None else np.asarray(P_true, dtype=float),
+        )
+
+    @property
+    def e_mm(self) -> np.ndarray:
+        """Task error in millimetres, (n, 2)."""
+        return 1e3 * self.e
+
+    def summary(self, threshold_mm: float = 1.0, after: float = 1.0) -> Summary:
+        """Figures of merit; see :class:`Summary`."""
+        t, e_mm, tau = self.t, np.abs(self.e_mm), self.tau
+        n = len(t)
+        over = np.flatnonzero((e_mm >= threshold_mm).any(axis=1))
+        if self.diverged or n == 0:
+            settle = float("nan")
+        elif over.size == 0:
+            settle = float(t[0])
+        elif over[-1] == n - 1:
+            settle = float("nan")
+        else:
+            settle = float(t[over[-1] + 1])
+        late = t >= after
+        if late.any():
+            max_e = e_mm[late].max(axis=0)
+            rms_e = np.sqrt((e_mm[late] ** 2).mean(axis=0))
+        else:
+            max_e = rms_e = np.full(2, np.nan)
+        peak = np.abs(tau).max(axis=0) if n else np.full(2, np.nan)
+        k = np.flatnonzero(t >= 0.1)
+        k = k[k >= 1]
+        chat = np.abs(tau[k] - tau[k - 1]).mean(axis=0) if k.size else np.full(2, np.nan)
+        faults = int(np.count_nonzero(self.status & _core.status.FAULT_MASK))
+        return Summary(
+            name=self.name,
+            duration_s=float(t[-1]) if n else 0.0,
+            threshold_mm=threshold_mm,
+            after_s=after,
+            settle_time_s=settle,
+            max_error_mm=[float(x) for x in max_e],
+            rms_error_mm=[float(x) for x in rms_e],
+            peak_tau_Nm=[float(x) for x in peak],
+            chattering_Nm=[float(x) for x in chat],
+            diverged=self.diverged,
+            divergence_time_s=self.divergence_time,
+            divergence_reason=self.divergence_reason,
+            fault_samples=faults,
+            status_flags=status_names(self.status_union),
+        )
+
+    def save(self, path) -> None:
+        """Write every array and the run's metadata to one ``.npz`` file."""
+        meta = dict(
+            diverged=self.diverged,
+            divergence_time=self.divergence_time,
+            divergence_reason=self.divergence_reason,
+            status_union=self.status_union,
+            dt=self.dt,
+            name=self.name,
+        )
+        extra = {} if self.P_true is None else {"P_true": self.P_true}
+        np.savez_compressed(path, **{k: getattr(self, k) for k in _ARRAYS}, meta=json.dumps(meta), **extra)
+
+    @classmethod
+    def load(cls, path) -> "SimulationResult":
+        """Read a file written by :meth:`save`."""
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(str(z["meta"]))
+            arrays = {k: z[k] for k in _ARRAYS}
+            P_true = z["P_true"] if "P_true" in z.files else None
+        return cls(**arrays, P_true=P_true, **meta)
+
+    def to_dataframe(self):
+        """pandas DataFrame view, one row per sample (needs pandas)."""
+        import pandas as pd
+
+        cols = {"t": self.t}
+        for name, arr, sub in (
+            ("q", self.q, ("1", "2")),
+            ("qd", self.qd, ("1", "2")),
+            ("X", self.X, ("x", "y")),
+            ("Xd", self.Xd, ("x", "y")),
+            ("e", self.e, ("x", "y")),
+            ("tau", self.tau, ("1", "2")),
+        ):
+            for i, s in enumerate(sub):
+                cols[f"{name}_{s}"] = arr[:, i]
+        for i in range(5):
+            cols[f"P_hat_{i + 1}"] = self.P_hat[:, i]
+        cols["V"] = self.V
+        cols["status"] = self.status
+        return pd.DataFrame(cols)
+
+
+def _as_scenario(scenario) -> tuple[_core.Scenario, str]:
+    from .scenarios import scenario as by_name
+
+    if isinstance(scenario, str):
+        return by_name(scenario), scenario
+    if isinstance(scenario, _core.Scenario):
+        return scenario.copy(), ""
+    raise ValueError("scenario must be a rac.Scenario or a scenario name (see rac.scenario_names())")
+
+
+def _prepare(scenario, duration, log_every):
+    sc, name = _as_scenario(scenario)
+    if duration is not None:
+        sc.duration = float(duration)
+    if log_every is not None:
+        sc.log_every = int(log_every)
+    sc.validate()
+    return sc, name
+
+
+def _P_true(sc: _core.Scenario) -> np.ndarray:
+    return np.asarray(_core.theta(sc.arm)) - np.asarray(_core.theta(sc.controller.known))
+
+
+def simulate(scenario="paper", duration: float | None = None, log_every: int | None = None,
+             name: str | None = None) -> SimulationResult:
+    """Run the closed loop in C++ (the GIL is released) and return its arrays.
+
+    Parameters
+    ----------
+    scenario : str or Scenario
+        A name from :func:`rac.scenario_names` or a :class:`rac.Scenario`.
+    duration : float, optional
+        Overrides ``scenario.duration`` [s].
+    log_every : int, optional
+        Keep every n-th sample (decimation for long runs).
+    name : str, optional
+        Label used in summaries and plots.
+    """
+    sc, label = _prepare(scenario, duration, log_every)
+    d = _core.simulate(sc)
+    return SimulationResult.from_core(d, name=name or label, P_true=_P_true(sc))
+
+
+def simulate_many(scenarios: Sequence, threads: int = 2, progress: bool = True, names: Iterable[str] | None = None,
+                  chunk: int | None = None) -> list[SimulationResult]:
+    """Run independent scenarios on a C++ thread pool (GIL released), with a progress bar."""
+    prepared = [_prepare(s, None, None) for s in scenarios]
+    names = list(names) if names is not None else [p[1] for p in prepared]
+    scs = [p[0] for p in prepared]
+    chunk = chunk or max(threads * 4, 1)
+    out: list[SimulationResult] = []
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(scs), desc="simulate", unit="run")
+    try:
+        for i in range(0, len(scs), chunk):
+            part = scs[i:i + chunk]
+            for j, d in enumerate(_core.simulate_batch(part, threads)):
+                out.append(SimulationResult.from_core(d, name=names[i + j], P_true=_P_true(part[j])))
+            if bar is not None:
+                bar.update(len(part))
+    finally:
+        if bar is not None:
+            bar.close()
+    return out

@@ -1,0 +1,84 @@
+"""Named scenarios and the parts to build new ones.
+
+Every scenario uses the path and initial state of ERRATA point 10 unless it says
+otherwise: circle centre (1, 1) m, radius 0.2 m, 1 rad/s; the arm at rest with
+e(0) = Xd(0) - X(0) = (45, 26) mm; controller at 1 kHz; RK4 plant.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from . import _core
+
+#: The paper's initial task error e(0) = Xd(0) - X(0) [m] (ERRATA point 7).
+PAPER_INITIAL_ERROR = np.array([0.045, 0.026])
+
+
+def with_path(sc: _core.Scenario, path: _core.Path, e0=PAPER_INITIAL_ERROR) -> _core.Scenario:
+    """Copy of ``sc`` following ``path``, starting at rest with task error ``e0`` [m]."""
+    sc = sc.copy()
+    sc.path = path
+    sc.q0 = _core.initial_state_for_error(sc.arm, path, np.asarray(e0, dtype=float))
+    sc.qd0 = np.zeros(2)
+    return sc
+
+
+def with_payload(sc: _core.Scenario, time: float = 5.0, m2_scale: float = 1.5, m1_scale: float = 1.0) -> _core.Scenario:
+    """Copy of ``sc`` in which m1, m2 are scaled at ``time`` [s] (a payload)."""
+    sc = sc.copy()
+    sc.payload = _core.PayloadEvent(enabled=True, time=time, m1_scale=m1_scale, m2_scale=m2_scale)
+    return sc
+
+
+def with_delay(sc: _core.Scenario, samples: int = 1) -> _core.Scenario:
+    """Copy of ``sc`` with the measurement delayed by ``samples`` controller periods."""
+    sc = sc.copy()
+    sc.sensor.delay_samples = int(samples)
+    return sc
+
+
+def lissajous_path() -> _core.Path:
+    """Figure-eight x = 1 + 0.2 sin t, y = 1 + 0.1 sin 2t [m]."""
+    return _core.Path.lissajous(np.array([1.0, 1.0]), np.array([0.2, 0.1]), np.array([1.0, 2.0]))
+
+
+def _tuned_payload():
+    return with_payload(_core.tuned_scenario())
+
+
+def _tuned_delay():
+    return with_delay(_core.tuned_scenario(), 1)
+
+
+def _tuned_lissajous():
+    return with_path(_core.tuned_scenario(), lissajous_path())
+
+
+#: name -> (factory, one-line description)
+SCENARIOS: dict[str, tuple[Callable[[], _core.Scenario], str]] = {
+    "paper": (_core.paper_scenario,
+              "Tables 1-2 as printed (alpha 0.4, K 100, rho 30, Gamma I, discontinuous u_r), corrected equations, Slotine-Li regressor"),
+    "paper_literal": (_core.paper_literal_scenario,
+                      "paper with the printed acceleration regressor (qdd by backward difference): diverges"),
+    "tuned": (_core.tuned_scenario, "rac's configuration of the same controller meeting the paper's claim at 1 kHz"),
+    "tuned_payload": (_tuned_payload, "tuned, m2 grows by 50 % at t = 5 s"),
+    "tuned_delay": (_tuned_delay, "tuned, one-sample measurement delay"),
+    "tuned_lissajous": (_tuned_lissajous, "tuned on the figure-eight x = 1 + 0.2 sin t, y = 1 + 0.1 sin 2t"),
+}
+
+
+def scenario_names() -> list[str]:
+    """Names accepted by :func:`scenario` and :func:`rac.simulate`."""
+    return list(SCENARIOS)
+
+
+def scenario(name: str) -> _core.Scenario:
+    """A fresh copy of the named scenario (edit it freely)."""
+    try:
+        factory, _ = SCENARIOS[name]
+    except KeyError:
+        raise ValueError(f"unknown scenario '{name}'; choose one of {', '.join(SCENARIOS)}") from None
+    return factory()

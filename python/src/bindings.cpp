@@ -1,0 +1,581 @@
+// Python bindings of rac (module rac._core). Thin: every equation lives in
+// cpp/include/rac/; here only conversion, validation messages and the GIL.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+#include <pybind11/eigen.h>
+
+#include <algorithm>
+#include <atomic>
+#include <memory>
+#include <optional>
+#include <cstring>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "rac/rac.hpp"
+
+namespace py = pybind11;
+using namespace rac;
+
+namespace {
+
+// numpy float64 array-like -> fixed-size Eigen, with a ValueError naming the field.
+// A scalar is broadcast to every entry when `allow_scalar`.
+template <int N>
+Eigen::Matrix<double, N, 1> to_vec(const py::handle& obj, const char* name, bool allow_scalar = true) {
+  py::array_t<double, py::array::c_style | py::array::forcecast> a;
+  try {
+    a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
+  } catch (...) {
+  }
+  if (!a) throw py::value_error(std::string(name) + " must be a float array of shape (" + std::to_string(N) + ",)");
+  Eigen::Matrix<double, N, 1> v;
+  if (a.ndim() == 0 && allow_scalar) {
+    v.setConstant(*a.data());
+  } else if (a.ndim() == 1 && a.shape(0) == N) {
+    std::memcpy(v.data(), a.data(), sizeof(double) * N);
+  } else {
+    throw py::value_error(std::string(name) + " must have shape (" + std::to_string(N) + ",)" +
+                          (allow_scalar ? " or be a scalar" : ""));
+  }
+  return v;
+}
+
+Mat5 to_gamma(const py::handle& obj) {
+  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
+  if (!a) throw py::value_error("ControllerConfig.Gamma must be a float array");
+  Mat5 G = Mat5::Zero();
+  if (a.ndim() == 0) {
+    G.diagonal().setConstant(*a.data());
+  } else if (a.ndim() == 1 && a.shape(0) == 5) {
+    for (int i = 0; i < 5; ++i) G(i, i) = a.data()[i];
+  } else if (a.ndim() == 2 && a.shape(0) == 5 && a.shape(1) == 5) {
+    for (int i = 0; i < 5; ++i)
+      for (int j = 0; j < 5; ++j) G(i, j) = a.data()[i * 5 + j];
+  } else {
+    throw py::value_error("ControllerConfig.Gamma must be a scalar, a diagonal of shape (5,) or a (5, 5) matrix");
+  }
+  return G;
+}
+
+// Read-only numpy copy of a small Eigen object (so `cfg.K[0] = 1` fails loudly
+// instead of silently editing a temporary).
+template <typename M>
+py::array ro_copy(const M& m) {
+  py::array a;
+  if constexpr (M::ColsAtCompileTime == 1) {
+    a = py::array_t<double>(M::RowsAtCompileTime);
+    std::memcpy(a.mutable_data(), m.data(), sizeof(double) * M::RowsAtCompileTime);
+  } else {
+    Eigen::Matrix<double, M::RowsAtCompileTime, M::ColsAtCompileTime, Eigen::RowMajor> r = m;
+    a = py::array_t<double>({M::RowsAtCompileTime, M::ColsAtCompileTime});
+    std::memcpy(a.mutable_data(), r.data(), sizeof(double) * r.size());
+  }
+  a.attr("flags").attr("writeable") = false;
+  return a;
+}
+
+// Enum from an enum value or its name (case-insensitive string).
+template <typename E>
+E to_enum(const py::handle& obj, const char* name) {
+  if (py::isinstance<py::str>(obj)) {
+    std::string s = obj.cast<std::string>();
+    py::dict members = py::type::of(py::cast(static_cast<E>(0))).attr("__members__");
+    for (auto kv : members)
+      if (py::cast<std::string>(kv.first) == s) return py::cast<E>(kv.second);
+    std::string names;
+    for (auto kv : members) names += (names.empty() ? "" : ", ") + py::cast<std::string>(kv.first);
+    throw py::value_error(std::string(name) + " must be one of " + names + " (got '" + s + "')");
+  }
+  try {
+    return py::cast<E>(obj);
+  } catch (const py::cast_error&) {
+    throw py::value_error(std::string(name) + " must be a " + py::cast<std::string>(py::type::of(py::cast(static_cast<E>(0))).attr("__name__")) +
+                          " or its name");
+  }
+}
+
+// Apply keyword arguments as attribute assignments; unknown names are a ValueError.
+void apply_kwargs(py::object self, const py::kwargs& kw, const char* cls) {
+  for (auto item : kw) {
+    const std::string key = item.first.cast<std::string>();
+    if (!py::hasattr(self, key.c_str()) || key.rfind("_", 0) == 0)
+      throw py::value_error(std::string(cls) + " has no field '" + key + "'");
+    self.attr(key.c_str()) = item.second;
+  }
+}
+
+#define RAC_VEC_PROP(cls, Struct, N, field, doc)                                                            \
+  cls.def_property(                                                                                         \
+      #field, [](const Struct& s) { return ro_copy(s.field); },                                             \
+      [](Struct& s, py::object v) { s.field = to_vec<N>(v, #Struct "." #field); }, doc)
+
+// Move a std::vector into a numpy array without copying.
+template <typename T>
+py::array to_numpy(std::vector<T>&& v, std::vector<py::ssize_t> shape) {
+  auto* heap = new std::vector<T>(std::move(v));
+  py::capsule owner(heap, [](void* p) { delete static_cast<std::vector<T>*>(p); });
+  return py::array_t<T>(shape, heap->data(), owner);
+}
+
+py::dict log_to_dict(SimulationLog&& L) {
+  const auto n = static_cast<py::ssize_t>(L.n);
+  L.shrink(L.n);
+  py::dict d;
+  d["t"] = to_numpy(std::move(L.t), {n});
+  d["q"] = to_numpy(std::move(L.q), {n, 2});
+  d["qd"] = to_numpy(std::move(L.qd), {n, 2});
+  d["X"] = to_numpy(std::move(L.X), {n, 2});
+  d["Xd"] = to_numpy(std::move(L.Xd), {n, 2});
+  d["e"] = to_numpy(std::move(L.e), {n, 2});
+  d["tau"] = to_numpy(std::move(L.tau), {n, 2});
+  d["P_hat"] = to_numpy(std::move(L.P_hat), {n, 5});
+  d["V"] = to_numpy(std::move(L.V), {n});
+  d["status"] = to_numpy(std::move(L.status), {n});
+  d["diverged"] = L.diverged;
+  d["divergence_time"] = L.divergence_time;
+  d["divergence_reason"] = std::string(L.diverged ? divergence_name(L.reason) : "");
+  d["status_union"] = L.status_union;
+  d["dt"] = L.dt;
+  return d;
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "rac._core: C++ core of rac (robust adaptive task-space control, Soltanpour & Shafiei 2010)";
+
+  // ---- enums --------------------------------------------------------------------------
+  py::enum_<Law>(m, "Law", "Control law run by Controller.step().")
+      .value("proposed", Law::proposed, "eq. (38): nominal + K Z_q + J^T e + adaptive u_a + robust u_r")
+      .value("computed_torque", Law::computed_torque, "nominal model + K Z_q + J^T e, no adaptation or robust term")
+      .value("adaptive", Law::adaptive, "Slotine-Li adaptive, eq. (38) without u_r")
+      .value("robust", Law::robust, "sliding mode, eq. (38) without u_a")
+      .value("pd_gravity", Law::pd_gravity, "task-space PD J^T (Kp e + Kd edot) + G_k(q)");
+  py::enum_<RegressorForm>(m, "RegressorForm", "Regressor of the adaptive term.")
+      .value("slotine_li", RegressorForm::slotine_li, "Ysl(q, qd, qd_p, qdd_p): sound, default")
+      .value("acceleration", RegressorForm::acceleration, "printed Y(q, qd, qdd_hat): unstable");
+  py::enum_<RhoMode>(m, "RhoMode", "Robust gain rho.")
+      .value("constant", RhoMode::constant)
+      .value("bound", RhoMode::bound, "eq. (33): xi_f0 + xi_f1 |qd| + xi_t");
+  py::enum_<RobustMode>(m, "RobustMode", "Robust term shape.")
+      .value("discontinuous", RobustMode::discontinuous, "eq. (36)")
+      .value("boundary_layer", RobustMode::boundary_layer, "rho Z / max(|Z|, eps)");
+  py::enum_<CoulombModel>(m, "CoulombModel").value("sign", CoulombModel::sign).value("tanh", CoulombModel::tanh);
+  py::enum_<PathKind>(m, "PathKind")
+      .value("circle", PathKind::circle)
+      .value("lissajous", PathKind::lissajous)
+      .value("point_to_point", PathKind::point_to_point);
+
+  // status bits
+  py::module_ st = m.def_submodule("status", "Bits of the status word (0 = nominal).");
+  st.attr("OK") = status::kOk;
+  st.attr("SINGULAR") = status::kSingular;
+  st.attr("SATURATED") = status::kSaturated;
+  st.attr("PROJECTED") = status::kProjected;
+  st.attr("FAULT_NONFINITE") = status::kFaultNonFinite;
+  st.attr("FAULT_RANGE") = status::kFaultRange;
+  st.attr("FAULT_NUMERICAL") = status::kFaultNumerical;
+  st.attr("FAULT_MASK") = status::kFaultMask;
+
+  // ---- arm parameters ---------------------------------------------------------------
+  py::class_<ArmParameters> arm(m, "ArmParameters",
+                                "Two-link elbow arm: lengths l1, l2 [m], point masses m1, m2 [kg], gravity g [m/s^2].");
+  arm.def(py::init([](py::kwargs kw) {
+            auto o = py::cast(ArmParameters{});
+            apply_kwargs(o, kw, "ArmParameters");
+            o.cast<ArmParameters&>().validate();
+            return o.cast<ArmParameters>();
+          }),
+          "ArmParameters(**fields): defaults are Table 1 (1, 1, 1, 1, 9.8); validated.")
+      .def_readwrite("l1", &ArmParameters::l1)
+      .def_readwrite("l2", &ArmParameters::l2)
+      .def_readwrite("m1", &ArmParameters::m1)
+      .def_readwrite("m2", &ArmParameters::m2)
+      .def_readwrite("g", &ArmParameters::g)
+      .def("validate", [](const ArmParameters& a) { a.validate(); }, "Raise ValueError naming a bad field.")
+      .def("theta", [](const ArmParameters& a) { return ro_copy(theta(a)); }, "Base parameters of eq. (45), shape (5,).")
+      .def("__repr__", [](const ArmParameters& a) {
+        return "ArmParameters(l1=" + std::to_string(a.l1) + ", l2=" + std::to_string(a.l2) + ", m1=" +
+               std::to_string(a.m1) + ", m2=" + std::to_string(a.m2) + ", g=" + std::to_string(a.g) + ")";
+      });
+  m.def("table1_arm", &table1_arm, "Table 1: the simulated arm.");
+  m.def("table2_known_arm", &table2_known_arm, "Table 2: the controller's nominal model.");
+  m.def("theta", [](const ArmParameters& a) { return ro_copy(theta(a)); }, py::arg("arm"),
+        "eq. (45): theta = [l2^2 m2, l1 l2 m2, l1^2 (m1+m2), m2 l2 g, (m1+m2) l1 g].");
+
+  // ---- model functions (numpy in, numpy out) -------------------------------------------
+  auto th_ = [](py::object o) { return to_vec<5>(o, "theta", false); };
+  auto v2 = [](py::object o, const char* n) { return to_vec<2>(o, n, false); };
+  m.def("mass_matrix", [=](py::object th, py::object q) { return Mat2(mass_matrix(th_(th), trig(v2(q, "q")))); },
+        py::arg("theta"), py::arg("q"), "M(q) of eqs. (40)-(42), corrected; shape (2, 2) [kg m^2].");
+  m.def("coriolis_matrix",
+        [=](py::object th, py::object q, py::object qd) {
+          return Mat2(coriolis_matrix(th_(th), trig(v2(q, "q")), v2(qd, "qd")));
+        },
+        py::arg("theta"), py::arg("q"), py::arg("qd"), "Christoffel C(q, qd); shape (2, 2).");
+  m.def("gravity", [=](py::object th, py::object q) { return Vec2(gravity(th_(th), trig(v2(q, "q")))); },
+        py::arg("theta"), py::arg("q"), "G(q); shape (2,) [N m].");
+  m.def("regressor",
+        [=](py::object q, py::object qd, py::object qdd) {
+          return Mat25(regressor(trig(v2(q, "q")), v2(qd, "qd"), v2(qdd, "qdd")));
+        },
+        py::arg("q"), py::arg("qd"), py::arg("qdd"), "Table 3 corrected: Y theta = M qdd + C qd + G; shape (2, 5).");
+  m.def("regressor_slotine_li",
+        [=](py::object q, py::object qd, py::object v, py::object a) {
+          return Mat25(regressor_slotine_li(trig(v2(q, "q")), v2(qd, "qd"), v2(v, "v"), v2(a, "a")));
+        },
+        py::arg("q"), py::arg("qd"), py::arg("v"), py::arg("a"), "Ysl theta = M a + C(q, qd) v + G; shape (2, 5).");
+  m.def("forward_kinematics", [=](double l1, double l2, py::object q) { return Vec2(forward_kinematics(l1, l2, v2(q, "q"))); },
+        py::arg("l1"), py::arg("l2"), py::arg("q"), "eq. (47): X(q); shape (2,) [m].");
+  m.def("jacobian", [=](double l1, double l2, py::object q) { return Mat2(jacobian(l1, l2, v2(q, "q"))); },
+        py::arg("l1"), py::arg("l2"), py::arg("q"), "eq. (46): J(q); shape (2, 2).");
+  m.def("jacobian_dot",
+        [=](double l1, double l2, py::object q, py::object qd) {
+          return Mat2(jacobian_dot(l1, l2, trig(v2(q, "q")), v2(qd, "qd")));
+        },
+        py::arg("l1"), py::arg("l2"), py::arg("q"), py::arg("qd"), "dJ/dt along qd; shape (2, 2).");
+  m.def("inverse_kinematics",
+        [=](double l1, double l2, py::object X, bool elbow_up) -> py::object {
+          Vec2 q;
+          if (!inverse_kinematics(l1, l2, v2(X, "X"), q, elbow_up)) return py::none();
+          return py::cast(q);
+        },
+        py::arg("l1"), py::arg("l2"), py::arg("X"), py::arg("elbow_up") = true,
+        "Joint angles reaching X (q2 > 0 when elbow_up), or None when out of reach.");
+
+  // ---- unstructured terms ----------------------------------------------------------------
+  py::class_<Disturbance> dist(m, "Disturbance",
+                               "T_d(t) = constant + step_amplitude [t >= step_time] + sin_amplitude sin(sin_omega t + sin_phase) [N m].");
+  dist.def(py::init([](py::kwargs kw) {
+    auto o = py::cast(Disturbance{});
+    apply_kwargs(o, kw, "Disturbance");
+    return o.cast<Disturbance>();
+  }));
+  RAC_VEC_PROP(dist, Disturbance, 2, constant, "constant torque per joint [N m]");
+  RAC_VEC_PROP(dist, Disturbance, 2, step_amplitude, "step added at step_time [N m]");
+  RAC_VEC_PROP(dist, Disturbance, 2, sin_amplitude, "sinusoid amplitude [N m]");
+  dist.def_readwrite("step_time", &Disturbance::step_time)
+      .def_readwrite("sin_omega", &Disturbance::sin_omega)
+      .def_readwrite("sin_phase", &Disturbance::sin_phase)
+      .def("__call__", [](const Disturbance& d, double t) { return Vec2(d(t)); }, py::arg("t"));
+
+  py::class_<UnstructuredTerms> ut(m, "UnstructuredTerms",
+                                   "Friction and disturbance dA = F_d qd + F_s(qd) + T_d(t) (eqs. 1, 23); defaults Table 1.");
+  ut.def(py::init([](py::kwargs kw) {
+       auto o = py::cast(UnstructuredTerms{});
+       apply_kwargs(o, kw, "UnstructuredTerms");
+       o.cast<UnstructuredTerms&>().validate();
+       return o.cast<UnstructuredTerms>();
+     }))
+      .def_static("none", &UnstructuredTerms::none, "No friction, no disturbance.");
+  RAC_VEC_PROP(ut, UnstructuredTerms, 2, F_d, "viscous coefficient per joint [N m s/rad]");
+  RAC_VEC_PROP(ut, UnstructuredTerms, 2, F_s, "Coulomb level per joint [N m]");
+  ut.def_property("coulomb", [](const UnstructuredTerms& u) { return u.coulomb; },
+                  [](UnstructuredTerms& u, py::object v) { u.coulomb = to_enum<CoulombModel>(v, "UnstructuredTerms.coulomb"); })
+      .def_readwrite("coulomb_eps", &UnstructuredTerms::coulomb_eps)
+      .def_readwrite("T_d", &UnstructuredTerms::T_d)
+      .def("validate", [](const UnstructuredTerms& u) { u.validate(); })
+      .def("__call__", [](const UnstructuredTerms& u, double t, py::object qd) { return Vec2(u(t, to_vec<2>(qd, "qd", false))); },
+           py::arg("t"), py::arg("qd"), "dA(t, qd) [N m].");
+
+  // ---- path -------------------------------------------------------------------------------
+  py::class_<Path> path(m, "Path", "Desired task-space path with analytic Xd, Xd_dot, Xd_ddot.");
+  path.def(py::init([](py::kwargs kw) {
+        auto o = py::cast(Path{});
+        apply_kwargs(o, kw, "Path");
+        o.cast<Path&>().validate();
+        return o.cast<Path>();
+      }))
+      .def_static("circle", &Path::circle, py::arg("centre"), py::arg("radius"), py::arg("omega"), py::arg("phase") = 0.0,
+                  "Circle: Xd = centre + radius [cos(omega t + phase), sin(omega t + phase)].")
+      .def_static("lissajous", &Path::lissajous, py::arg("centre"), py::arg("amplitude"), py::arg("frequency"),
+                  py::arg("phases") = Vec2::Zero().eval(), "Xd_i = centre_i + amplitude_i sin(frequency_i t + phases_i).")
+      .def_static("point_to_point", &Path::point_to_point, py::arg("start"), py::arg("goal"), py::arg("duration"),
+                  "Quintic move from start to goal over duration, then hold.")
+      .def_property("kind", [](const Path& p) { return p.kind; },
+                    [](Path& p, py::object v) { p.kind = to_enum<PathKind>(v, "Path.kind"); })
+      .def_readwrite("radius", &Path::radius)
+      .def_readwrite("omega", &Path::omega)
+      .def_readwrite("phase", &Path::phase)
+      .def_readwrite("duration", &Path::duration)
+      .def("validate", [](const Path& p) { p.validate(); })
+      .def("__call__",
+           [](const Path& p, double t) {
+             const Reference r = p(t);
+             return py::make_tuple(Vec2(r.Xd), Vec2(r.Xd_dot), Vec2(r.Xd_ddot));
+           },
+           py::arg("t"), "(Xd, Xd_dot, Xd_ddot) at time t, each shape (2,).");
+  RAC_VEC_PROP(path, Path, 2, centre, "[m]");
+  RAC_VEC_PROP(path, Path, 2, amplitude, "[m]");
+  RAC_VEC_PROP(path, Path, 2, frequency, "[rad/s]");
+  RAC_VEC_PROP(path, Path, 2, phases, "[rad]");
+  RAC_VEC_PROP(path, Path, 2, start, "[m]");
+  RAC_VEC_PROP(path, Path, 2, goal, "[m]");
+
+  // ---- controller ---------------------------------------------------------------------------
+  py::class_<ControllerConfig> cc(m, "ControllerConfig",
+                                  "Configuration of Controller; defaults are Table 2 with the corrected equations. "
+                                  "Validated by Controller() and validate(): a bad field raises ValueError naming it.");
+  cc.def(py::init([](py::kwargs kw) {
+       auto o = py::cast(ControllerConfig{});
+       apply_kwargs(o, kw, "ControllerConfig");
+       o.cast<ControllerConfig&>().validate();
+       return o.cast<ControllerConfig>();
+     }))
+      .def("validate", [](const ControllerConfig& c) { c.validate(); }, "Raise ValueError naming a bad field.")
+      .def("copy", [](const ControllerConfig& c) { return c; })
+      .def_property("law", [](const ControllerConfig& c) { return c.law; },
+                    [](ControllerConfig& c, py::object v) { c.law = to_enum<Law>(v, "ControllerConfig.law"); })
+      .def_readwrite("known", &ControllerConfig::known, "nominal model (Table 2)")
+      .def_readwrite("alpha", &ControllerConfig::alpha, "eq. (11) [1/s]")
+      .def_property("rho_mode", [](const ControllerConfig& c) { return c.rho_mode; },
+                    [](ControllerConfig& c, py::object v) { c.rho_mode = to_enum<RhoMode>(v, "ControllerConfig.rho_mode"); })
+      .def_readwrite("rho", &ControllerConfig::rho, "[N m]")
+      .def_readwrite("xi_f0", &ControllerConfig::xi_f0)
+      .def_readwrite("xi_f1", &ControllerConfig::xi_f1)
+      .def_readwrite("xi_t", &ControllerConfig::xi_t)
+      .def_property("robust_mode", [](const ControllerConfig& c) { return c.robust_mode; },
+                    [](ControllerConfig& c, py::object v) {
+                      c.robust_mode = to_enum<RobustMode>(v, "ControllerConfig.robust_mode");
+                    })
+      .def_readwrite("boundary_layer", &ControllerConfig::boundary_layer, "[rad/s]")
+      .def_property("Gamma", [](const ControllerConfig& c) { return ro_copy(c.Gamma); },
+                    [](ControllerConfig& c, py::object v) { c.Gamma = to_gamma(v); },
+                    "adaptation gain (5, 5); set from a scalar, a diagonal (5,) or a matrix")
+      .def_readwrite("projection", &ControllerConfig::projection)
+      .def_readwrite("torque_limit", &ControllerConfig::torque_limit)
+      .def_readwrite("freeze_adaptation_when_saturated", &ControllerConfig::freeze_adaptation_when_saturated)
+      .def_property("regressor", [](const ControllerConfig& c) { return c.regressor; },
+                    [](ControllerConfig& c, py::object v) {
+                      c.regressor = to_enum<RegressorForm>(v, "ControllerConfig.regressor");
+                    })
+      .def_readwrite("qdd_filter_time_constant", &ControllerConfig::qdd_filter_time_constant, "[s]")
+      .def_readwrite("dt", &ControllerConfig::dt, "controller period [s]")
+      .def_readwrite("singular_det", &ControllerConfig::singular_det, "[m^2]")
+      .def_readwrite("damping", &ControllerConfig::damping, "[m]")
+      .def_readwrite("input_limit", &ControllerConfig::input_limit)
+      .def_readwrite("has_true_parameters", &ControllerConfig::has_true_parameters);
+  RAC_VEC_PROP(cc, ControllerConfig, 2, jacobian_lengths, "l1, l2 used for J [m]");
+  RAC_VEC_PROP(cc, ControllerConfig, 2, K, "gain on Z_q per joint (scalar broadcasts)");
+  RAC_VEC_PROP(cc, ControllerConfig, 5, P_hat0, "initial P_hat");
+  RAC_VEC_PROP(cc, ControllerConfig, 5, P_min, "projection lower bounds");
+  RAC_VEC_PROP(cc, ControllerConfig, 5, P_max, "projection upper bounds");
+  RAC_VEC_PROP(cc, ControllerConfig, 2, tau_max, "torque limit per joint [N m]");
+  RAC_VEC_PROP(cc, ControllerConfig, 2, Kp, "pd_gravity stiffness [N/m]");
+  RAC_VEC_PROP(cc, ControllerConfig, 2, Kd, "pd_gravity damping [N s/m]");
+  RAC_VEC_PROP(cc, ControllerConfig, 5, theta_true, "true theta, for V (diagnostics only)");
+
+  py::class_<ControlOutput>(m, "ControlOutput", "Torque, status and diagnostics of the last step (arrays are copies).")
+      .def_property_readonly("tau", [](const ControlOutput& o) { return ro_copy(o.tau); }, "[N m]")
+      .def_readonly("status", &ControlOutput::status, "bits of rac.status")
+      .def_property_readonly("e", [](const ControlOutput& o) { return ro_copy(o.e); }, "Xd - X [m]")
+      .def_property_readonly("e_dot", [](const ControlOutput& o) { return ro_copy(o.e_dot); }, "[m/s]")
+      .def_property_readonly("Z_x", [](const ControlOutput& o) { return ro_copy(o.Z_x); }, "eq. (12) [m/s]")
+      .def_property_readonly("Z_q", [](const ControlOutput& o) { return ro_copy(o.Z_q); }, "eq. (16) [rad/s]")
+      .def_property_readonly("q_dot_p", [](const ControlOutput& o) { return ro_copy(o.q_dot_p); })
+      .def_property_readonly("q_ddot_p", [](const ControlOutput& o) { return ro_copy(o.q_ddot_p); })
+      .def_property_readonly("u_a", [](const ControlOutput& o) { return ro_copy(o.u_a); }, "[N m]")
+      .def_property_readonly("u_r", [](const ControlOutput& o) { return ro_copy(o.u_r); }, "[N m]")
+      .def_readonly("rho", &ControlOutput::rho)
+      .def_readonly("V", &ControlOutput::V, "eq. (28)")
+      .def_readonly("saturated", &ControlOutput::saturated)
+      .def_readonly("projected", &ControlOutput::projected);
+
+  using RefV2 = Eigen::Ref<const Vec2>;
+  py::class_<Controller>(m, "Controller",
+                         "Robust adaptive task-space controller, eq. (38), and its baselines (ControllerConfig.law).")
+      .def(py::init<const ControllerConfig&>(), py::arg("config") = ControllerConfig{},
+           "Validate config (ValueError naming a bad field) and build the controller.")
+      .def(
+          "step",
+          [](Controller& c, const RefV2& q, const RefV2& qd, const RefV2& X, const RefV2& Xd, const RefV2& Xd_dot,
+             const RefV2& Xd_ddot, std::optional<Vec2> X_dot) {
+            Measurement mm;
+            mm.q = q;
+            mm.qd = qd;
+            mm.X = X;
+            if (X_dot) {
+              mm.X_dot = *X_dot;
+              mm.has_X_dot = true;
+            }
+            Reference r;
+            r.Xd = Xd;
+            r.Xd_dot = Xd_dot;
+            r.Xd_ddot = Xd_ddot;
+            return Vec2(c.step(mm, r).tau);
+          },
+          py::arg("q"), py::arg("qd"), py::arg("X"), py::arg("Xd"), py::arg("Xd_dot"), py::arg("Xd_ddot"),
+          py::arg("X_dot") = py::none(),
+          "One control period. q [rad], qd [rad/s], X [m], Xd [m], Xd_dot [m/s], Xd_ddot [m/s^2], optional measured "
+          "X_dot [m/s], each shape (2,). Returns tau [N m], shape (2,); diagnostics in .output.")
+      .def(
+          "step_into",
+          [](Controller& c, Eigen::Ref<Vec2> tau, const RefV2& q, const RefV2& qd, const RefV2& X, const RefV2& Xd,
+             const RefV2& Xd_dot, const RefV2& Xd_ddot) {
+            Measurement mm;
+            mm.q = q;
+            mm.qd = qd;
+            mm.X = X;
+            Reference r;
+            r.Xd = Xd;
+            r.Xd_dot = Xd_dot;
+            r.Xd_ddot = Xd_ddot;
+            const ControlOutput& o = c.step(mm, r);
+            tau = o.tau;
+            return o.status;
+          },
+          py::arg("tau_out").noconvert(), py::arg("q"), py::arg("qd"), py::arg("X"), py::arg("Xd"), py::arg("Xd_dot"),
+          py::arg("Xd_ddot"),
+          "Allocation-free step: writes tau into tau_out (float64 array of shape (2,)) and returns the status word.")
+      .def("_floor",
+           [](Controller&, const RefV2&, const RefV2&, const RefV2&, const RefV2&, const RefV2&, const RefV2&,
+              std::optional<Vec2>) { return Vec2(Vec2::Zero()); },
+           py::arg("q"), py::arg("qd"), py::arg("X"), py::arg("Xd"), py::arg("Xd_dot"), py::arg("Xd_ddot"),
+           py::arg("X_dot") = py::none(), "Does nothing with step()'s arguments: the binding's cost floor (benchmarks).")
+      .def("reset", &Controller::reset, "Restore P_hat0 and clear the filters.")
+      .def_property("P_hat", [](const Controller& c) { return ro_copy(c.P_hat()); },
+                    [](Controller& c, py::object v) { c.set_P_hat(to_vec<5>(v, "P_hat", false)); },
+                    "estimate of P = theta - theta_k, shape (5,)")
+      .def_property_readonly("output", &Controller::output, py::return_value_policy::reference_internal,
+                             "ControlOutput of the last step.")
+      .def_property_readonly("status", [](const Controller& c) { return c.output().status; })
+      .def_property_readonly("theta_known", [](const Controller& c) { return ro_copy(c.theta_known()); })
+      .def_property_readonly("config", &Controller::config);
+
+  // ---- plant ------------------------------------------------------------------------------
+  py::class_<Plant>(m, "Plant", "The true arm plus friction and disturbance, integrated by RK4 under zero-order-hold torque.")
+      .def(py::init<const ArmParameters&, const UnstructuredTerms&, int>(), py::arg("arm") = table1_arm(),
+           py::arg("terms") = UnstructuredTerms{}, py::arg("substeps") = 1)
+      .def("step", [](Plant& p, const RefV2& tau, double dt) { p.step(tau, dt); }, py::arg("tau"), py::arg("dt"),
+           "Advance dt [s] under tau [N m] (shape (2,)).")
+      .def("acceleration",
+           [](const Plant& p, double t, const RefV2& q, const RefV2& qd, const RefV2& tau) {
+             return Vec2(p.acceleration(t, q, qd, tau));
+           },
+           py::arg("t"), py::arg("q"), py::arg("qd"), py::arg("tau"), "Forward dynamics qdd [rad/s^2].")
+      .def_property("q", [](const Plant& p) { return ro_copy(p.state().q); },
+                    [](Plant& p, py::object v) {
+                      PlantState s = p.state();
+                      s.q = to_vec<2>(v, "q", false);
+                      p.set_state(s);
+                    })
+      .def_property("qd", [](const Plant& p) { return ro_copy(p.state().qd); },
+                    [](Plant& p, py::object v) {
+                      PlantState s = p.state();
+                      s.qd = to_vec<2>(v, "qd", false);
+                      p.set_state(s);
+                    })
+      .def_property("t", &Plant::time, &Plant::set_time, "plant time [s]")
+      .def_property_readonly("X", [](const Plant& p) { return ro_copy(p.X()); }, "true X [m]")
+      .def_property_readonly("X_dot", [](const Plant& p) { return ro_copy(p.X_dot()); }, "true J qd [m/s]")
+      .def_property_readonly("arm", &Plant::arm)
+      .def_property_readonly("theta_true", [](const Plant& p) { return ro_copy(p.theta_true()); })
+      .def("set_masses", [](Plant& p, double m1, double m2) {
+             ArmParameters a = p.arm();
+             a.m1 = m1;
+             a.m2 = m2;
+             a.validate("Plant.set_masses");
+             p.set_masses(m1, m2);
+           }, py::arg("m1"), py::arg("m2"));
+
+  // ---- scenario and simulation ----------------------------------------------------------
+  py::class_<SensorModel> sm(m, "SensorModel", "What the controller sees: delay, noise on X, encoder quantisation.");
+  sm.def(py::init([](py::kwargs kw) {
+      auto o = py::cast(SensorModel{});
+      apply_kwargs(o, kw, "SensorModel");
+      return o.cast<SensorModel>();
+    }))
+      .def_readwrite("delay_samples", &SensorModel::delay_samples)
+      .def_readwrite("x_noise_std", &SensorModel::x_noise_std, "[m]")
+      .def_readwrite("encoder_resolution", &SensorModel::encoder_resolution, "[rad]")
+      .def_readwrite("seed", &SensorModel::seed)
+      .def_readwrite("measure_x_dot", &SensorModel::measure_x_dot);
+  py::class_<PayloadEvent> pe(m, "PayloadEvent", "m1, m2 scaled at time (a payload).");
+  pe.def(py::init([](py::kwargs kw) {
+      auto o = py::cast(PayloadEvent{});
+      apply_kwargs(o, kw, "PayloadEvent");
+      return o.cast<PayloadEvent>();
+    }))
+      .def_readwrite("enabled", &PayloadEvent::enabled)
+      .def_readwrite("time", &PayloadEvent::time)
+      .def_readwrite("m1_scale", &PayloadEvent::m1_scale)
+      .def_readwrite("m2_scale", &PayloadEvent::m2_scale);
+
+  py::class_<Scenario> sc(m, "Scenario", "Everything one closed-loop run needs (sub-objects are edited in place).");
+  sc.def(py::init([](py::kwargs kw) {
+       auto o = py::cast(Scenario{});
+       apply_kwargs(o, kw, "Scenario");
+       return o.cast<Scenario>();
+     }))
+      .def("validate", [](const Scenario& s) { s.validate(); })
+      .def("copy", [](const Scenario& s) { return s; })
+      .def("__copy__", [](const Scenario& s) { return s; })
+      .def("__deepcopy__", [](const Scenario& s, py::dict) { return s; })
+      .def_readwrite("arm", &Scenario::arm)
+      .def_readwrite("terms", &Scenario::terms)
+      .def_readwrite("controller", &Scenario::controller)
+      .def_readwrite("path", &Scenario::path)
+      .def_readwrite("substeps", &Scenario::substeps)
+      .def_readwrite("sensor", &Scenario::sensor)
+      .def_readwrite("payload", &Scenario::payload)
+      .def_readwrite("duration", &Scenario::duration, "[s]")
+      .def_readwrite("log_every", &Scenario::log_every)
+      .def_readwrite("max_joint_speed", &Scenario::max_joint_speed, "[rad/s]")
+      .def_property("q0", [](const Scenario& s) { return ro_copy(s.initial.q); },
+                    [](Scenario& s, py::object v) { s.initial.q = to_vec<2>(v, "Scenario.q0", false); }, "q(0) [rad]")
+      .def_property("qd0", [](const Scenario& s) { return ro_copy(s.initial.qd); },
+                    [](Scenario& s, py::object v) { s.initial.qd = to_vec<2>(v, "Scenario.qd0", false); }, "qd(0) [rad/s]");
+
+  m.def("paper_scenario", &paper_scenario, "Tables 1-2 as printed, corrected equations, Slotine-Li regressor.");
+  m.def("paper_literal_scenario", &paper_literal_scenario, "paper with the printed acceleration regressor.");
+  m.def("tuned_scenario", &tuned_scenario, "rac's configuration meeting the paper's claim at 1 kHz.");
+  m.def("initial_state_for_error",
+        [](const ArmParameters& arm, const Path& p, py::object e0) {
+          PlantState s = initial_state_for_error(arm, p, to_vec<2>(e0, "e0", false));
+          return Vec2(s.q);
+        },
+        py::arg("arm"), py::arg("path"), py::arg("e0") = Vec2(0.045, 0.026),
+        "q(0) (elbow up) with Xd(0) - X(0) = e0 [m], at rest.");
+
+  m.def("simulate",
+        [](const Scenario& s) {
+          SimulationLog L;
+          {
+            Simulation sim(s);  // validates (ValueError) and allocates with the GIL held
+            py::gil_scoped_release release;
+            sim.run();
+            L = std::move(sim.log());
+          }
+          return log_to_dict(std::move(L));
+        },
+        py::arg("scenario"), "Run the closed loop in C++ (GIL released); returns a dict of numpy arrays.");
+  m.def("simulate_batch",
+        [](const std::vector<Scenario>& scs, int threads) {
+          for (const auto& s : scs) s.validate();  // ValueError before any work
+          std::vector<SimulationLog> logs(scs.size());
+          {
+            py::gil_scoped_release release;
+            std::atomic<std::size_t> next{0};
+            auto work = [&] {
+              for (std::size_t i; (i = next.fetch_add(1)) < scs.size();) {
+                Simulation sim(scs[i]);
+                sim.run();
+                logs[i] = std::move(sim.log());
+              }
+            };
+            const int nt = std::max(1, std::min<int>(threads, static_cast<int>(scs.size())));
+            std::vector<std::thread> pool;
+            for (int k = 1; k < nt; ++k) pool.emplace_back(work);
+            work();
+            for (auto& th : pool) th.join();
+          }
+          py::list out;
+          for (auto& L : logs) out.append(log_to_dict(std::move(L)));
+          return out;
+        },
+        py::arg("scenarios"), py::arg("threads") = 2,
+        "Run independent scenarios on a C++ thread pool (GIL released); returns a list of dicts.");
+}

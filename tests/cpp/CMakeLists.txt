@@ -1,0 +1,20 @@
+# C++ tests: one executable per area (each Eigen TU is slow to compile), no framework;
+# tests/cpp/check.hpp provides the CHECK macros. Each test returns nonzero on failure.
+set(RAC_CPP_TESTS test_model test_plant test_controller test_simulation test_no_alloc)
+foreach(name IN LISTS RAC_CPP_TESTS)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE rac::rac)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(${name} PRIVATE -Wall -Wextra)
+  endif()
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES TIMEOUT 300)
+endforeach()
+
+# test_no_alloc defines malloc/calloc/realloc/free itself (glibc interposition):
+# keep the compiler from treating them as builtins it may elide.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(test_no_alloc PRIVATE -fno-builtin-malloc -fno-builtin-calloc -fno-builtin-realloc
+                                               -fno-builtin-free)
+endif()

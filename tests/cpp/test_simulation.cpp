@@ -1,0 +1,171 @@
+// tests/cpp/test_simulation.cpp: closed-loop outcomes (ERRATA point 10 setup).
+// Determinism, the paper scenario (bounded, but slower than the paper claims), the
+// printed acceleration regressor (diverges), the tuned scenario (meets the claim).
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <vector>
+
+#include "check.hpp"
+#include "rac/rac.hpp"
+
+using namespace rac;
+
+namespace {
+
+template <typename T>
+bool same_bytes(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
+bool same_log(const SimulationLog& a, const SimulationLog& b) {
+  return a.n == b.n && a.diverged == b.diverged && a.reason == b.reason && a.status_union == b.status_union &&
+         same_bytes(a.t, b.t) && same_bytes(a.q, b.q) && same_bytes(a.qd, b.qd) && same_bytes(a.X, b.X) &&
+         same_bytes(a.Xd, b.Xd) && same_bytes(a.e, b.e) && same_bytes(a.tau, b.tau) && same_bytes(a.P_hat, b.P_hat) &&
+         same_bytes(a.V, b.V) && same_bytes(a.status, b.status) &&
+         std::memcmp(&a.divergence_time, &b.divergence_time, sizeof(double)) == 0;
+}
+
+double err_norm(const SimulationLog& L, std::size_t i) { return std::hypot(L.e[2 * i], L.e[2 * i + 1]); }
+
+// Max |e| [m] over logged rows with t in [t0, t1].
+double max_err(const SimulationLog& L, double t0, double t1) {
+  double m = 0.0;
+  for (std::size_t i = 0; i < L.n; ++i)
+    if (L.t[i] >= t0 && L.t[i] <= t1) m = std::max(m, err_norm(L, i));
+  return m;
+}
+double min_err(const SimulationLog& L, double t0, double t1) {
+  double m = 1e300;
+  for (std::size_t i = 0; i < L.n; ++i)
+    if (L.t[i] >= t0 && L.t[i] <= t1) m = std::min(m, err_norm(L, i));
+  return m;
+}
+double max_abs(const std::vector<double>& v) {
+  double m = 0.0;
+  for (double x : v) m = std::max(m, std::abs(x));
+  return m;
+}
+
+// Every logged signal finite over the n rows written (V only on non-fault rows, where
+// it is defined; it is NaN by contract on fault rows), and the sizes match n.
+bool log_finite(const SimulationLog& L) {
+  const std::size_t n = L.n;
+  if (L.t.size() != n || L.q.size() != 2 * n || L.P_hat.size() != 5 * n || L.status.size() != n) return false;
+  auto fin = [](const std::vector<double>& v) {
+    for (double x : v)
+      if (!std::isfinite(x)) return false;
+    return true;
+  };
+  if (!(fin(L.t) && fin(L.q) && fin(L.qd) && fin(L.X) && fin(L.Xd) && fin(L.e) && fin(L.tau) && fin(L.P_hat)))
+    return false;
+  for (std::size_t i = 0; i < n; ++i)
+    if (!status::is_fault(L.status[i]) && !std::isfinite(L.V[i])) return false;
+  return true;
+}
+
+void test_determinism() {
+  const SimulationLog a = simulate(paper_scenario()), b = simulate(paper_scenario());
+  CHECK(a.n == 10001);
+  CHECK(same_log(a, b));
+  Scenario noisy = paper_scenario();
+  noisy.sensor.x_noise_std = 1e-4;
+  noisy.sensor.seed = 7;
+  const SimulationLog n1 = simulate(noisy), n2 = simulate(noisy);
+  CHECK(same_log(n1, n2));
+  CHECK(!same_log(n1, a));  // the noise acts
+  noisy.sensor.seed = 8;
+  const SimulationLog n3 = simulate(noisy);
+  CHECK(!same_log(n1, n3));
+  CHECK(!same_bytes(n1.tau, n3.tau));
+  // Re-running one Simulation object reproduces simulate() (run() resets everything).
+  Simulation s(paper_scenario());
+  s.run();
+  const SimulationLog& r = s.run();
+  CHECK(r.n == a.n && std::memcmp(r.tau.data(), a.tau.data(), a.tau.size() * sizeof(double)) == 0);
+}
+
+// Table 2 gains with the corrected equations and the Slotine-Li regressor.
+void test_paper() {
+  const SimulationLog L = simulate(paper_scenario());
+  const double emax = max_err(L, 0.0, 10.0), e12 = min_err(L, 1.0, 2.0), e1 = max_err(L, 0.999, 1.001),
+               eend = max_err(L, 9.0, 10.0), taumax = max_abs(L.tau);
+  std::printf("  paper: max|e| = %.4f m, |e(1 s)| = %.4f m, min|e| on [1,2] s = %.4f m, max|e| on [9,10] s = %.4g m, "
+              "max|tau| = %.1f N m\n",
+              emax, e1, e12, eend, taumax);
+  CHECK(!L.diverged);
+  CHECK(L.reason == Divergence::none);
+  CHECK(L.n == 10001);
+  CHECK(log_finite(L));
+  CHECK(!(L.status_union & status::kFaultMask));
+  // Bounded: the largest error is the initial one, |e(0)| = |(45, 26)| mm = 52.0 mm;
+  // it never grows beyond it (tolerance 0.1 mm), let alone past 0.1 m.
+  CHECK_LT(emax, 0.1);
+  CHECK_NEAR(emax, std::hypot(0.045, 0.026), 1e-4);
+  // The paper claims errors below 1 mm within 1 s. With alpha = 0.4 1/s, on the sliding
+  // surface Z_x = 0 the error obeys edot = -alpha e: exp(-0.4) = 67 % of e(0) is left
+  // after 1 s (ERRATA controller point 8). The error stays above 1 mm on [1, 2] s.
+  CHECK_LT(1e-3, e12);
+  CHECK_LT(0.5 * std::exp(-0.4) * std::hypot(0.045, 0.026), e1);  // at least half of the sliding-surface value
+  // It does converge slowly: by 9-10 s, less than exp(-0.4 * 9) = 2.7 % of e(0) plus
+  // a margin for the chattering of the discontinuous u_r sampled at 1 kHz.
+  CHECK_LT(eend, 0.05 * std::hypot(0.045, 0.026));
+}
+
+// The printed acceleration regressor (eq. 26 with qdd by backward difference):
+// u_a = Y(q, qd, qdd_hat) P_hat makes tau depend on qdd through the previous sample,
+// an algebraic loop (tau -> qdd -> qdd_hat -> tau) whose gain grows with P_hat; the
+// adaptive law feeds it, the loop drifts and the arm is driven past the speed bound.
+void test_paper_literal() {
+  const SimulationLog L = simulate(paper_literal_scenario());
+  std::printf("  paper_literal: diverged = %d (%s) at t = %.3f s, n = %zu rows\n", int(L.diverged),
+              divergence_name(L.reason), L.divergence_time, L.n);
+  CHECK(L.diverged);
+  CHECK(L.reason != Divergence::none);
+  CHECK(std::isfinite(L.divergence_time));
+  // Measured 0.6xx s with this build; the window allows for floating-point differences
+  // across compilers (the blow-up is fast, so its time moves little).
+  CHECK_LT(0.4, L.divergence_time);
+  CHECK_LT(L.divergence_time, 1.0);
+  CHECK(log_finite(L));
+  CHECK(L.n >= 1 && L.n <= 1001);
+  CHECK_NEAR(L.t[L.n - 1] + L.dt, L.divergence_time, 1e-9);
+  // A qdd filter does not rescue the printed form before 10 s? (reported, not asserted)
+}
+
+// rac's tuned configuration meets the paper's claim: |e| < 1 mm for t >= 1 s, |tau| <= 35 N m.
+void test_tuned() {
+  const SimulationLog L = simulate(tuned_scenario());
+  const double e_after = max_err(L, 1.0, 10.0), taumax = max_abs(L.tau);
+  std::printf("  tuned: max|e| on [1,10] s = %.4g m, max|tau| = %.2f N m\n", e_after, taumax);
+  CHECK(!L.diverged);
+  CHECK(log_finite(L));
+  CHECK_LT(e_after, 1e-3);
+  CHECK_LE(taumax, 35.0);
+}
+
+// Without friction and disturbance, eq. (28) is a Lyapunov function of the corrected
+// closed loop: V(10 s) is far below V(0), and V never rises above V(0) by more than the
+// sampling effects of the 1 kHz discontinuous u_r (tolerance 1 % of V(0)).
+void test_lyapunov() {
+  Scenario sc = paper_scenario();
+  sc.terms = UnstructuredTerms::none();
+  const SimulationLog L = simulate(sc);
+  double vmax = 0.0;
+  for (std::size_t i = 0; i < L.n; ++i) vmax = std::max(vmax, L.V[i]);
+  std::printf("  lyapunov (no dA): V(0) = %.4g, max V = %.4g, V(10 s) = %.4g\n", L.V[0], vmax, L.V[L.n - 1]);
+  CHECK(L.V[0] > 0.0);
+  CHECK_LE(vmax, 1.01 * L.V[0]);
+  CHECK_LT(L.V[L.n - 1], L.V[0]);
+}
+
+}  // namespace
+
+int main() {
+  test_determinism();
+  test_paper();
+  test_paper_literal();
+  test_tuned();
+  test_lyapunov();
+  return rac_test::finish("test_simulation");
+}
