@@ -19,6 +19,8 @@
 namespace py = pybind11;
 using namespace rac;
 
+void bind_study(py::module_& m);  // bind_study.cpp
+
 namespace {
 
 // numpy float64 array-like -> fixed-size Eigen, with a ValueError naming the field.
@@ -578,4 +580,6 @@ PYBIND11_MODULE(_core, m) {
         },
         py::arg("scenarios"), py::arg("threads") = 2,
         "Run independent scenarios on a C++ thread pool (GIL released); returns a list of dicts.");
+
+  bind_study(m);
 }

@@ -10,6 +10,8 @@
 #include <limits>
 #include <random>
 
+#include <Eigen/LU>  // determinant(), inverse() of the 2x2 references
+
 #include "check.hpp"
 #include "rac/rac.hpp"
 

@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <random>
 
+#include <Eigen/LU>  // determinant(), inverse() of the 2x2 references
+
 #include "check.hpp"
 #include "rac/rac.hpp"
 

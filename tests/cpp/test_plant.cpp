@@ -44,7 +44,7 @@ double state_error(const PlantState& a, const PlantState& b) {
 // T = 1 s, h = 0.02 and 0.01 s against a reference with h/64; tolerance: ratio in [12, 20]
 // (the h^5 term and the reference's own error, ~1e-7 of e(h/2), shift it by < 25 %).
 void test_rk4_order() {
-  for (const Vec2 tau : {Vec2(0.0, 0.0), Vec2(3.0, -1.0)}) {
+  for (const Vec2& tau : {Vec2(0.0, 0.0), Vec2(3.0, -1.0)}) {
     const double h = 0.02, T = 1.0;
     const int n = static_cast<int>(std::lround(T / h));
     const PlantState ref = integrate(h / 64, 64 * n, tau);
