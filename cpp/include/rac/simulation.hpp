@@ -13,6 +13,7 @@
 
 #include "rac/controller.hpp"
 #include "rac/path.hpp"
+#include "rac/filters.hpp"
 #include "rac/plant.hpp"
 
 namespace rac {
@@ -24,6 +25,7 @@ struct SensorModel {
   double encoder_resolution = 0.0;   ///< joint-angle quantisation step [rad]; 0 = none
   std::uint64_t seed = 1;            ///< seed of the noise (runs are reproducible)
   bool measure_x_dot = false;        ///< pass X_dot measured (true J qd) instead of J qd from the controller
+  XFilterConfig x_filter;            ///< filter stage between sensor (after the delay) and controller (rac/filters.hpp)
 };
 
 /// A change of the plant during the run: m1, m2 scaled at `time` (a payload).
@@ -62,6 +64,7 @@ struct Scenario {
     need(std::isfinite(sensor.x_noise_std) && sensor.x_noise_std >= 0.0, "sensor.x_noise_std", "must be finite and >= 0");
     need(std::isfinite(sensor.encoder_resolution) && sensor.encoder_resolution >= 0.0, "sensor.encoder_resolution",
          "must be finite and >= 0");
+    sensor.x_filter.validate("Scenario.sensor.x_filter");
     need(std::isfinite(payload.time), "payload.time", "must be finite");
     need(std::isfinite(payload.m1_scale) && payload.m1_scale > 0.0, "payload.m1_scale", "must be finite and > 0");
     need(std::isfinite(payload.m2_scale) && payload.m2_scale > 0.0, "payload.m2_scale", "must be finite and > 0");
@@ -185,6 +188,7 @@ class Simulation {
     steps_ = static_cast<std::size_t>(std::llround(sc_.duration / sc_.controller.dt));
     rows_ = steps_ / static_cast<std::size_t>(sc_.log_every) + 1;
     delay_.assign(static_cast<std::size_t>(sc_.sensor.delay_samples) + 1, Measurement{});
+    xf_ = XFilter(sc_.sensor.x_filter);
     log_.reserve_rows(rows_);
   }
 
@@ -192,6 +196,7 @@ class Simulation {
   const SimulationLog& run() noexcept {
     const double dt = sc_.controller.dt;
     ctrl_.reset();
+    xf_.reset();
     Plant& p = plant_;
     p.set_masses(sc_.arm.m1, sc_.arm.m2);
     p.set_state(sc_.initial);
@@ -220,7 +225,8 @@ class Simulation {
       if (k == 0)
         for (auto& slot : delay_) slot = now;
       delay_[k % D] = now;
-      const Measurement& m = delay_[(k + 1) % D];
+      const Measurement& m_raw = delay_[(k + 1) % D];
+      const Measurement& m = xf_.active() ? xf_.apply(m_raw, dt) : m_raw;
       const Reference ref = sc_.path(t);
       const Vec5 P_used = ctrl_.P_hat();
       const ControlOutput& out = ctrl_.step(m, ref);
@@ -279,6 +285,7 @@ class Simulation {
   std::size_t steps_ = 0, rows_ = 0;
   std::vector<Measurement> delay_;
   SimulationLog log_;
+  XFilter xf_;
 };
 
 /// Run a scenario and return its log, trimmed to the rows written.
