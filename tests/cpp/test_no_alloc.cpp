@@ -152,8 +152,8 @@ std::vector<Variant> variants() {
   add("boundary layer", [](Variant& x) { x.cfg.robust_mode = RobustMode::boundary_layer; });
   add("projection", [](Variant& x) {
         x.cfg.projection = true;
-        x.cfg.P_min = Vec5::Constant(-0.1);
-        x.cfg.P_max = Vec5::Constant(0.1);
+        x.cfg.P_min = Vec5::Constant(-1e-4);  // tight: the projection acts within 0.5 s
+        x.cfg.P_max = Vec5::Constant(1e-4);
       },
       status::kProjected);
   add("torque limit", [](Variant& x) {
@@ -238,8 +238,8 @@ void run_variant(const Variant& v) {
               static_cast<unsigned>(seen), nominal);
   CHECK_EQ_INT(calls, 0);
   // The option really acted (the test cannot pass by skipping the code path).
-  CHECK_MSG((seen & v.expect_bits) == v.expect_bits, "%s: status 0x%x, expected bits 0x%x", 0.0,
-            static_cast<double>(seen), static_cast<double>(v.expect_bits));
+  CHECK_MSG((seen & v.expect_bits) == v.expect_bits, "status seen %g, expected bits %g", static_cast<double>(seen),
+            static_cast<double>(v.expect_bits));
   CHECK_LT(50000, nominal);
   CHECK(all_finite(plant.state().q) && all_finite(plant.state().qd));
 }
