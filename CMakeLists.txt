@@ -30,8 +30,7 @@ rac_find_eigen()
 add_library(rac INTERFACE)
 add_library(rac::rac ALIAS rac)
 target_include_directories(rac INTERFACE
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>)
 target_link_libraries(rac INTERFACE Eigen3::Eigen)
 target_compile_features(rac INTERFACE cxx_std_17)
 
