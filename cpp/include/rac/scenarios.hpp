@@ -46,22 +46,39 @@ inline Scenario paper_literal_scenario() {
 
 /// rac's configuration of the same controller that meets the paper's claim at 1 kHz
 /// (errors below 1 mm by 1 s, peak torque <= 35 N m, no chattering). See README.
+///
+/// What it takes (tuned by closed-loop sweeps over the circle, the payload, the
+/// one-sample delay and the Lissajous path):
+///  - alpha = 75 1/s: on Z_x = 0 the error decays as exp(-alpha t); the residual of
+///    the unmodelled terms (T_d = 5, Coulomb, viscous) leaves e ~ J Z_q / alpha, so a
+///    large alpha is what brings the steady error well below 1 mm.
+///  - the effective gain on Z_q, K + rho / boundary_layer = (200, 100) + 250, is kept
+///    below the sampled-loop limit (K dt / lambda_min(M) ~ 1 with one sample of delay);
+///    a boundary layer this wide removes the chattering of eq. (36); rho = 10 N m
+///    exceeds the unstructured bound on the path (rho < 5 fails).
+///  - a large adaptation gain on the gravity parameters P_hat(4), P_hat(5) (2e4)
+///    acts as integral action and absorbs the gravity error and most of T_d.
+///  - the box projection keeps P_hat in [0, (2, 2, 3, 20, 25)] (true P = [0.595,
+///    0.595, 0.866, 5.75, 8.26], with the 1.5 m2 payload [1.1, 1.1, 1.37, 10.65, 13.16])
+///    against the wind-up of the initial saturation.
+///  - the torque limit of 35 N m acts only during the first ~0.15 s of the approach.
 inline Scenario tuned_scenario() {
   Scenario sc = paper_scenario();
   ControllerConfig& c = sc.controller;
-  c.alpha = 8.0;
-  c.K = Vec2(30.0, 30.0);
+  c.alpha = 75.0;
+  c.K = Vec2(200.0, 100.0);
   c.rho_mode = RhoMode::constant;
-  c.rho = 15.0;
+  c.rho = 10.0;
   c.robust_mode = RobustMode::boundary_layer;
-  c.boundary_layer = 0.05;
+  c.boundary_layer = 0.04;
   c.Gamma = Mat5::Identity();
-  c.Gamma.diagonal() << 1.0, 1.0, 1.0, 200.0, 200.0;
+  c.Gamma.diagonal() << 1.0, 1.0, 1.0, 2.0e4, 2.0e4;
   c.projection = true;
-  c.P_min = Vec5(-1.0, -1.0, -1.0, -20.0, -20.0);
-  c.P_max = Vec5(3.0, 3.0, 3.0, 30.0, 30.0);
+  c.P_min = Vec5(0.0, 0.0, 0.0, 0.0, 0.0);
+  c.P_max = Vec5(2.0, 2.0, 3.0, 20.0, 25.0);
   c.torque_limit = true;
   c.tau_max = Vec2(35.0, 35.0);
+  c.freeze_adaptation_when_saturated = false;
   return sc;
 }
 
