@@ -53,9 +53,10 @@ inline Scenario paper_literal_scenario() {
 ///    the unmodelled terms (T_d = 5, Coulomb, viscous) leaves e ~ J Z_q / alpha, so a
 ///    large alpha is what brings the steady error well below 1 mm.
 ///  - the effective gain on Z_q, K + rho / boundary_layer = (200, 100) + 250, is kept
-///    below the sampled-loop limit (K dt / lambda_min(M) ~ 1 with one sample of delay);
-///    a boundary layer this wide removes the chattering of eq. (36); rho = 10 N m
-///    exceeds the unstructured bound on the path (rho < 5 fails).
+///    below the sampled-loop limit (roughly K_eff dt / lambda_min(M) < 1 with one sample
+///    of delay; K_eff ~ 850 makes the delayed loop limit-cycle); a boundary layer this
+///    wide removes the chattering of eq. (36); rho = 10 N m exceeds the unstructured
+///    terms on the path (rho = 2 with the same slope more than doubles the error).
 ///  - a large adaptation gain on the gravity parameters P_hat(4), P_hat(5) (2e4)
 ///    acts as integral action and absorbs the gravity error and most of T_d.
 ///  - the box projection keeps P_hat in [0, (2, 2, 3, 20, 25)] (true P = [0.595,
