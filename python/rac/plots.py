@@ -111,6 +111,13 @@ def compare(results: Sequence[SimulationResult], band_mm: float = 1.0, log_scale
             err = np.abs(r.e_mm[:, a])
             axes[0, a].plot(r.t, np.maximum(err, 1e-6) if log_scale else r.e_mm[:, a], lw=0.9, label=r.name)
             axes[1, a].plot(r.t, r.tau[:, a], lw=0.6, label=r.name)
+    finite = [r for r in results if not r.diverged and len(r.t)]
+    if finite and len(finite) < len(results):
+        # keep the bounded runs readable: a diverged run's torque goes off scale
+        lim = 1.15 * max(float(np.abs(r.tau).max()) for r in finite)
+        for a in range(2):
+            axes[1, a].set_ylim(-lim, lim)
+            axes[1, a].set_title("diverged runs clipped", fontsize=8)
     for a in range(2):
         ax = axes[0, a]
         if log_scale:
