@@ -7,6 +7,8 @@
 //   low_pass       X_f[k] = X_f[k-1] + beta (X[k] - X_f[k-1]),  beta = dt / (T + dt)
 //   alpha_beta     X_p = X_f + dt V;  r = X - X_p;  X_f = X_p + a r;  V += (b / dt) r
 //   complementary  X_f = FK(l, q) + r_f,  r_f = low-pass (time constant T) of X - FK(l, q)
+//   complementary_ab  as complementary, r_f = alpha-beta track (gains a, b) of X - FK(l, q):
+//                  no lag on a residual that changes at a constant rate
 //
 // The complementary filter takes the fast part of X from the joint encoders through
 // forward kinematics with lengths `lengths` (nominal ones are fine: the low-passed
@@ -24,7 +26,7 @@
 
 namespace rac {
 
-enum class XFilterKind : int { none = 0, low_pass = 1, alpha_beta = 2, complementary = 3 };
+enum class XFilterKind : int { none = 0, low_pass = 1, alpha_beta = 2, complementary = 3, complementary_ab = 4 };
 
 /// Configuration of the X filter stage; validated once (Scenario::validate).
 struct XFilterConfig {
@@ -40,7 +42,7 @@ struct XFilterConfig {
       if (!ok) throw std::invalid_argument(where + "." + name + " " + rule);
     };
     const int k = static_cast<int>(kind);
-    need(k >= 0 && k <= 3, "kind", "must be none, low_pass, alpha_beta or complementary");
+    need(k >= 0 && k <= 4, "kind", "must be none, low_pass, alpha_beta, complementary or complementary_ab");
     need(std::isfinite(time_constant) && time_constant >= 0.0, "time_constant", "must be finite and >= 0");
     need(std::isfinite(alpha) && alpha > 0.0 && alpha <= 1.0, "alpha", "must be in (0, 1]");
     need(std::isfinite(beta) && beta > 0.0 && beta < 2.0 && beta < 4.0 - 2.0 * alpha, "beta",
@@ -92,6 +94,21 @@ class XFilter {
         const Vec2 fk = forward_kinematics(cfg_.lengths[0], cfg_.lengths[1], m.q);
         if (!started_) y_ = m.X - fk;
         else y_ += (dt / (cfg_.time_constant + dt)) * ((m.X - fk) - y_);
+        out_.X = fk + y_;
+        break;
+      }
+      case XFilterKind::complementary_ab: {
+        const Vec2 fk = forward_kinematics(cfg_.lengths[0], cfg_.lengths[1], m.q);
+        const Vec2 res = m.X - fk;
+        if (!started_) {
+          y_ = res;
+          v_.setZero();
+        } else {
+          const Vec2 rp = y_ + dt * v_;
+          const Vec2 r = res - rp;
+          y_ = rp + cfg_.alpha * r;
+          v_ += (cfg_.beta / dt) * r;
+        }
         out_.X = fk + y_;
         break;
       }
