@@ -187,6 +187,7 @@ class Controller {
     else Gamma_inv_.setZero();
     Gamma_diagonal_ = cfg_.Gamma.isDiagonal(0.0);
     Gamma_diag_ = cfg_.Gamma.diagonal();
+    Gamma_inv_diag_ = Gamma_inv_.diagonal();
     const double tf = cfg_.qdd_filter_time_constant;
     qdd_beta_ = tf > 0.0 ? cfg_.dt / (tf + cfg_.dt) : 1.0;
     reset();
@@ -204,23 +205,41 @@ class Controller {
   }
 
   /// One control period. Returns the output (valid until the next call).
-  const ControlOutput& step(const Measurement& m, const Reference& r) noexcept {
+  const ControlOutput& step(const Measurement& m, const Reference& r) noexcept { return step_impl(m, r, nullptr); }
+
+  /// The same period for a caller that already holds tq = trig(m.q) (the closed loop
+  /// shares the plant's): saves one sin/cos pair per angle. Identical to step(m, r)
+  /// when tq == trig(m.q); ignored on the fault path.
+  const ControlOutput& step(const Measurement& m, const Reference& r, const Trig& tq) noexcept {
+    return step_impl(m, r, &tq);
+  }
+
+ private:
+  static bool within(const Vec2& v, double L) noexcept { return (std::abs(v[0]) <= L) & (std::abs(v[1]) <= L); }
+
+  const ControlOutput& step_impl(const Measurement& m, const Reference& r, const Trig* tq) noexcept {
     ControlOutput& o = out_;
     o.saturated = o.projected = false;
     o.status = status::kOk;
 
-    // Faults: leave P_hat and filters untouched, return the safe torque.
-    const bool xdot_ok = !m.has_X_dot || all_finite(m.X_dot);
-    if (!(all_finite(m.q) && all_finite(m.qd) && all_finite(m.X) && xdot_ok && all_finite(r.Xd) &&
-          all_finite(r.Xd_dot) && all_finite(r.Xd_ddot)))
-      return fault(m, status::kFaultNonFinite);
+    // Faults: leave P_hat and filters untouched, return the safe torque. Fast path:
+    // |x| <= L (L finite) holds for every input iff none is NaN, Inf or out of range;
+    // otherwise the detailed checks below name the fault.
     const double L = cfg_.input_limit;
-    if (m.q.cwiseAbs().maxCoeff() > L || m.qd.cwiseAbs().maxCoeff() > L || m.X.cwiseAbs().maxCoeff() > L ||
-        (m.has_X_dot && m.X_dot.cwiseAbs().maxCoeff() > L) || r.Xd.cwiseAbs().maxCoeff() > L ||
-        r.Xd_dot.cwiseAbs().maxCoeff() > L || r.Xd_ddot.cwiseAbs().maxCoeff() > L)
-      return fault(m, status::kFaultRange);
+    const bool fine = within(m.q, L) & within(m.qd, L) & within(m.X, L) & (!m.has_X_dot || within(m.X_dot, L)) &
+                      within(r.Xd, L) & within(r.Xd_dot, L) & within(r.Xd_ddot, L);
+    if (!fine) {
+      const bool xdot_ok = !m.has_X_dot || all_finite(m.X_dot);
+      if (!(all_finite(m.q) && all_finite(m.qd) && all_finite(m.X) && xdot_ok && all_finite(r.Xd) &&
+            all_finite(r.Xd_dot) && all_finite(r.Xd_ddot)))
+        return fault(m, status::kFaultNonFinite);
+      if (m.q.cwiseAbs().maxCoeff() > L || m.qd.cwiseAbs().maxCoeff() > L || m.X.cwiseAbs().maxCoeff() > L ||
+          (m.has_X_dot && m.X_dot.cwiseAbs().maxCoeff() > L) || r.Xd.cwiseAbs().maxCoeff() > L ||
+          r.Xd_dot.cwiseAbs().maxCoeff() > L || r.Xd_ddot.cwiseAbs().maxCoeff() > L)
+        return fault(m, status::kFaultRange);
+    }
 
-    const Trig tr = trig(m.q);
+    const Trig tr = tq ? *tq : trig(m.q);
     const double lj1 = cfg_.jacobian_lengths[0], lj2 = cfg_.jacobian_lengths[1];
     const Mat2 J = jacobian(lj1, lj2, tr);
     const Vec2 Xdot = m.has_X_dot ? m.X_dot : Vec2(J * m.qd);  // eq. (6)
@@ -328,11 +347,14 @@ class Controller {
     return o;
   }
 
+ public:
   /// eq. (28) with Gamma^-1: V = e'e/2 + Z_q' M Z_q / 2 + P_tilde' Gamma^-1 P_tilde / 2
   /// (the last term only for the adaptive laws).
   double lyapunov(const Vec2& e, const Vec2& Z_q, const Mat2& M, const Vec5& P_tilde) const noexcept {
     double V = 0.5 * e.squaredNorm() + 0.5 * Z_q.dot(M * Z_q);
-    if (cfg_.adapts()) V += 0.5 * P_tilde.dot(Gamma_inv_ * P_tilde);
+    // Diagonal Gamma: Gamma^-1 is diagonal too (its zeros add nothing to the product).
+    if (cfg_.adapts())
+      V += 0.5 * P_tilde.dot(Gamma_diagonal_ ? Vec5(Gamma_inv_diag_.cwiseProduct(P_tilde)) : Vec5(Gamma_inv_ * P_tilde));
     return V;
   }
 
@@ -389,7 +411,7 @@ class Controller {
   ControllerConfig cfg_;
   Vec5 theta_k_;
   Mat5 Gamma_inv_;
-  Vec5 Gamma_diag_;
+  Vec5 Gamma_diag_, Gamma_inv_diag_;
   bool Gamma_diagonal_ = true;
   double qdd_beta_ = 1.0;
   Vec5 P_hat_;

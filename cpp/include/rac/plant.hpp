@@ -33,7 +33,10 @@ class Plant {
 
   /// Forward dynamics: qdd = M^-1 (tau - C qd - G - dA(t, qd)), closed-form 2x2 solve.
   Vec2 acceleration(double t, const Vec2& q, const Vec2& qd, const Vec2& tau) const noexcept {
-    const Trig tr = trig(q);
+    return acceleration(t, trig(q), qd, tau);
+  }
+  /// The same with the sines and cosines of q given (tr = trig(q)).
+  Vec2 acceleration(double t, const Trig& tr, const Vec2& qd, const Vec2& tau) const noexcept {
     const Mat2 M = mass_matrix(theta_, tr);
     const Vec2 rhs = tau - coriolis_matrix(theta_, tr, qd) * qd - gravity(theta_, tr) - terms_(t, qd);
     return solve_mass(M, rhs);
@@ -46,13 +49,19 @@ class Plant {
   }
 
   const PlantState& state() const noexcept { return x_; }
-  void set_state(const PlantState& s) noexcept { x_ = s; }
+  void set_state(const PlantState& s) noexcept {
+    x_ = s;
+    tr_ = trig(x_.q);
+  }
+  /// trig(state().q), kept with the state: RK4's first stage, X(), X_dot() and the
+  /// closed loop's measurement share one sin/cos pair per angle and step.
+  const Trig& state_trig() const noexcept { return tr_; }
   double time() const noexcept { return t_; }
   void set_time(double t) noexcept { t_ = t; }
   /// End-effector position from the true kinematics, eq. (47).
-  Vec2 X() const noexcept { return forward_kinematics(arm_.l1, arm_.l2, x_.q); }
+  Vec2 X() const noexcept { return forward_kinematics(arm_.l1, arm_.l2, tr_); }
   /// End-effector velocity J qd from the true kinematics, eq. (6).
-  Vec2 X_dot() const noexcept { return jacobian(arm_.l1, arm_.l2, x_.q) * x_.qd; }
+  Vec2 X_dot() const noexcept { return jacobian(arm_.l1, arm_.l2, tr_) * x_.qd; }
 
   const ArmParameters& arm() const noexcept { return arm_; }
   const Vec5& theta_true() const noexcept { return theta_; }
@@ -70,7 +79,7 @@ class Plant {
  private:
   void rk4(const Vec2& tau, double h) noexcept {
     const Vec2 q = x_.q, qd = x_.qd;
-    const Vec2 a1 = acceleration(t_, q, qd, tau);
+    const Vec2 a1 = acceleration(t_, tr_, qd, tau);  // tr_ = trig(q)
     const Vec2 q2 = q + 0.5 * h * qd, v2 = qd + 0.5 * h * a1;
     const Vec2 a2 = acceleration(t_ + 0.5 * h, q2, v2, tau);
     const Vec2 q3 = q + 0.5 * h * v2, v3 = qd + 0.5 * h * a2;
@@ -80,6 +89,7 @@ class Plant {
     x_.q = q + (h / 6.0) * (qd + 2.0 * v2 + 2.0 * v3 + v4);
     x_.qd = qd + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
     t_ += h;
+    tr_ = trig(x_.q);
   }
 
   ArmParameters arm_;
@@ -87,6 +97,7 @@ class Plant {
   int substeps_;
   Vec5 theta_;
   PlantState x_;
+  Trig tr_ = trig(Vec2::Zero());
   double t_ = 0.0;
 };
 

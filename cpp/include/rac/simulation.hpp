@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -188,6 +189,7 @@ class Simulation {
     steps_ = static_cast<std::size_t>(std::llround(sc_.duration / sc_.controller.dt));
     rows_ = steps_ / static_cast<std::size_t>(sc_.log_every) + 1;
     delay_.assign(static_cast<std::size_t>(sc_.sensor.delay_samples) + 1, Measurement{});
+    delay_trig_.assign(delay_.size(), Trig{});
     xf_ = XFilter(sc_.sensor.x_filter);
     log_.reserve_rows(rows_);
   }
@@ -213,6 +215,10 @@ class Simulation {
     L.dt = dt;
     std::size_t row = 0;
     const std::size_t every = static_cast<std::size_t>(sc_.log_every);
+    // Ring indices k mod D (write) and (k + 1) mod D (read), and k mod every, kept
+    // as counters: no integer division on the loop.
+    std::size_t slot_w = 0, slot_r = D > 1 ? 1 : 0, log_phase = 0;
+    const bool quantised = sc_.sensor.encoder_resolution > 0.0;
     for (std::size_t k = 0;; ++k) {
       const double t = static_cast<double>(k) * dt;
       if (!payload_done && t >= sc_.payload.time) {
@@ -221,18 +227,31 @@ class Simulation {
       }
       // Delay line: slot k mod D receives the current measurement; the controller
       // reads the one taken delay_samples periods ago (the initial one at first).
+      // trig(m.q) travels with the measurement (the plant's own unless quantised).
       const Measurement now = measure(p, sc_.sensor, noise);
-      if (k == 0)
+      const Trig now_trig = quantised ? trig(now.q) : p.state_trig();
+      if (k == 0) {
         for (auto& slot : delay_) slot = now;
-      delay_[k % D] = now;
-      const Measurement& m_raw = delay_[(k + 1) % D];
+        for (auto& slot : delay_trig_) slot = now_trig;
+      }
+      delay_[slot_w] = now;
+      delay_trig_[slot_w] = now_trig;
+      const Measurement& m_raw = delay_[slot_r];
+      const Trig& m_trig = delay_trig_[slot_r];
+      slot_w = slot_w + 1 == D ? 0 : slot_w + 1;
+      slot_r = slot_r + 1 == D ? 0 : slot_r + 1;
       const Measurement& m = xf_.active() ? xf_.apply(m_raw, dt) : m_raw;
       const Reference ref = sc_.path(t);
       const Vec5 P_used = ctrl_.P_hat();
-      const ControlOutput& out = ctrl_.step(m, ref);
+      // A filter that changed q (bitwise) gets its sines computed afresh.
+      const ControlOutput& out = (&m == &m_raw || std::memcmp(m.q.data(), m_raw.q.data(), sizeof(double) * 2) == 0)
+                                     ? ctrl_.step(m, ref, m_trig)
+                                     : ctrl_.step(m, ref);
       L.status_union |= out.status;
 
-      if (k % every == 0) {
+      const bool log_now = log_phase == 0;
+      log_phase = log_phase + 1 == every ? 0 : log_phase + 1;
+      if (log_now) {
         const PlantState& x = p.state();
         const Vec2 X = p.X();
         L.t[row] = t;
@@ -249,7 +268,7 @@ class Simulation {
         const Vec2 eq = ref.Xd - X;
         L.V[row] = status::is_fault(out.status)
                        ? std::numeric_limits<double>::quiet_NaN()
-                       : ctrl_.lyapunov(eq, out.Z_q, mass_matrix(p.theta_true(), trig(x.q)),
+                       : ctrl_.lyapunov(eq, out.Z_q, mass_matrix(p.theta_true(), p.state_trig()),
                                         (p.theta_true() - theta_k) - P_used);
         L.status[row] = out.status;
         ++row;
@@ -284,6 +303,7 @@ class Simulation {
   Plant plant_;
   std::size_t steps_ = 0, rows_ = 0;
   std::vector<Measurement> delay_;
+  std::vector<Trig> delay_trig_;  ///< trig(q) of each delay_ slot
   SimulationLog log_;
   XFilter xf_;
 };
