@@ -167,19 +167,29 @@ void test_paper_literal() {
   CHECK_NEAR(L.t[L.n - 1] + L.dt, L.divergence_time, 1e-9);
 }
 
-// rac's tuned configuration (alpha 8, boundary layer, projection, |tau| <= 35 N m):
-// bounded torque, and far faster than Table 2. scenarios.hpp documents "errors below
-// 1 mm by 1 s"; measured max |e| on [1, 10] s is 6.5 mm and 2.8 mm on [5, 10] s, so
-// this asserts what it does (< 10 mm after 1 s, < 5 mm after 5 s), not the claim.
+// rac's tuned configuration (alpha 75, boundary layer, projection, |tau| <= 35 N m)
+// meets the paper's claim: measured max |e| on [1, 10] s = 0.27 mm (x), 0.04 mm (y),
+// chattering < 0.01 N m per sample. Asserted: < 1 mm after 1 s, < 0.5 N m per sample.
 void test_tuned() {
   const SimulationLog L = simulate(tuned_scenario());
   const double e_after = max_err(L, 1.0, 10.0), e5 = max_err(L, 5.0, 10.0), taumax = max_abs(L.tau);
-  std::printf("  tuned: max|e| on [1,10] s = %.4g m, on [5,10] s = %.4g m, max|tau| = %.2f N m\n", e_after, e5, taumax);
+  double chat = 0.0;
+  std::size_t nchat = 0;
+  for (std::size_t i = 1; i < L.n; ++i)
+    if (L.t[i] >= 0.1) {
+      chat += std::abs(L.tau[2 * i] - L.tau[2 * i - 2]) + std::abs(L.tau[2 * i + 1] - L.tau[2 * i - 1]);
+      ++nchat;
+    }
+  chat /= 2.0 * static_cast<double>(nchat);  // mean over both joints
+  std::printf("  tuned: max|e| on [1,10] s = %.4g m, on [5,10] s = %.4g m, max|tau| = %.2f N m, chattering %.4g N m\n",
+              e_after, e5, taumax, chat);
   CHECK(!L.diverged);
   CHECK(log_finite(L));
-  CHECK_LT(e_after, 1e-2);
-  CHECK_LT(e5, 5e-3);
+  CHECK_LT(e_after, 1e-3);
+  CHECK_LT(e5, 1e-3);
   CHECK_LE(taumax, 35.0);
+  CHECK_LT(chat, 0.5);
+  CHECK((L.status_union & status::kFaultMask) == 0u);
 }
 
 // Without friction and disturbance, eq. (28) is a Lyapunov function of the corrected
