@@ -1,0 +1,448 @@
+"""MuJoCo as an independent plant for rac's controller (optional extra ``rac[mujoco]``).
+
+The two-link elbow arm of Table 1 as an MJCF model (``rac/data/two_link_arm.xml``):
+point masses m1, m2 at the distal ends of links l1, l2 (ERRATA "The arm"), hinges
+about z, the arm in the x-y plane, gravity along -y, ``integrator="RK4"``. The C++
+controller (:class:`rac.Controller`) is stepped from Python once per period against
+MuJoCo's integration of that model, with the sampling, delay line and log of
+:func:`rac.simulate` (``cpp/include/rac/simulation.hpp``), and returns the same
+:class:`rac.SimulationResult`.
+
+How Table 1's unstructured terms dA = F_d qd + F_s(qd) + T_d(t) reach MuJoCo:
+
+- F_d qd: joint ``damping`` (a passive force, integrated explicitly by RK4).
+- F_s(qd): joint ``frictionloss``, MuJoCo's constraint-based dry friction. It is a
+  soft constraint solved with the dynamics, not the function F_s sign(qd): at low
+  speed it acts like a stiff viscous term and it can hold the joint at rest (static
+  friction up to F_s), where rac's sign model chatters about qd = 0. The
+  ``coulomb`` field (sign or tanh) of the terms is therefore not used here.
+- T_d(t): ``qfrc_applied = -T_d(t)``, held over each MuJoCo step (rac evaluates
+  T_d at the RK4 stage times: equal for Table 1's constant disturbance).
+- the controller torque: two unlimited motors, ``ctrl = tau``, zero-order hold
+  over the controller period.
+
+MuJoCo needs a strictly positive body inertia: each tip mass carries a tiny
+``diaginertia`` ``inertia_ratio * m * l^2`` (default 1e-9). It adds that much to M;
+docs/mujoco.md gives the measured effect.
+"""
+
+from __future__ import annotations
+
+import math
+from importlib import resources
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from . import _core
+from .results import SimulationResult, _P_true, _prepare
+
+if TYPE_CHECKING:  # pragma: no cover
+    import mujoco as _mujoco_t
+
+__all__ = ["MujocoPlant", "build_model", "model_xml", "simulate_mujoco", "DEFAULT_INERTIA_RATIO"]
+
+#: Rotational inertia of each tip mass relative to m l^2 (MuJoCo needs it > 0).
+DEFAULT_INERTIA_RATIO = 1e-9
+
+
+def _mujoco():
+    """Import mujoco on first use, with a message naming the extra."""
+    try:
+        import mujoco
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise ImportError(
+            "rac.mujoco needs the MuJoCo Python bindings: pip install rac[mujoco] (or pip install mujoco)"
+        ) from exc
+    return mujoco
+
+
+def model_xml(arm: _core.ArmParameters | None = None, terms: _core.UnstructuredTerms | None = None,
+              timestep: float = 1e-3, inertia_ratio: float = DEFAULT_INERTIA_RATIO) -> str:
+    """MJCF text of the arm, from the template shipped in ``rac/data``.
+
+    Parameters
+    ----------
+    arm : ArmParameters, optional
+        Lengths [m], point masses [kg], g [m/s^2]; default :func:`rac.table1_arm`.
+    terms : UnstructuredTerms, optional
+        Friction written into the joints (``damping = F_d``, ``frictionloss = F_s``);
+        default Table 1, as :class:`rac.Plant`. Pass ``UnstructuredTerms.none()``
+        for a frictionless arm. T_d is not part of the model (see :class:`MujocoPlant`).
+    timestep : float
+        MuJoCo step [s] (``option timestep``).
+    inertia_ratio : float
+        Tip inertia ``inertia_ratio * m * l^2`` per body [kg m^2], > 0.
+    """
+    arm = _core.table1_arm() if arm is None else arm
+    terms = _core.UnstructuredTerms() if terms is None else terms
+    arm.validate()
+    terms.validate()
+    if not (math.isfinite(timestep) and timestep > 0.0):
+        raise ValueError("timestep must be finite and > 0")
+    if not (math.isfinite(inertia_ratio) and inertia_ratio > 0.0):
+        raise ValueError("inertia_ratio must be finite and > 0 (MuJoCo needs a positive inertia)")
+    F_d, F_s = np.asarray(terms.F_d, dtype=float), np.asarray(terms.F_s, dtype=float)
+    text = resources.files("rac").joinpath("data/two_link_arm.xml").read_text(encoding="utf-8")
+    return text.format(
+        timestep=float(timestep), minus_g=-float(arm.g),
+        l1=float(arm.l1), l2=float(arm.l2), m1=float(arm.m1), m2=float(arm.m2),
+        I1=float(inertia_ratio * arm.m1 * arm.l1 ** 2), I2=float(inertia_ratio * arm.m2 * arm.l2 ** 2),
+        F_d1=float(F_d[0]), F_d2=float(F_d[1]), F_s1=float(F_s[0]), F_s2=float(F_s[1]),
+    )
+
+
+def build_model(arm: _core.ArmParameters | None = None, terms: _core.UnstructuredTerms | None = None,
+                timestep: float = 1e-3, inertia_ratio: float = DEFAULT_INERTIA_RATIO) -> "_mujoco_t.MjModel":
+    """Compile the arm's MJCF model for these parameters (see :func:`model_xml`).
+
+    Joint ``q1`` is measured from the x axis, ``q2`` relative to link 1; site
+    ``end_effector`` is X of eq. (47); actuators ``tau1``, ``tau2`` are unlimited motors.
+    """
+    mujoco = _mujoco()
+    return mujoco.MjModel.from_xml_string(model_xml(arm, terms, timestep, inertia_ratio))
+
+
+class MujocoPlant:
+    """The arm of :func:`build_model` as a plant with :class:`rac.Plant`'s interface.
+
+    ``step(tau, dt)`` holds ``tau`` [N m] on the motors and ``-T_d(t)`` in
+    ``qfrc_applied`` for ``round(dt / timestep)`` MuJoCo RK4 steps.
+
+    Parameters
+    ----------
+    arm, terms, timestep, inertia_ratio
+        As :func:`build_model`; ``terms.T_d`` is the disturbance applied.
+    """
+
+    def __init__(self, arm: _core.ArmParameters | None = None, terms: _core.UnstructuredTerms | None = None,
+                 timestep: float = 1e-3, inertia_ratio: float = DEFAULT_INERTIA_RATIO):
+        mujoco = _mujoco()
+        self._mj = mujoco
+        self.arm = _core.table1_arm() if arm is None else arm
+        self.terms = _core.UnstructuredTerms() if terms is None else terms
+        self.inertia_ratio = float(inertia_ratio)
+        self.model = build_model(self.arm, self.terms, timestep, inertia_ratio)
+        self.data = mujoco.MjData(self.model)
+        self._b1 = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "link1")
+        self._b2 = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "link2")
+        self._site = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, "end_effector")
+        self._jac = np.zeros((3, self.model.nv))
+        self._M = np.zeros((self.model.nv, self.model.nv))
+        self._badqacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
+        self._theta = np.asarray(_core.theta(self.arm), dtype=float)
+        mujoco.mj_forward(self.model, self.data)
+
+    # ---- state ------------------------------------------------------------------------
+    @property
+    def timestep(self) -> float:
+        return float(self.model.opt.timestep)
+
+    @property
+    def q(self) -> np.ndarray:
+        """Joint angles [rad], (2,)."""
+        return self.data.qpos.copy()
+
+    @property
+    def qd(self) -> np.ndarray:
+        """Joint velocities [rad/s], (2,)."""
+        return self.data.qvel.copy()
+
+    @property
+    def t(self) -> float:
+        """MuJoCo time [s]."""
+        return float(self.data.time)
+
+    def set_state(self, q, qd, t: float = 0.0) -> None:
+        """Set q [rad], qd [rad/s] and time [s]; positions are recomputed."""
+        self.data.qpos[:] = np.asarray(q, dtype=float)
+        self.data.qvel[:] = np.asarray(qd, dtype=float)
+        self.data.time = float(t)
+        self.data.qacc_warmstart[:] = 0.0
+        self._mj.mj_forward(self.model, self.data)
+
+    @property
+    def X(self) -> np.ndarray:
+        """End-effector position [m], (2,): MuJoCo's site ``end_effector`` (current after step())."""
+        return self.data.site_xpos[self._site, :2].copy()
+
+    @property
+    def X_dot(self) -> np.ndarray:
+        """End-effector velocity J qd [m/s], (2,), from MuJoCo's site Jacobian."""
+        self._mj.mj_jacSite(self.model, self.data, self._jac, None, self._site)
+        return self._jac[:2] @ self.data.qvel
+
+    @property
+    def theta_true(self) -> np.ndarray:
+        """theta of eq. (45) of the current masses, (5,)."""
+        return self._theta.copy()
+
+    @property
+    def unstable(self) -> bool:
+        """MuJoCo flagged a bad acceleration (it then resets the state)."""
+        return self.data.warning[self._badqacc].number > 0
+
+    # ---- dynamics ---------------------------------------------------------------------
+    def mass_matrix(self) -> np.ndarray:
+        """MuJoCo's joint-space inertia (mj_fullM) at the current state [kg m^2], (2, 2)."""
+        self._mj.mj_forward(self.model, self.data)
+        self._mj.mj_fullM(self.model, self.data, self._M)
+        return self._M.copy()
+
+    def bias_forces(self) -> np.ndarray:
+        """MuJoCo's qfrc_bias = C qd + G at the current state [N m], (2,)."""
+        self._mj.mj_forward(self.model, self.data)
+        return self.data.qfrc_bias.copy()
+
+    def step(self, tau, dt: float) -> None:
+        """Advance dt [s] under the constant torque tau [N m], (2,)."""
+        mj, m, d = self._mj, self.model, self.data
+        n = max(1, int(round(dt / m.opt.timestep)))
+        d.ctrl[:] = tau
+        for _ in range(n):
+            d.qfrc_applied[:] = -np.asarray(self.terms.T_d(d.time))
+            mj.mj_step(m, d)
+        mj.mj_kinematics(m, d)  # site_xpos at the new state (mj_step leaves it at the old one)
+
+    def set_masses(self, m1: float, m2: float) -> None:
+        """Change the tip masses in flight (a payload); the tip inertias scale with them."""
+        if not (math.isfinite(m1) and m1 > 0.0 and math.isfinite(m2) and m2 > 0.0):
+            raise ValueError("MujocoPlant.set_masses: m1, m2 must be finite and > 0")
+        m = self.model
+        for b, mass, length in ((self._b1, m1, self.arm.l1), (self._b2, m2, self.arm.l2)):
+            m.body_mass[b] = mass
+            m.body_inertia[b, :] = self.inertia_ratio * mass * length ** 2
+        # Derived constants (subtree masses, invweight0 used by the frictionloss
+        # constraint); a scratch MjData so that the state is untouched.
+        self._mj.mj_setConst(m, self._mj.MjData(m))
+        self.arm = _core.ArmParameters(l1=self.arm.l1, l2=self.arm.l2, m1=float(m1), m2=float(m2), g=self.arm.g)
+        self._theta = np.asarray(_core.theta(self.arm), dtype=float)
+
+
+class _Gaussian:
+    """rac's deterministic Gaussian source (splitmix64 + Box-Muller, simulation.hpp)."""
+
+    _MASK = (1 << 64) - 1
+
+    def __init__(self, seed: int):
+        self._s = int(seed) & self._MASK
+        self._spare = 0.0
+        self._have = False
+
+    def _next(self) -> int:
+        self._s = (self._s + 0x9E3779B97F4A7C15) & self._MASK
+        z = self._s
+        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & self._MASK
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & self._MASK
+        return z ^ (z >> 31)
+
+    def __call__(self) -> float:
+        if self._have:
+            self._have = False
+            return self._spare
+        u1 = ((self._next() >> 11) + 0.5) * 2.0 ** -53
+        u2 = (self._next() >> 11) * 2.0 ** -53
+        r, a = math.sqrt(-2.0 * math.log(u1)), 6.283185307179586 * u2
+        self._spare, self._have = r * math.sin(a), True
+        return r * math.cos(a)
+
+
+class _XFilter:
+    """Port of rac::XFilter (rac/filters.hpp): the filter stage on the measured X."""
+
+    KINDS = ("none", "low_pass", "alpha_beta", "complementary", "complementary_ab")
+
+    def __init__(self, cfg):
+        self.kind = str(getattr(cfg.kind, "name", cfg.kind)) if cfg is not None else "none"
+        if self.kind not in self.KINDS:
+            raise NotImplementedError(f"rac.mujoco: sensor.x_filter kind '{self.kind}' is not ported from rac/filters.hpp")
+        self.cfg = cfg
+        self.started = False
+        self.y = np.zeros(2)
+        self.v = np.zeros(2)
+
+    @property
+    def active(self) -> bool:
+        return self.kind != "none"
+
+    def apply(self, q, qd, X, X_dot, dt: float):
+        if not (np.isfinite(X).all() and np.isfinite(q).all()):
+            return q, qd, X, X_dot  # the controller flags the fault
+        c = self.cfg
+        if self.kind == "low_pass":
+            self.y = X.copy() if not self.started else self.y + (dt / (c.time_constant + dt)) * (X - self.y)
+            X = self.y.copy()
+        elif self.kind == "alpha_beta":
+            if not self.started:
+                self.y, self.v = X.copy(), np.zeros(2)
+            else:
+                xp = self.y + dt * self.v
+                r = X - xp
+                self.y = xp + c.alpha * r
+                self.v = self.v + (c.beta / dt) * r
+            X = self.y.copy()
+            if c.pass_x_dot:
+                X_dot = self.v.copy()
+        elif self.kind == "complementary":
+            l1, l2 = np.asarray(c.lengths)
+            fk = np.asarray(_core.forward_kinematics(l1, l2, q))
+            self.y = X - fk if not self.started else self.y + (dt / (c.time_constant + dt)) * ((X - fk) - self.y)
+            X = fk + self.y
+        elif self.kind == "complementary_ab":
+            l1, l2 = np.asarray(c.lengths)
+            fk = np.asarray(_core.forward_kinematics(l1, l2, q))
+            res = X - fk
+            if not self.started:
+                self.y, self.v = res, np.zeros(2)
+            else:
+                rp = self.y + dt * self.v
+                r = res - rp
+                self.y = rp + c.alpha * r
+                self.v = self.v + (c.beta / dt) * r
+            X = fk + self.y
+        self.started = True
+        return q, qd, X, X_dot
+
+
+def _round_half_away(x: float) -> float:
+    return math.copysign(math.floor(abs(x) + 0.5), x)
+
+
+def _measure(plant: MujocoPlant, sensor, noise: _Gaussian):
+    """(q, qd, X, X_dot or None) seen by the controller, as rac::measure()."""
+    q, qd, X = plant.q, plant.qd, plant.X
+    res = sensor.encoder_resolution
+    if res > 0.0:
+        q = np.array([res * _round_half_away(qi / res) for qi in q])
+    if sensor.x_noise_std > 0.0:
+        X = X + sensor.x_noise_std * np.array([noise(), noise()])
+    X_dot = plant.X_dot if sensor.measure_x_dot else None
+    return q, qd, X, X_dot
+
+
+def simulate_mujoco(scenario="paper", duration: float | None = None, progress: bool = False,
+                    log_every: int | None = None, name: str | None = None,
+                    inertia_ratio: float = DEFAULT_INERTIA_RATIO) -> SimulationResult:
+    """Run the closed loop of :func:`rac.simulate` with MuJoCo as the plant.
+
+    Same sampling as ``rac::Simulation``: at each period k the measurement enters
+    the delay line, the controller reads the one ``sensor.delay_samples`` periods
+    old (through ``sensor.x_filter`` when one is set), its torque is held for
+    ``controller.dt`` (``substeps`` MuJoCo RK4 steps of ``dt / substeps``); the
+    payload event scales the MuJoCo body masses at its time.
+    The log holds the true q, qd, X (MuJoCo's site) and V of eq. (28) with the
+    plant's current theta (rac's M(q) formula), as rac::Simulation logs them.
+
+    Parameters
+    ----------
+    scenario : str or Scenario
+        A name from :func:`rac.scenario_names` or a :class:`rac.Scenario`.
+    duration : float, optional
+        Overrides ``scenario.duration`` [s].
+    progress : bool
+        Show a tqdm progress bar.
+    log_every : int, optional
+        Keep every n-th sample.
+    name : str, optional
+        Label for summaries and plots (default: the scenario name + " (MuJoCo)").
+    inertia_ratio : float
+        Tip inertia of the model, see :func:`build_model`.
+
+    Returns
+    -------
+    SimulationResult
+        As :func:`rac.simulate`; ``summary()`` and the plots work unchanged.
+    """
+    sc, label = _prepare(scenario, duration, log_every)
+    cfg = sc.controller
+    dt = float(cfg.dt)
+    plant = MujocoPlant(sc.arm, sc.terms, timestep=dt / sc.substeps, inertia_ratio=inertia_ratio)
+    plant.set_state(sc.q0, sc.qd0, 0.0)
+    ctrl = _core.Controller(cfg)
+    theta_k = np.asarray(ctrl.theta_known)
+    adapts = cfg.law in (_core.Law.proposed, _core.Law.adaptive)
+    Gamma_inv = np.linalg.inv(np.asarray(cfg.Gamma)) if adapts else np.zeros((5, 5))
+    fault_mask = int(_core.status.FAULT_MASK)
+
+    steps = int(round(sc.duration / dt))
+    every = int(sc.log_every)
+    rows = steps // every + 1
+    t_log = np.zeros(rows)
+    q_log, qd_log, X_log, Xd_log, e_log, tau_log = (np.zeros((rows, 2)) for _ in range(6))
+    P_log = np.zeros((rows, 5))
+    V_log = np.zeros(rows)
+    st_log = np.zeros(rows, dtype=np.uint32)
+
+    noise = _Gaussian(sc.sensor.seed)
+    D = int(sc.sensor.delay_samples) + 1
+    xf = _XFilter(getattr(sc.sensor, "x_filter", None))  # the field exists when rac.study is built
+    delay: list = [None] * D
+    payload = sc.payload
+    payload_done = not payload.enabled
+    status_union = 0
+    diverged, divergence_time, reason = False, float("nan"), ""
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=steps, desc="simulate_mujoco", unit="step", unit_scale=True)
+    row = 0
+    try:
+        for k in range(steps + 1):
+            t = k * dt
+            if not payload_done and t >= payload.time:
+                plant.set_masses(sc.arm.m1 * payload.m1_scale, sc.arm.m2 * payload.m2_scale)
+                payload_done = True
+            now = _measure(plant, sc.sensor, noise)
+            if k == 0:
+                delay = [now] * D
+            delay[k % D] = now
+            mq, mqd, mX, mXdot = delay[(k + 1) % D]
+            if xf.active:
+                mq, mqd, mX, mXdot = xf.apply(mq, mqd, mX, mXdot, dt)
+            Xd, Xd_dot, Xd_ddot = sc.path(t)
+            P_used = ctrl.P_hat
+            tau = ctrl.step(mq, mqd, mX, Xd, Xd_dot, Xd_ddot, mXdot)
+            out = ctrl.output
+            status_union |= int(out.status)
+
+            if k % every == 0:
+                q, qd, X = plant.q, plant.qd, plant.X
+                e = Xd - X
+                t_log[row] = t
+                q_log[row], qd_log[row], X_log[row] = q, qd, X
+                Xd_log[row], e_log[row], tau_log[row] = Xd, e, tau
+                P_log[row] = P_used
+                if int(out.status) & fault_mask:
+                    V_log[row] = float("nan")
+                else:
+                    Z_q = np.asarray(out.Z_q)
+                    M = np.asarray(_core.mass_matrix(plant.theta_true, q))
+                    P_tilde = plant.theta_true - theta_k - P_used
+                    V_log[row] = 0.5 * e @ e + 0.5 * Z_q @ M @ Z_q + (0.5 * P_tilde @ Gamma_inv @ P_tilde if adapts else 0.0)
+                st_log[row] = out.status
+                row += 1
+            if k >= steps:
+                break
+            plant.step(tau, dt)
+            if bar is not None and (k + 1) % 100 == 0:
+                bar.update(100)
+            q, qd = plant.data.qpos, plant.data.qvel
+            if plant.unstable or not (np.isfinite(q).all() and np.isfinite(qd).all()):
+                diverged, reason = True, "non-finite plant state"
+            elif np.abs(qd).max() > sc.max_joint_speed:
+                diverged, reason = True, "joint speed beyond max_joint_speed"
+            if diverged:
+                divergence_time = (k + 1) * dt
+                break
+    finally:
+        if bar is not None:
+            bar.close()
+
+    return SimulationResult(
+        t=t_log[:row], q=q_log[:row], qd=qd_log[:row], X=X_log[:row], Xd=Xd_log[:row], e=e_log[:row],
+        tau=tau_log[:row], P_hat=P_log[:row], V=V_log[:row], status=st_log[:row],
+        diverged=diverged, divergence_time=divergence_time, divergence_reason=reason,
+        status_union=status_union, dt=dt,
+        name=name or (f"{label} (MuJoCo)" if label else "MuJoCo"), P_true=_P_true(sc),
+    )
