@@ -238,15 +238,20 @@ CONDITIONS: dict[str, Condition] = {c.name: c for c in (
     _preset("nominal"),
     _preset("model_x0.5", model_scale=0.5),
     _preset("model_x2", model_scale=2.0),
+    _preset("payload_x1.5", payload={"time": 5.0, "m2_scale": 1.5}),
     _preset("payload_x2", payload={"time": 5.0, "m2_scale": 2.0}),
     _preset("friction_x3", friction_scale=3.0),
-    _preset("step_10Nm", disturbance={"shape": "step", "amplitude": 10.0, "time": 5.0}),
-    _preset("sin_10Nm_1Hz", disturbance={"shape": "sinusoid", "amplitude": 10.0, "omega": 2 * math.pi}),
+    _preset("step_5Nm", disturbance={"shape": "step", "amplitude": 5.0, "time": 5.0}),
+    _preset("sin_5Nm_1Hz", disturbance={"shape": "sinusoid", "amplitude": 5.0, "omega": 2 * math.pi}),
     _preset("encoder_12bit", encoder_resolution=2 * math.pi / 4096),
     _preset("noise_0.1mm", x_noise_std=1e-4),
     _preset("noise_0.1mm_filtered", x_noise_std=1e-4, x_filter=REMEDY),
+    _preset("delay_1", delay_samples=1),
+    _preset("delay_2", delay_samples=2),
     _preset("delay_5", delay_samples=5),
-    _preset("torque_20Nm", torque_limit=20.0),
+    _preset("torque_30Nm", torque_limit=30.0),
+    _preset("torque_28Nm", torque_limit=28.0),
+    _preset("rate_500Hz", rate_hz=500.0),
     _preset("rate_2kHz", rate_hz=2000.0),
     _preset("rate_5kHz", rate_hz=5000.0),
 )}
@@ -736,8 +741,9 @@ def _base_arg(p):
                    help="base scenario whose gains every law shares (default tuned)")
 
 
-DEFAULT_COMPARE_CONDITIONS = ("nominal", "model_x0.5", "payload_x2", "friction_x3", "step_10Nm", "sin_10Nm_1Hz",
-                              "encoder_12bit", "noise_0.1mm", "noise_0.1mm_filtered", "delay_5", "torque_20Nm",
+DEFAULT_COMPARE_CONDITIONS = ("nominal", "model_x0.5", "model_x2", "payload_x1.5", "payload_x2", "friction_x3",
+                              "step_5Nm", "sin_5Nm_1Hz", "encoder_12bit", "noise_0.1mm", "noise_0.1mm_filtered",
+                              "delay_1", "delay_2", "delay_5", "torque_30Nm", "torque_28Nm", "rate_500Hz", "rate_2kHz",
                               "rate_5kHz")
 
 

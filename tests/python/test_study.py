@@ -58,10 +58,10 @@ def test_conditions_compose():
     b = study.Condition("b", {"x_noise_std": 2e-3})
     assert (a + b).apply(base).sensor.x_noise_std == 2e-3
     assert (study.CONDITIONS["nominal"] + a) == a
-    d = study.condition("model_x0.5+friction_x3+sin_10Nm_1Hz").apply(base)
+    d = study.condition("model_x0.5+friction_x3+sin_5Nm_1Hz").apply(base)
     assert d.controller.known.m1 == pytest.approx(0.5 * base.controller.known.m1)
     np.testing.assert_allclose(d.terms.F_d, 3 * np.asarray(base.terms.F_d))
-    np.testing.assert_allclose(d.terms.T_d.sin_amplitude, [10.0, 10.0])
+    np.testing.assert_allclose(d.terms.T_d.sin_amplitude, [5.0, 5.0])
     with pytest.raises(ValueError, match="unknown condition"):
         study.condition("nominal+wind")
     with pytest.raises(ValueError, match="unknown condition parameter"):
@@ -82,7 +82,7 @@ def test_seeds_reproduce():
 
 @pytest.mark.parametrize("cond,law,log_every", [("nominal", "proposed", 1), ("noise_0.1mm", "robust", 1),
                                                 ("payload_x2+delay_5", "adaptive", 3),
-                                                ("torque_20Nm", "pd_gravity", 1)])
+                                                ("torque_28Nm", "pd_gravity", 1)])
 def test_metrics_batch_agrees_with_summary(cond, law, log_every):
     spec = study.make_specs([law], [cond], runs=1, seed=3, spread=0.2, duration=3.0)[0]
     sc = study.build_scenario(spec)
