@@ -186,7 +186,10 @@ class MujocoPlant:
     def mass_matrix(self) -> np.ndarray:
         """MuJoCo's joint-space inertia (mj_fullM) at the current state [kg m^2], (2, 2)."""
         self._mj.mj_forward(self.model, self.data)
-        self._mj.mj_fullM(self.model, self.data, self._M)
+        if hasattr(self.data, "qM"):  # MuJoCo 3.x: mj_fullM(m, dst, qM)
+            self._mj.mj_fullM(self.model, self._M, self.data.qM)
+        else:  # MuJoCo >= 4: mj_fullM(m, d, dst)
+            self._mj.mj_fullM(self.model, self.data, self._M)
         return self._M.copy()
 
     def bias_forces(self) -> np.ndarray:
