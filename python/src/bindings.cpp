@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <atomic>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <cstring>
 #include <string>
@@ -25,8 +26,59 @@ namespace {
 
 // numpy float64 array-like -> fixed-size Eigen, with a ValueError naming the field.
 // A scalar is broadcast to every entry when `allow_scalar`.
+// Fast path of to_vec: a 1-D float64 numpy array of length N (any stride) is read in
+// place, without PyArray_FromAny (which costs more than the controller step itself).
+template <int N>
+inline bool read_f64_array(const py::handle& obj, double* out) {
+  const auto& api = py::detail::npy_api::get();
+  if (!api.PyArray_Check_(obj.ptr())) return false;
+  const auto* p = py::detail::array_proxy(obj.ptr());
+  if (p->nd != 1 || p->dimensions[0] != N) return false;
+  static PyObject* const f64 = py::dtype::of<double>().release().ptr();  // kept for the process
+  if (!api.PyArray_EquivTypes_(p->descr, f64)) return false;
+  const char* d = p->data;
+  const py::ssize_t s = p->strides[0];
+  for (int i = 0; i < N; ++i) std::memcpy(out + i, d + i * s, sizeof(double));
+  return true;
+}
+
+// A writable 1-D float64 array of length N: its data pointer and stride, else nullptr.
+template <int N>
+inline char* writable_f64_array(const py::handle& obj, py::ssize_t& stride) {
+  const auto& api = py::detail::npy_api::get();
+  if (!api.PyArray_Check_(obj.ptr())) return nullptr;
+  const auto* p = py::detail::array_proxy(obj.ptr());
+  static PyObject* const f64 = py::dtype::of<double>().release().ptr();
+  if (p->nd != 1 || p->dimensions[0] != N || !(p->flags & py::detail::npy_api::NPY_ARRAY_WRITEABLE_) ||
+      !api.PyArray_EquivTypes_(p->descr, f64))
+    return nullptr;
+  stride = p->strides[0];
+  return p->data;
+}
+
+// New numpy arrays from small Eigen objects (row-major), cheaper than the Eigen caster's
+// capsule-owned copy.
+template <int N>
+inline py::array_t<double> out_vec(const Eigen::Matrix<double, N, 1>& v) {
+  py::array_t<double> a(N);
+  std::memcpy(a.mutable_data(), v.data(), sizeof(double) * N);
+  return a;
+}
+template <int R, int C>
+inline py::array_t<double> out_mat(const Eigen::Matrix<double, R, C>& m) {
+  py::array_t<double> a({R, C});
+  double* d = a.mutable_data();
+  for (int i = 0; i < R; ++i)
+    for (int j = 0; j < C; ++j) d[i * C + j] = m(i, j);
+  return a;
+}
+
 template <int N>
 Eigen::Matrix<double, N, 1> to_vec(const py::handle& obj, const char* name, bool allow_scalar = true) {
+  {
+    Eigen::Matrix<double, N, 1> v;
+    if (read_f64_array<N>(obj, v.data())) return v;
+  }
   py::array_t<double, py::array::c_style | py::array::forcecast> a;
   try {
     a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
@@ -114,33 +166,117 @@ void apply_kwargs(py::object self, const py::kwargs& kw, const char* cls) {
       #field, [](const Struct& s) { return ro_copy(s.field); },                                             \
       [](Struct& s, py::object v) { s.field = to_vec<N>(v, #Struct "." #field); }, doc)
 
-// Move a std::vector into a numpy array without copying.
+// step()'s arguments: six (2,) arrays and an optional measured X_dot (None if absent).
+void read_step_args(Measurement& mm, Reference& r, py::handle q, py::handle qd, py::handle X, py::handle Xd,
+                    py::handle Xd_dot, py::handle Xd_ddot, py::handle X_dot) {
+  mm.q = to_vec<2>(q, "q", false);
+  mm.qd = to_vec<2>(qd, "qd", false);
+  mm.X = to_vec<2>(X, "X", false);
+  if (!X_dot.is_none()) {
+    mm.X_dot = to_vec<2>(X_dot, "X_dot", false);
+    mm.has_X_dot = true;
+  }
+  r.Xd = to_vec<2>(Xd, "Xd", false);
+  r.Xd_dot = to_vec<2>(Xd_dot, "Xd_dot", false);
+  r.Xd_ddot = to_vec<2>(Xd_ddot, "Xd_ddot", false);
+}
+
+// Recycled log storage. The arrays of one simulate() result share one owner (the
+// SimulationLog, held by a capsule); when the last of them dies, the log's vectors come
+// back here, so that the next simulate() writes into memory that is already mapped
+// instead of faulting in fresh pages: on a VM that is about 1.5 ms of a 10 s run's 4 ms
+// (bench/README.md). Bounded in count and bytes; logs too big to keep are freed.
+class LogPool {
+ public:
+  static constexpr std::size_t kMaxLogs = 8;
+  static constexpr std::size_t kMaxBytes = std::size_t{64} << 20;
+
+  static LogPool& get() {
+    static LogPool* pool = new LogPool();  // never destroyed: capsules may die at interpreter exit
+    return *pool;
+  }
+  static std::size_t bytes_of(const SimulationLog& L) {
+    return sizeof(double) * (L.t.capacity() + L.q.capacity() + L.qd.capacity() + L.X.capacity() +
+                             L.Xd.capacity() + L.e.capacity() + L.tau.capacity() + L.P_hat.capacity() +
+                             L.V.capacity()) +
+           sizeof(std::uint32_t) * L.status.capacity();
+  }
+  /// The smallest pooled log with room for `rows` rows, else an empty one.
+  SimulationLog take(std::size_t rows) {
+    std::lock_guard<std::mutex> lock(mu_);
+    std::size_t best = free_.size();
+    for (std::size_t i = 0; i < free_.size(); ++i)
+      if (free_[i].t.capacity() >= rows && (best == free_.size() || free_[i].t.capacity() < free_[best].t.capacity()))
+        best = i;
+    if (best == free_.size()) return SimulationLog{};
+    SimulationLog L = std::move(free_[best]);
+    free_.erase(free_.begin() + static_cast<std::ptrdiff_t>(best));
+    bytes_ -= bytes_of(L);
+    return L;
+  }
+  void give(SimulationLog&& L) {
+    const std::size_t b = bytes_of(L);
+    std::lock_guard<std::mutex> lock(mu_);
+    if (b == 0 || b > kMaxBytes) return;  // L frees its memory on return
+    while (!free_.empty() && (free_.size() >= kMaxLogs || bytes_ + b > kMaxBytes)) {
+      bytes_ -= bytes_of(free_.front());
+      free_.erase(free_.begin());  // oldest first
+    }
+    bytes_ += b;
+    free_.push_back(std::move(L));
+  }
+  std::pair<std::size_t, std::size_t> info() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return {free_.size(), bytes_};
+  }
+  void clear() {
+    std::lock_guard<std::mutex> lock(mu_);
+    free_.clear();
+    bytes_ = 0;
+  }
+
+ private:
+  std::mutex mu_;
+  std::vector<SimulationLog> free_;
+  std::size_t bytes_ = 0;
+};
+
+std::size_t rows_of(const Scenario& s) {
+  if (!(s.controller.dt > 0.0) || !(s.duration >= 0.0) || s.log_every < 1) return 0;  // validate() reports it
+  return static_cast<std::size_t>(std::llround(s.duration / s.controller.dt)) / static_cast<std::size_t>(s.log_every) + 1;
+}
+
 template <typename T>
-py::array to_numpy(std::vector<T>&& v, std::vector<py::ssize_t> shape) {
-  auto* heap = new std::vector<T>(std::move(v));
-  py::capsule owner(heap, [](void* p) { delete static_cast<std::vector<T>*>(p); });
-  return py::array_t<T>(shape, heap->data(), owner);
+py::array view(const std::vector<T>& v, std::vector<py::ssize_t> shape, const py::capsule& owner) {
+  return py::array_t<T>(shape, v.data(), owner);
 }
 
 py::dict log_to_dict(SimulationLog&& L) {
   const auto n = static_cast<py::ssize_t>(L.n);
-  L.shrink(L.n);
+  L.shrink(L.n);  // sizes only; the capacity stays for recycling
+  auto* heap = new SimulationLog(std::move(L));
+  py::capsule owner(heap, [](void* p) {
+    auto* log = static_cast<SimulationLog*>(p);
+    LogPool::get().give(std::move(*log));
+    delete log;
+  });
+  const SimulationLog& H = *heap;
   py::dict d;
-  d["t"] = to_numpy(std::move(L.t), {n});
-  d["q"] = to_numpy(std::move(L.q), {n, 2});
-  d["qd"] = to_numpy(std::move(L.qd), {n, 2});
-  d["X"] = to_numpy(std::move(L.X), {n, 2});
-  d["Xd"] = to_numpy(std::move(L.Xd), {n, 2});
-  d["e"] = to_numpy(std::move(L.e), {n, 2});
-  d["tau"] = to_numpy(std::move(L.tau), {n, 2});
-  d["P_hat"] = to_numpy(std::move(L.P_hat), {n, 5});
-  d["V"] = to_numpy(std::move(L.V), {n});
-  d["status"] = to_numpy(std::move(L.status), {n});
-  d["diverged"] = L.diverged;
-  d["divergence_time"] = L.divergence_time;
-  d["divergence_reason"] = std::string(L.diverged ? divergence_name(L.reason) : "");
-  d["status_union"] = L.status_union;
-  d["dt"] = L.dt;
+  d["t"] = view(H.t, {n}, owner);
+  d["q"] = view(H.q, {n, 2}, owner);
+  d["qd"] = view(H.qd, {n, 2}, owner);
+  d["X"] = view(H.X, {n, 2}, owner);
+  d["Xd"] = view(H.Xd, {n, 2}, owner);
+  d["e"] = view(H.e, {n, 2}, owner);
+  d["tau"] = view(H.tau, {n, 2}, owner);
+  d["P_hat"] = view(H.P_hat, {n, 5}, owner);
+  d["V"] = view(H.V, {n}, owner);
+  d["status"] = view(H.status, {n}, owner);
+  d["diverged"] = H.diverged;
+  d["divergence_time"] = H.divergence_time;
+  d["divergence_reason"] = std::string(H.diverged ? divergence_name(H.reason) : "");
+  d["status_union"] = H.status_union;
+  d["dt"] = H.dt;
   return d;
 }
 
@@ -211,32 +347,32 @@ PYBIND11_MODULE(_core, m) {
   // ---- model functions (numpy in, numpy out) -------------------------------------------
   auto th_ = [](py::object o) { return to_vec<5>(o, "theta", false); };
   auto v2 = [](py::object o, const char* n) { return to_vec<2>(o, n, false); };
-  m.def("mass_matrix", [=](py::object th, py::object q) { return Mat2(mass_matrix(th_(th), trig(v2(q, "q")))); },
+  m.def("mass_matrix", [=](py::object th, py::object q) { return out_mat(Mat2(mass_matrix(th_(th), trig(v2(q, "q"))))); },
         py::arg("theta"), py::arg("q"), "M(q) of eqs. (40)-(42), corrected; shape (2, 2) [kg m^2].");
   m.def("coriolis_matrix",
         [=](py::object th, py::object q, py::object qd) {
-          return Mat2(coriolis_matrix(th_(th), trig(v2(q, "q")), v2(qd, "qd")));
+          return out_mat(Mat2(coriolis_matrix(th_(th), trig(v2(q, "q")), v2(qd, "qd"))));
         },
         py::arg("theta"), py::arg("q"), py::arg("qd"), "Christoffel C(q, qd); shape (2, 2).");
-  m.def("gravity", [=](py::object th, py::object q) { return Vec2(gravity(th_(th), trig(v2(q, "q")))); },
+  m.def("gravity", [=](py::object th, py::object q) { return out_vec(Vec2(gravity(th_(th), trig(v2(q, "q"))))); },
         py::arg("theta"), py::arg("q"), "G(q); shape (2,) [N m].");
   m.def("regressor",
         [=](py::object q, py::object qd, py::object qdd) {
-          return Mat25(regressor(trig(v2(q, "q")), v2(qd, "qd"), v2(qdd, "qdd")));
+          return out_mat(Mat25(regressor(trig(v2(q, "q")), v2(qd, "qd"), v2(qdd, "qdd"))));
         },
         py::arg("q"), py::arg("qd"), py::arg("qdd"), "Table 3 corrected: Y theta = M qdd + C qd + G; shape (2, 5).");
   m.def("regressor_slotine_li",
         [=](py::object q, py::object qd, py::object v, py::object a) {
-          return Mat25(regressor_slotine_li(trig(v2(q, "q")), v2(qd, "qd"), v2(v, "v"), v2(a, "a")));
+          return out_mat(Mat25(regressor_slotine_li(trig(v2(q, "q")), v2(qd, "qd"), v2(v, "v"), v2(a, "a"))));
         },
         py::arg("q"), py::arg("qd"), py::arg("v"), py::arg("a"), "Ysl theta = M a + C(q, qd) v + G; shape (2, 5).");
-  m.def("forward_kinematics", [=](double l1, double l2, py::object q) { return Vec2(forward_kinematics(l1, l2, v2(q, "q"))); },
+  m.def("forward_kinematics", [=](double l1, double l2, py::object q) { return out_vec(Vec2(forward_kinematics(l1, l2, v2(q, "q")))); },
         py::arg("l1"), py::arg("l2"), py::arg("q"), "eq. (47): X(q); shape (2,) [m].");
-  m.def("jacobian", [=](double l1, double l2, py::object q) { return Mat2(jacobian(l1, l2, v2(q, "q"))); },
+  m.def("jacobian", [=](double l1, double l2, py::object q) { return out_mat(Mat2(jacobian(l1, l2, v2(q, "q")))); },
         py::arg("l1"), py::arg("l2"), py::arg("q"), "eq. (46): J(q); shape (2, 2).");
   m.def("jacobian_dot",
         [=](double l1, double l2, py::object q, py::object qd) {
-          return Mat2(jacobian_dot(l1, l2, trig(v2(q, "q")), v2(qd, "qd")));
+          return out_mat(Mat2(jacobian_dot(l1, l2, trig(v2(q, "q")), v2(qd, "qd"))));
         },
         py::arg("l1"), py::arg("l2"), py::arg("q"), py::arg("qd"), "dJ/dt along qd; shape (2, 2).");
   m.def("inverse_kinematics",
@@ -393,50 +529,48 @@ PYBIND11_MODULE(_core, m) {
            "Validate config (ValueError naming a bad field) and build the controller.")
       .def(
           "step",
-          [](Controller& c, const RefV2& q, const RefV2& qd, const RefV2& X, const RefV2& Xd, const RefV2& Xd_dot,
-             const RefV2& Xd_ddot, std::optional<Vec2> X_dot) {
+          [](Controller& c, py::handle q, py::handle qd, py::handle X, py::handle Xd, py::handle Xd_dot,
+             py::handle Xd_ddot, py::handle X_dot) {
             Measurement mm;
-            mm.q = q;
-            mm.qd = qd;
-            mm.X = X;
-            if (X_dot) {
-              mm.X_dot = *X_dot;
-              mm.has_X_dot = true;
-            }
             Reference r;
-            r.Xd = Xd;
-            r.Xd_dot = Xd_dot;
-            r.Xd_ddot = Xd_ddot;
-            return Vec2(c.step(mm, r).tau);
+            read_step_args(mm, r, q, qd, X, Xd, Xd_dot, Xd_ddot, X_dot);
+            return out_vec(c.step(mm, r).tau);
           },
           py::arg("q"), py::arg("qd"), py::arg("X"), py::arg("Xd"), py::arg("Xd_dot"), py::arg("Xd_ddot"),
           py::arg("X_dot") = py::none(),
           "One control period. q [rad], qd [rad/s], X [m], Xd [m], Xd_dot [m/s], Xd_ddot [m/s^2], optional measured "
-          "X_dot [m/s], each shape (2,). Returns tau [N m], shape (2,); diagnostics in .output.")
+          "X_dot [m/s], each a float array of shape (2,) (ValueError otherwise). Returns tau [N m], shape (2,); "
+          "diagnostics in .output.")
       .def(
           "step_into",
-          [](Controller& c, Eigen::Ref<Vec2> tau, const RefV2& q, const RefV2& qd, const RefV2& X, const RefV2& Xd,
-             const RefV2& Xd_dot, const RefV2& Xd_ddot) {
+          [](Controller& c, py::handle tau_out, py::handle q, py::handle qd, py::handle X, py::handle Xd,
+             py::handle Xd_dot, py::handle Xd_ddot) {
+            py::ssize_t stride = 0;
+            char* dst = writable_f64_array<2>(tau_out, stride);
+            if (!dst) throw py::type_error("tau_out must be a writable float64 numpy array of shape (2,)");
             Measurement mm;
-            mm.q = q;
-            mm.qd = qd;
-            mm.X = X;
             Reference r;
-            r.Xd = Xd;
-            r.Xd_dot = Xd_dot;
-            r.Xd_ddot = Xd_ddot;
+            read_step_args(mm, r, q, qd, X, Xd, Xd_dot, Xd_ddot, py::none());
             const ControlOutput& o = c.step(mm, r);
-            tau = o.tau;
+            std::memcpy(dst, &o.tau[0], sizeof(double));
+            std::memcpy(dst + stride, &o.tau[1], sizeof(double));
             return o.status;
           },
-          py::arg("tau_out").noconvert(), py::arg("q"), py::arg("qd"), py::arg("X"), py::arg("Xd"), py::arg("Xd_dot"),
+          py::arg("tau_out"), py::arg("q"), py::arg("qd"), py::arg("X"), py::arg("Xd"), py::arg("Xd_dot"),
           py::arg("Xd_ddot"),
           "Allocation-free step: writes tau into tau_out (float64 array of shape (2,)) and returns the status word.")
       .def("_floor",
-           [](Controller&, const RefV2&, const RefV2&, const RefV2&, const RefV2&, const RefV2&, const RefV2&,
-              std::optional<Vec2>) { return Vec2(Vec2::Zero()); },
+           [](Controller&, py::handle q, py::handle qd, py::handle X, py::handle Xd, py::handle Xd_dot,
+              py::handle Xd_ddot, py::handle X_dot) {
+             Measurement mm;
+             Reference r;
+             read_step_args(mm, r, q, qd, X, Xd, Xd_dot, Xd_ddot, X_dot);
+             return out_vec(Vec2(mm.q - mm.q));
+           },
            py::arg("q"), py::arg("qd"), py::arg("X"), py::arg("Xd"), py::arg("Xd_dot"), py::arg("Xd_ddot"),
-           py::arg("X_dot") = py::none(), "Does nothing with step()'s arguments: the binding's cost floor (benchmarks).")
+           py::arg("X_dot") = py::none(),
+           "The binding's cost floor (benchmarks): reads step()'s arguments the same way and returns a (2,) array of "
+           "zeros, without running the controller.")
       .def("reset", &Controller::reset, "Restore P_hat0 and clear the filters.")
       .def_property("P_hat", [](const Controller& c) { return ro_copy(c.P_hat()); },
                     [](Controller& c, py::object v) { c.set_P_hat(to_vec<5>(v, "P_hat", false)); },
@@ -546,7 +680,7 @@ PYBIND11_MODULE(_core, m) {
         [](const Scenario& s) {
           SimulationLog L;
           {
-            Simulation sim(s);  // validates (ValueError) and allocates with the GIL held
+            Simulation sim(s, LogPool::get().take(rows_of(s)));  // validates (ValueError), GIL held
             py::gil_scoped_release release;
             sim.run();
             L = std::move(sim.log());
@@ -557,13 +691,15 @@ PYBIND11_MODULE(_core, m) {
   m.def("simulate_batch",
         [](const std::vector<Scenario>& scs, int threads) {
           for (const auto& s : scs) s.validate();  // ValueError before any work
-          std::vector<SimulationLog> logs(scs.size());
+          std::vector<SimulationLog> logs(scs.size()), storage;
+          storage.reserve(scs.size());
+          for (const auto& s : scs) storage.push_back(LogPool::get().take(rows_of(s)));
           {
             py::gil_scoped_release release;
             std::atomic<std::size_t> next{0};
             auto work = [&] {
               for (std::size_t i; (i = next.fetch_add(1)) < scs.size();) {
-                Simulation sim(scs[i]);
+                Simulation sim(scs[i], std::move(storage[i]));
                 sim.run();
                 logs[i] = std::move(sim.log());
               }
@@ -580,6 +716,14 @@ PYBIND11_MODULE(_core, m) {
         },
         py::arg("scenarios"), py::arg("threads") = 2,
         "Run independent scenarios on a C++ thread pool (GIL released); returns a list of dicts.");
+
+  m.def("_log_pool",
+        [] {
+          auto [n, b] = LogPool::get().info();
+          return py::make_tuple(n, b);
+        },
+        "(logs, bytes) held for recycling by simulate() (at most 8 logs, 64 MiB).");
+  m.def("_log_pool_clear", [] { LogPool::get().clear(); }, "Free the recycled logs.");
 
   bind_study(m);
 }

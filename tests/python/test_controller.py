@@ -114,3 +114,40 @@ def test_python_loop_reproduces_simulate(name):
     np.testing.assert_allclose(r.e, e, rtol=0, atol=1e-12)
     np.testing.assert_allclose(r.tau, tau, rtol=0, atol=1e-12)
     assert np.max(np.abs(r.P_hat[-1] - P)) < 1.0  # last logged is before the last update
+
+
+def test_step_accepts_any_float_array_like_and_names_a_bad_argument():
+    """The fast path (float64 arrays, any stride) and the converting path (lists, ints,
+    float32) give the same torque; a wrong shape is a ValueError naming the argument."""
+    a = args()
+    ref = rac.Controller(rac.scenario("paper").controller).step(**a)
+    strided = {k: np.repeat(v, 2)[::2] for k, v in a.items()}  # non-contiguous views
+    assert not strided["q"].flags.c_contiguous
+    lists = {k: [float(x) for x in v] for k, v in a.items()}
+    f32 = {k: v.astype(np.float32).astype(np.float64) for k, v in a.items()}
+    for variant in (strided, lists):
+        np.testing.assert_array_equal(rac.Controller(rac.scenario("paper").controller).step(**variant), ref)
+    assert np.all(np.isfinite(rac.Controller(rac.scenario("paper").controller).step(**f32)))
+    c = rac.Controller(rac.scenario("paper").controller)
+    for name in ("q", "qd", "X", "Xd", "Xd_dot", "Xd_ddot"):
+        with pytest.raises(ValueError, match=rf"^{name} must have shape \(2,\)"):
+            c.step(**{**a, name: np.zeros(3)})
+    with pytest.raises(ValueError, match=r"^X_dot must"):
+        c.step(**a, X_dot=np.zeros((2, 2)))
+    out = np.zeros(4)[::2]  # strided output is written in place
+    c2 = rac.Controller(rac.scenario("paper").controller)
+    c2.step_into(out, **a)
+    np.testing.assert_array_equal(out, ref)
+    ro = np.zeros(2)
+    ro.flags.writeable = False
+    with pytest.raises(TypeError, match="writable float64"):
+        c2.step_into(ro, **a)
+
+
+def test_model_functions_fast_path_matches_converting_path():
+    th = rac.theta(rac.table1_arm())
+    q, qd = np.array([0.3, 1.2]), np.array([0.1, -0.2])
+    np.testing.assert_array_equal(rac.mass_matrix(th, q), rac.mass_matrix(list(th), q.tolist()))
+    np.testing.assert_array_equal(rac.coriolis_matrix(th, q, qd), rac.coriolis_matrix(th, np.repeat(q, 2)[::2], qd))
+    with pytest.raises(ValueError, match=r"^q must have shape \(2,\)"):
+        rac.gravity(th, np.zeros(3))

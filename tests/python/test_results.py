@@ -65,3 +65,31 @@ def test_lyapunov_decreases_for_adaptive_without_unstructured_terms():
     dV = np.diff(r.V)
     assert r.V[-1] < r.V[0] - 1.0  # measured: 51.42 -> 49.22 over 3 s
     assert np.all(dV <= 1e-6 * r.V[:-1] + 1e-12), dV.max()
+
+
+def test_recycled_log_storage_gives_identical_results():
+    """simulate() reuses the memory of dropped results (bounded pool): the arrays of a
+    run written into recycled storage equal those of a run into fresh memory, and a
+    result still alive is never reused."""
+    from rac import _core
+
+    _core._log_pool_clear()
+    fresh = rac.simulate("tuned", duration=0.5)
+    keep = fresh.e.copy()
+    junk = rac.simulate("paper", duration=0.8)  # larger log, different numbers
+    del junk
+    assert _core._log_pool()[0] == 1
+    again = rac.simulate("tuned", duration=0.5)  # written into junk's storage
+    assert _core._log_pool()[0] == 0
+    np.testing.assert_array_equal(again.e, fresh.e)
+    np.testing.assert_array_equal(fresh.e, keep)  # the live result was not touched
+    for k in ("t", "q", "qd", "X", "Xd", "tau", "P_hat", "V", "status"):
+        np.testing.assert_array_equal(getattr(again, k), getattr(fresh, k))
+    del again, fresh
+    n, nbytes = _core._log_pool()
+    assert 1 <= n <= 8 and nbytes <= 64 << 20
+    for _ in range(12):
+        rac.simulate("tuned", duration=0.2)
+    assert _core._log_pool()[0] <= 8
+    _core._log_pool_clear()
+    assert _core._log_pool() == (0, 0)

@@ -184,8 +184,13 @@ inline Measurement measure(const Plant& plant, const SensorModel& s, Gaussian& n
 /// then run(). Separated so that benchmarks and tests can rerun without reallocating.
 class Simulation {
  public:
-  explicit Simulation(const Scenario& sc) : sc_(sc), ctrl_((sc.validate(), sc.controller)),
-      plant_(sc.arm, sc.terms, sc.substeps) {
+  explicit Simulation(const Scenario& sc) : Simulation(sc, SimulationLog{}) {}
+
+  /// As above, but the log is written into `storage`'s vectors (their capacity is kept):
+  /// a caller running many scenarios can recycle old logs instead of faulting in fresh
+  /// memory for every run.
+  Simulation(const Scenario& sc, SimulationLog&& storage) : sc_(sc), ctrl_((sc.validate(), sc.controller)),
+      plant_(sc.arm, sc.terms, sc.substeps), log_(std::move(storage)) {
     steps_ = static_cast<std::size_t>(std::llround(sc_.duration / sc_.controller.dt));
     rows_ = steps_ / static_cast<std::size_t>(sc_.log_every) + 1;
     delay_.assign(static_cast<std::size_t>(sc_.sensor.delay_samples) + 1, Measurement{});
