@@ -188,7 +188,7 @@ void read_step_args(Measurement& mm, Reference& r, py::handle q, py::handle qd, 
 // (bench/README.md). Bounded in count and bytes; logs too big to keep are freed.
 class LogPool {
  public:
-  static constexpr std::size_t kMaxLogs = 8;
+  static constexpr std::size_t kMaxLogs = 32;
   static constexpr std::size_t kMaxBytes = std::size_t{64} << 20;
 
   static LogPool& get() {
@@ -722,7 +722,7 @@ PYBIND11_MODULE(_core, m) {
           auto [n, b] = LogPool::get().info();
           return py::make_tuple(n, b);
         },
-        "(logs, bytes) held for recycling by simulate() (at most 8 logs, 64 MiB).");
+        "(logs, bytes) held for recycling by simulate() (at most 32 logs, 64 MiB).");
   m.def("_log_pool_clear", [] { LogPool::get().clear(); }, "Free the recycled logs.");
 
   bind_study(m);

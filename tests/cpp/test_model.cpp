@@ -1,7 +1,9 @@
 // tests/cpp/test_model.cpp: identities of the arm model (eqs. 39-47, ERRATA "The arm")
 // on random states: regressors against inverse dynamics, M against the point-mass
 // Lagrangian, Property 2 (Mdot - 2C skew), J and Jdot against finite differences,
-// inverse kinematics round trips, and the parameter vectors of Tables 1 and 2.
+// inverse kinematics round trips, trig_shift against trig, and the parameter vectors
+// of Tables 1 and 2.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -202,6 +204,39 @@ void test_inverse_kinematics(Rng& rng) {
 }
 
 // The paper's initial error (ERRATA points 7 and 10): e(0) = (45, 26) mm at rest, q2 > 0.
+// trig_shift(q0, trig(q0), dq) for |dq| <= 1/8 (the series): sin, cos of the exact sum
+// q0 + dq within 4 eps (reference in long double). Beyond: exactly trig(q0 + dq), the
+// fallback. NaN in -> NaN out.
+void test_trig_shift(Rng& rng) {
+  double worst = 0.0;
+  int bad = 0, bad_fallback = 0;
+  for (int k = 0; k < 20 * kSamples; ++k) {
+    const Vec2 q0 = rng.vec(-20, 20);
+    if (k % 4 == 0) {  // beyond the series' range
+      Vec2 dq = rng.vec(-0.5, 0.5);
+      dq[k % 8 == 0 ? 0 : 1] = 0.2;
+      const Trig a = trig_shift(q0, trig(q0), dq), b = trig(Vec2(q0 + dq));
+      if (!(a.s1 == b.s1 && a.c1 == b.c1 && a.s2 == b.s2 && a.c2 == b.c2 && a.s12 == b.s12 && a.c12 == b.c12))
+        ++bad_fallback;
+      continue;
+    }
+    const Vec2 dq = rng.vec(-0.125, 0.125);
+    const long double a1 = static_cast<long double>(q0[0]) + dq[0], a2 = static_cast<long double>(q0[1]) + dq[1];
+    const Trig a = trig_shift(q0, trig(q0), dq);
+    const double e = static_cast<double>(std::max({std::fabs(a.s1 - std::sin(a1)), std::fabs(a.c1 - std::cos(a1)),
+                                                   std::fabs(a.s2 - std::sin(a2)), std::fabs(a.c2 - std::cos(a2)),
+                                                   std::fabs(a.s12 - std::sin(a1 + a2)),
+                                                   std::fabs(a.c12 - std::cos(a1 + a2))}));
+    worst = std::max(worst, e);
+    if (!(e <= 4 * 2.220446049250313e-16)) ++bad;
+  }
+  std::printf("  worst |trig_shift - sin, cos (long double)| = %.3g for |dq| <= 1/8\n", worst);
+  CHECK_EQ_INT(bad, 0);
+  CHECK_EQ_INT(bad_fallback, 0);
+  const Trig n = trig_shift(Vec2(0.3, 0.4), trig(Vec2(0.3, 0.4)), Vec2(std::nan(""), 0.0));
+  CHECK(std::isnan(n.s1) && std::isnan(n.c12));
+}
+
 void test_initial_state() {
   const Scenario sc = paper_scenario();
   const Vec2 X0 = forward_kinematics(1.0, 1.0, sc.initial.q);
@@ -223,6 +258,7 @@ int main() {
   test_against_lagrangian(rng);
   test_kinematics(rng);
   test_inverse_kinematics(rng);
+  test_trig_shift(rng);
   test_initial_state();
   return rac_test::finish("test_model");
 }

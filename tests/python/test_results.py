@@ -87,9 +87,9 @@ def test_recycled_log_storage_gives_identical_results():
         np.testing.assert_array_equal(getattr(again, k), getattr(fresh, k))
     del again, fresh
     n, nbytes = _core._log_pool()
-    assert 1 <= n <= 8 and nbytes <= 64 << 20
-    for _ in range(12):
+    assert 1 <= n <= 32 and nbytes <= 64 << 20
+    for _ in range(40):
         rac.simulate("tuned", duration=0.2)
-    assert _core._log_pool()[0] <= 8
+    assert _core._log_pool()[0] <= 32
     _core._log_pool_clear()
     assert _core._log_pool() == (0, 0)

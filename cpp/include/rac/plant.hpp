@@ -78,14 +78,17 @@ class Plant {
 
  private:
   void rk4(const Vec2& tau, double h) noexcept {
+    // Stages 2-4 get sin/cos of q + dq from tr_ = trig(q) by trig_shift (no libm call
+    // for |dq| <= 1/8 rad, i.e. below 125 rad/s at h = 1 ms); only the new state
+    // calls trig().
     const Vec2 q = x_.q, qd = x_.qd;
-    const Vec2 a1 = acceleration(t_, tr_, qd, tau);  // tr_ = trig(q)
-    const Vec2 q2 = q + 0.5 * h * qd, v2 = qd + 0.5 * h * a1;
-    const Vec2 a2 = acceleration(t_ + 0.5 * h, q2, v2, tau);
-    const Vec2 q3 = q + 0.5 * h * v2, v3 = qd + 0.5 * h * a2;
-    const Vec2 a3 = acceleration(t_ + 0.5 * h, q3, v3, tau);
-    const Vec2 q4 = q + h * v3, v4 = qd + h * a3;
-    const Vec2 a4 = acceleration(t_ + h, q4, v4, tau);
+    const Vec2 a1 = acceleration(t_, tr_, qd, tau);
+    const Vec2 v2 = qd + 0.5 * h * a1;
+    const Vec2 a2 = acceleration(t_ + 0.5 * h, trig_shift(q, tr_, Vec2(0.5 * h * qd)), v2, tau);
+    const Vec2 v3 = qd + 0.5 * h * a2;
+    const Vec2 a3 = acceleration(t_ + 0.5 * h, trig_shift(q, tr_, Vec2(0.5 * h * v2)), v3, tau);
+    const Vec2 v4 = qd + h * a3;
+    const Vec2 a4 = acceleration(t_ + h, trig_shift(q, tr_, Vec2(h * v3)), v4, tau);
     x_.q = q + (h / 6.0) * (qd + 2.0 * v2 + 2.0 * v3 + v4);
     x_.qd = qd + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
     t_ += h;

@@ -48,6 +48,33 @@ inline Trig trig(const Vec2& q) noexcept {
   return t;
 }
 
+/// trig(q0 + dq) from t0 = trig(q0) without calling sin or cos: the angle-addition
+/// formulas with sin(dq_i), cos(dq_i) from their Taylor series, for |dq_i| <= 1/8 rad
+/// (truncation below dq^11 / 11! < 1.2e-17, under half an ulp of the result; checked
+/// against trig() in tests/cpp/test_model.cpp). Larger (or non-finite) increments fall
+/// back to trig(). RK4's inner stages use it (plant.hpp): the plant then costs one
+/// sin/cos pair per angle per step, like the controller.
+inline Trig trig_shift(const Vec2& q0, const Trig& t0, const Vec2& dq) noexcept {
+  constexpr double kMax = 0.125;
+  if (!(std::abs(dq[0]) <= kMax && std::abs(dq[1]) <= kMax)) return trig(Vec2(q0 + dq));
+  auto sc = [](double d, double& s, double& c) {
+    const double d2 = d * d;
+    s = d + d * d2 * (-1.0 / 6 + d2 * (1.0 / 120 + d2 * (-1.0 / 5040 + d2 * (1.0 / 362880))));
+    c = 1.0 + d2 * (-0.5 + d2 * (1.0 / 24 + d2 * (-1.0 / 720 + d2 * (1.0 / 40320 + d2 * (-1.0 / 3628800)))));
+  };
+  double sd1, cd1, sd2, cd2;
+  sc(dq[0], sd1, cd1);
+  sc(dq[1], sd2, cd2);
+  Trig t;
+  t.s1 = t0.s1 * cd1 + t0.c1 * sd1;
+  t.c1 = t0.c1 * cd1 - t0.s1 * sd1;
+  t.s2 = t0.s2 * cd2 + t0.c2 * sd2;
+  t.c2 = t0.c2 * cd2 - t0.s2 * sd2;
+  t.c12 = t.c1 * t.c2 - t.s1 * t.s2;
+  t.s12 = t.s1 * t.c2 + t.c1 * t.s2;
+  return t;
+}
+
 /// All entries finite (no NaN, no Inf); cheaper than Eigen's allFinite on 2-vectors.
 template <typename Derived>
 inline bool all_finite(const Eigen::MatrixBase<Derived>& v) noexcept {
