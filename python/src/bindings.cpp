@@ -525,7 +525,7 @@ PYBIND11_MODULE(_core, m) {
   using RefV2 = Eigen::Ref<const Vec2>;
   py::class_<Controller>(m, "Controller",
                          "Robust adaptive task-space controller, eq. (38), and its baselines (ControllerConfig.law).")
-      .def(py::init<const ControllerConfig&>(), py::arg("config") = ControllerConfig{},
+      .def(py::init<const ControllerConfig&>(), py::arg_v("config", ControllerConfig{}, "ControllerConfig()"),
            "Validate config (ValueError naming a bad field) and build the controller.")
       .def(
           "step",
@@ -583,8 +583,8 @@ PYBIND11_MODULE(_core, m) {
 
   // ---- plant ------------------------------------------------------------------------------
   py::class_<Plant>(m, "Plant", "The true arm plus friction and disturbance, integrated by RK4 under zero-order-hold torque.")
-      .def(py::init<const ArmParameters&, const UnstructuredTerms&, int>(), py::arg("arm") = table1_arm(),
-           py::arg("terms") = UnstructuredTerms{}, py::arg("substeps") = 1)
+      .def(py::init<const ArmParameters&, const UnstructuredTerms&, int>(), py::arg_v("arm", table1_arm(), "table1_arm()"),
+           py::arg_v("terms", UnstructuredTerms{}, "UnstructuredTerms()"), py::arg("substeps") = 1)
       .def("step", [](Plant& p, const RefV2& tau, double dt) { p.step(tau, dt); }, py::arg("tau"), py::arg("dt"),
            "Advance dt [s] under tau [N m] (shape (2,)).")
       .def("acceleration",

@@ -1,0 +1,203 @@
+// bench/harness.hpp: a small latency harness for sub-microsecond calls.
+//
+// Two measurements per benchmark, both after a warm-up:
+//  - batch:  the call is timed in batches of kBatch back-to-back calls and the batch
+//            time is divided by kBatch (the timer's cost is amortised away). The
+//            median of these per-call values is the figure to quote.
+//  - single: every call is timed alone and the timer's own cost (median of
+//            back-to-back reads) is subtracted. This gives the tail (p99, p99.9,
+//            max: preemption, interrupts, cache misses); its median is biased by the
+//            timer's jitter (a few ns).
+// The timer is rdtsc fenced by lfence on x86-64 (calibrated against steady_clock),
+// steady_clock elsewhere. Allocations are counted by the malloc interposition of
+// alloc_count.hpp while the timed loops run.
+#pragma once
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#if defined(__x86_64__) || defined(_M_X64)
+#include <x86intrin.h>
+#define RAC_BENCH_RDTSC 1
+#endif
+
+#include "alloc_count.hpp"
+
+namespace rac_bench {
+
+/// Keep `v` alive and opaque to the optimiser (as benchmark::DoNotOptimize).
+template <typename T>
+inline void do_not_optimize(T const& v) {
+  asm volatile("" : : "g"(&v) : "memory");
+}
+
+inline std::uint64_t ticks() noexcept {
+#ifdef RAC_BENCH_RDTSC
+  _mm_lfence();
+  const std::uint64_t t = __rdtsc();
+  _mm_lfence();
+  return t;
+#else
+  return static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());
+#endif
+}
+
+inline const char* timer_name() noexcept {
+#ifdef RAC_BENCH_RDTSC
+  return "rdtsc between lfence, calibrated against std::chrono::steady_clock";
+#else
+  return "std::chrono::steady_clock";
+#endif
+}
+
+/// Nanoseconds per tick, measured over ~200 ms.
+inline double calibrate_ns_per_tick() {
+#ifdef RAC_BENCH_RDTSC
+  using clk = std::chrono::steady_clock;
+  const auto c0 = clk::now();
+  const std::uint64_t t0 = ticks();
+  while (clk::now() - c0 < std::chrono::milliseconds(200)) {
+  }
+  const auto c1 = clk::now();
+  const std::uint64_t t1 = ticks();
+  return std::chrono::duration<double, std::nano>(c1 - c0).count() / static_cast<double>(t1 - t0);
+#else
+  return 1.0 * std::chrono::steady_clock::period::num * 1e9 / std::chrono::steady_clock::period::den;
+#endif
+}
+
+struct Stats {
+  double min = 0, median = 0, p99 = 0, p999 = 0, max = 0, mean = 0;
+  std::size_t samples = 0;
+};
+
+inline Stats stats_of(std::vector<double>& v) {
+  Stats s;
+  s.samples = v.size();
+  if (v.empty()) return s;
+  std::sort(v.begin(), v.end());
+  auto q = [&](double p) { return v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))]; };
+  s.min = v.front();
+  s.median = q(0.5);
+  s.p99 = q(0.99);
+  s.p999 = q(0.999);
+  s.max = v.back();
+  double sum = 0;
+  for (double x : v) sum += x;
+  s.mean = sum / static_cast<double>(v.size());
+  return s;
+}
+
+struct Result {
+  std::string name, group, note;
+  Stats batch;   ///< per-call ns from batches of `batch_size` calls
+  Stats single;  ///< per-call ns from single-call timings minus the timer cost
+  long calls = 0;
+  int batch_size = 0;
+  long allocations = 0;
+};
+
+class Harness {
+ public:
+  static constexpr int kBatch = 16;
+
+  Harness() : ns_per_tick_(calibrate_ns_per_tick()) {
+    std::vector<double> d(1000000);
+    for (auto& x : d) {
+      const std::uint64_t a = ticks();
+      const std::uint64_t b = ticks();
+      x = static_cast<double>(b - a);
+    }
+    timer_ = stats_of(d);
+    timer_ticks_ = timer_.median;
+    for (double* p : {&timer_.min, &timer_.median, &timer_.p99, &timer_.p999, &timer_.max, &timer_.mean})
+      *p *= ns_per_tick_;
+    single_.resize(1 << 20);
+    batches_.resize(1 << 20);
+  }
+
+  double ns_per_tick() const noexcept { return ns_per_tick_; }
+  const Stats& timer_cost_ns() const noexcept { return timer_; }
+
+  /// Time f() (which must feed its output into its next input): `calls` calls in
+  /// batches plus `calls` single-call timings, after `warmup` untimed calls.
+  template <typename F>
+  Result run(const std::string& group, const std::string& name, F&& f, long calls = 1 << 20, long warmup = 1 << 16,
+             const std::string& note = "") {
+    for (long i = 0; i < warmup; ++i) f();
+    const long nb = calls / kBatch;
+    if (static_cast<long>(batches_.size()) < nb) batches_.resize(static_cast<std::size_t>(nb));
+    if (static_cast<long>(single_.size()) < calls) single_.resize(static_cast<std::size_t>(calls));
+    Result r;
+    r.group = group;
+    r.name = name;
+    r.note = note;
+    r.calls = calls;
+    r.batch_size = kBatch;
+    alloc::start();
+    for (long b = 0; b < nb; ++b) {
+      const std::uint64_t t0 = ticks();
+      for (int k = 0; k < kBatch; ++k) f();
+      const std::uint64_t t1 = ticks();
+      batches_[static_cast<std::size_t>(b)] = (static_cast<double>(t1 - t0) - timer_ticks_) * ns_per_tick_ / kBatch;
+    }
+    for (long i = 0; i < calls; ++i) {
+      const std::uint64_t t0 = ticks();
+      f();
+      const std::uint64_t t1 = ticks();
+      single_[static_cast<std::size_t>(i)] = (static_cast<double>(t1 - t0) - timer_ticks_) * ns_per_tick_;
+    }
+    r.allocations = alloc::stop();
+    std::vector<double> bv(batches_.begin(), batches_.begin() + nb);
+    std::vector<double> sv(single_.begin(), single_.begin() + calls);
+    r.batch = stats_of(bv);
+    r.single = stats_of(sv);
+    std::printf("  %-44s median %8.1f ns  (single: p99 %8.1f  p99.9 %8.1f  max %9.1f)  allocs %ld\n",
+                (group + "/" + name).c_str(), r.batch.median, r.single.p99, r.single.p999, r.single.max,
+                r.allocations);
+    std::fflush(stdout);
+    return r;
+  }
+
+  /// Time f() for long calls (>= 10 us) one by one with steady_clock.
+  template <typename F>
+  Result run_long(const std::string& group, const std::string& name, F&& f, long calls, long warmup,
+                  const std::string& note = "") {
+    using clk = std::chrono::steady_clock;
+    for (long i = 0; i < warmup; ++i) f();
+    std::vector<double> v(static_cast<std::size_t>(calls));
+    Result r;
+    r.group = group;
+    r.name = name;
+    r.note = note;
+    r.calls = calls;
+    r.batch_size = 1;
+    alloc::start();
+    for (long i = 0; i < calls; ++i) {
+      const auto t0 = clk::now();
+      f();
+      const auto t1 = clk::now();
+      v[static_cast<std::size_t>(i)] = std::chrono::duration<double, std::nano>(t1 - t0).count();
+    }
+    r.allocations = alloc::stop();
+    r.single = stats_of(v);
+    r.batch = r.single;
+    std::printf("  %-44s median %10.1f us (p99 %10.1f  max %10.1f)  allocs %ld\n", (group + "/" + name).c_str(),
+                r.single.median * 1e-3, r.single.p99 * 1e-3, r.single.max * 1e-3, r.allocations);
+    std::fflush(stdout);
+    return r;
+  }
+
+ private:
+  double ns_per_tick_;
+  Stats timer_;
+  double timer_ticks_ = 0;
+  std::vector<double> single_, batches_;
+};
+
+}  // namespace rac_bench

@@ -1,0 +1,215 @@
+"""Render the benchmark JSON in bench/results/ as the Markdown tables of the READMEs.
+
+    python bench/report.py            # print the tables
+    python bench/report.py --update   # rewrite the blocks between the BENCH markers
+                                      # of bench/README.md (full) and README.md (summary)
+
+Every figure comes from one of the JSON files (cpp_latency.json, cpp_latency_native.json,
+cpp_pinocchio.json, python.json); nothing is typed by hand. Ratios of the Python table
+are of figures measured in the same `rac bench` run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import re
+import sys
+
+HERE = pathlib.Path(__file__).resolve().parent
+RESULTS = HERE / "results"
+
+
+def _load(name: str) -> dict | None:
+    p = RESULTS / name
+    return json.loads(p.read_text()) if p.is_file() else None
+
+
+def _ns(x: float) -> str:
+    if x is None:
+        return "n/a"
+    if x >= 1e6:
+        return f"{x / 1e6:.2f} ms"
+    if x >= 1e4:
+        return f"{x / 1e3:.0f} µs"
+    if x >= 1e3:
+        return f"{x / 1e3:.2f} µs"
+    return f"{x:.1f} ns" if x < 100 else f"{x:.0f} ns"
+
+
+def _find(report: dict, group: str, name: str) -> dict | None:
+    for r in report["results"]:
+        if r["group"] == group and r["name"] == name:
+            return r
+    return None
+
+
+def _py(report: dict, name: str) -> dict | None:
+    for r in report["results"]:
+        if r["name"] == name:
+            return r
+    return None
+
+
+def _verdict(ok: bool | None) -> str:
+    return "n/a" if ok is None else ("met" if ok else "**missed**")
+
+
+def cpp_table(default: dict, native: dict | None) -> str:
+    """Every C++ benchmark: batch median, single-call tail, allocations; -march=native median."""
+    head = ["| group | benchmark | median | p99 | p99.9 | max | allocs | median, -march=native |",
+            "|---|---|---:|---:|---:|---:|---:|---:|"]
+    rows = []
+    for r in default["results"]:
+        nat = _find(native, r["group"], r["name"]) if native else None
+        b, s = r["batch"], r["single"]
+        rows.append(f"| {r['group']} | {r['name']} | {_ns(b['median'])} | {_ns(s['p99'])} | {_ns(s['p99_9'])} | "
+                    f"{_ns(s['max'])} | {r['allocations']} | {_ns(nat['batch']['median']) if nat else 'n/a'} |")
+    return "\n".join(head + rows)
+
+
+def pinocchio_table(pin: dict) -> str:
+    head = ["| term | Pinocchio (C++) | rac (C++) | Pinocchio / rac |", "|---|---:|---:|---:|"]
+    pairs = [("M", "crba (M)", "mass_matrix"), ("C", "computeCoriolisMatrix (C)", "coriolis_matrix"),
+             ("G", "computeGeneralizedGravity (G)", "gravity"),
+             ("M qdd + C qd + G", "rnea (M a + C v + G, v = qd)", "inverse_dynamics"),
+             ("regressor", "computeJointTorqueRegressor", "regressor (Table 3)")]
+    rows = []
+    for term, pn, rn in pairs:
+        p, r = _find(pin, "pinocchio", pn), _find(pin, "rac", rn)
+        if p and r:
+            pm, rm = p["batch"]["median"], r["batch"]["median"]
+            rows.append(f"| {term} | {_ns(pm)} | {_ns(rm)} | {pm / rm:.1f}x |")
+    return "\n".join(head + rows)
+
+
+def python_table(py: dict) -> str:
+    head = ["| benchmark | value | note |", "|---|---:|---|"]
+    rows = []
+    for r in py["results"]:
+        v, u = r["value"], r["unit"]
+        if v is None:
+            vs = "n/a"
+        elif u == "ratio":
+            vs = f"{v:.2f}x"
+        elif u == "ns/call":
+            vs = f"{v:.0f} ns"
+        elif u == "ms":
+            vs = f"{v:.3g} ms" if v < 100 else f"{v:.0f} ms"
+        elif u == "abs":
+            vs = f"{v:.1e}"
+        else:
+            vs = f"{v:g} {u}"
+        rows.append(f"| {r['name']} | {vs} | {r['note']} |")
+    return "\n".join(head + rows)
+
+
+def targets(default: dict, pin: dict | None, py: dict | None) -> str:
+    """The issue's targets against the measured figures."""
+    out = ["| target | measured | verdict |", "|---|---|---|"]
+    step = _find(default, "controller_step", "paper")
+    rt = _find(default, "controller_step", "paper, no V diagnostic")
+    out.append(f"| controller step median <= 100 ns (aim 80) | {_ns(step['batch']['median'])} (paper); "
+               f"{_ns(rt['batch']['median'])} without the V diagnostic | "
+               f"{_verdict(step['batch']['median'] <= 100)} |")
+    worst = max((r for r in default["results"] if r["group"] == "controller_step"),
+                key=lambda r: r["single"]["p99_9"])
+    out.append(f"| controller step p99.9 <= 1 µs | worst option: {_ns(worst['single']['p99_9'])} ({worst['name']}) | "
+               f"{_verdict(worst['single']['p99_9'] <= 1000)} |")
+    rk4 = _find(default, "plant_step", "rk4 1 substep")
+    out.append(f"| RK4 plant step <= 170 ns | {_ns(rk4['batch']['median'])} | {_verdict(rk4['batch']['median'] <= 170)} |")
+    allocs = sum(max(r["allocations"], 0) for r in default["results"] if "allocating" not in r["name"])
+    out.append(f"| 0 allocations in step, plant, model, Simulation::run | {allocs} | {_verdict(allocs == 0)} |")
+    if py:
+        sim = _py(py, "simulate('tuned', 10 s, log_every=1)")
+        rac10 = _py(py, "rac.simulate('paper') 10 s (controller + plant + log)")
+        out.append(f"| 10 s closed loop via simulate() <= 3 ms | {sim['value']:.2f} ms tuned, {rac10['value']:.2f} ms paper "
+                   f"(medians) | {_verdict(max(sim['value'], rac10['value']) <= 3.0)} |")
+        npr = _py(py, "NumPy / rac (closed loop)")
+        out.append(f"| >= 300x the NumPy implementation | {npr['value']:.0f}x | {_verdict(npr['value'] >= 300)} |")
+        mj = _py(py, "MuJoCo (Python loop) / rac")
+        if mj and mj["value"] is not None:
+            out.append(f"| >= 15x MuJoCo stepping the bare plant | {mj['value']:.0f}x (mj_step loop) | "
+                       f"{_verdict(mj['value'] >= 15)} |")
+        sf = _py(py, "step / floor")
+        out.append(f"| Controller.step() within 1.2x of the binding floor | {sf['value']:.2f}x | {_verdict(sf['value'] <= 1.2)} |")
+        terms = [r for r in py["results"] if r["name"].endswith("from Python: Pinocchio / rac")]
+        if terms:
+            lo = min(r["value"] for r in terms)
+            out.append(f"| model terms faster than Pinocchio, from Python | {lo:.1f}x to "
+                       f"{max(r['value'] for r in terms):.1f}x | {_verdict(lo > 1)} |")
+        bt = _py(py, "speed-up threads=2 / threads=1 (medians)")
+        bm = _py(py, "speed-up threads=2 / threads=1 (minima)")
+        out.append(f"| >= 1.8x batch speed-up on 2 threads | {bt['value']:.2f}x medians, {bm['value']:.2f}x minima | "
+                   f"{_verdict(bt['value'] >= 1.8)} |")
+    if pin:
+        ratios = []
+        for pn, rn in [("crba (M)", "mass_matrix"), ("computeCoriolisMatrix (C)", "coriolis_matrix"),
+                       ("computeGeneralizedGravity (G)", "gravity"), ("computeJointTorqueRegressor", "regressor (Table 3)")]:
+            p, r = _find(pin, "pinocchio", pn), _find(pin, "rac", rn)
+            if p and r:
+                ratios.append(p["batch"]["median"] / r["batch"]["median"])
+        if ratios:
+            out.append(f"| model terms faster than Pinocchio, C++ | {min(ratios):.0f}x to {max(ratios):.0f}x | "
+                       f"{_verdict(min(ratios) > 1)} |")
+    return "\n".join(out)
+
+
+def machine_line(default: dict, py: dict | None) -> str:
+    m = default["machine"]
+    s = (f"{m['cpu']}, {m['logical_cpus']} logical CPUs at {m.get('cpu_mhz', '?')} MHz; {default['compiler']}, "
+         f"`{default['flags']}`; timer: {default['timer']['name']}, its own cost {default['timer']['cost_ns']['median']:.0f} ns "
+         f"(median of back-to-back reads, subtracted)")
+    if py:
+        v = py["machine"]["versions"]
+        s += "; " + ", ".join(f"{k} {v[k]}" for k in ("python", "numpy", "mujoco", "pinocchio") if k in v)
+    return s + "."
+
+
+def full() -> str:
+    d, n, p, y = (_load(f) for f in ("cpp_latency.json", "cpp_latency_native.json", "cpp_pinocchio.json", "python.json"))
+    if d is None:
+        raise SystemExit("bench/results/cpp_latency.json not found: build and run the C++ benchmarks first")
+    parts = [f"Machine: {machine_line(d, y)}", "", "### Targets", "", targets(d, p, y), "",
+             "### C++ (`bench/results/cpp_latency.json`, `cpp_latency_native.json`)", "",
+             "Median: per call over batches of 16 back-to-back calls (timer cost amortised). "
+             "p99, p99.9, max: every call timed alone, timer cost subtracted. "
+             f"{d['results'][0]['calls']} calls per benchmark after warm-up; closed loops timed one by one.", "",
+             cpp_table(d, n)]
+    if p:
+        parts += ["", "### Pinocchio from C++ (`bench/results/cpp_pinocchio.json`)", "",
+                  f"Same arm, same inputs, same harness; {p['variant']}.", "", pinocchio_table(p)]
+    if y:
+        parts += ["", "### Python (`bench/results/python.json`, one `rac bench` run)", "", python_table(y)]
+    return "\n".join(x for x in parts if x is not None)
+
+
+def summary() -> str:
+    d, p, y = (_load(f) for f in ("cpp_latency.json", "cpp_pinocchio.json", "python.json"))
+    return f"Machine: {machine_line(d, y)}\n\n{targets(d, p, y)}"
+
+
+def _replace(path: pathlib.Path, text: str) -> None:
+    src = path.read_text()
+    pat = re.compile(r"(<!-- BENCH:BEGIN -->\n).*?(<!-- BENCH:END -->)", re.S)
+    if not pat.search(src):
+        raise SystemExit(f"{path}: no <!-- BENCH:BEGIN --> ... <!-- BENCH:END --> block")
+    path.write_text(pat.sub(lambda m: m.group(1) + text + "\n" + m.group(2), src))
+    print(f"updated {path}")
+
+
+def main(argv: list[str]) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--update", action="store_true", help="rewrite the BENCH blocks of bench/README.md and README.md")
+    a = ap.parse_args(argv)
+    if a.update:
+        _replace(HERE / "README.md", full())
+        _replace(HERE.parent / "README.md", summary())
+    else:
+        print(full())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,422 @@
+"""Timing benchmarks of rac from Python, against what users would pick instead.
+
+``rac bench`` (or ``python bench/run_python.py``) measures, in one run on one
+machine:
+
+- ``Controller.step()`` per call against ``Controller._floor`` (a bound method with
+  the same signature that does nothing: the binding's cost floor) and
+  ``step_into`` (writes into a preallocated array);
+- ``rac.simulate()`` for 1, 10, 100 and 1000 s: wall time and memory (RSS growth
+  sampled by psutil, and the bytes of the returned arrays), with every sample
+  logged and with ``log_every=100``;
+- a batch of independent runs through ``_core.simulate_batch`` on 1 and 2 threads;
+- peers, when the ``bench/`` folder of a source checkout is found (``--bench-dir``):
+  plain NumPy (``bench/numpy_peer.py``), MuJoCo (``bench/mujoco_peer.py``) and
+  Pinocchio (``bench/pinocchio_peer.py``); ratios are of figures of the same run.
+
+Figures are medians over repeats; nothing here asserts a time. The JSON written
+by ``--out`` holds the raw figures, the machine and the command line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import importlib
+import json
+import os
+import pathlib
+import platform
+import sys
+import threading
+import time
+from typing import Callable
+
+import numpy as np
+
+from . import _core
+
+__all__ = ["cli_main", "run", "bench_controller", "bench_simulate", "bench_batch", "bench_peers", "machine"]
+
+
+def _median(xs):
+    xs = sorted(xs)
+    return xs[len(xs) // 2]
+
+
+def _row(group, name, value, unit, note="", **extra):
+    return {"group": group, "name": name, "value": float(value), "unit": unit, "note": note, **extra}
+
+
+def machine() -> dict:
+    """CPU model, core count, Python and library versions."""
+    cpu = ""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        cpu = platform.processor()
+    versions = {"python": platform.python_version(), "numpy": np.__version__}
+    for mod in ("rac", "mujoco", "pinocchio", "psutil"):
+        try:
+            versions[mod] = importlib.import_module(mod).__version__
+        except Exception:  # noqa: BLE001 - optional
+            pass
+    return {"cpu": cpu, "logical_cpus": os.cpu_count(), "platform": platform.platform(), "versions": versions}
+
+
+def _per_call_ns(f: Callable, args: tuple, n: int, repeat: int) -> float:
+    """Median over `repeat` loops of n calls of f(*args): ns per call (loop overhead included)."""
+    ts = []
+    for _ in range(repeat):
+        t0 = time.perf_counter_ns()
+        for _k in range(n):
+            f(*args)
+        ts.append((time.perf_counter_ns() - t0) / n)
+    return _median(ts)
+
+
+# ---- Controller.step --------------------------------------------------------------------------
+
+
+def bench_controller(n: int = 100_000, repeat: int = 7) -> list[dict]:
+    """step(), _floor() and step_into() per call, interleaved in the same run."""
+    sc = _core.paper_scenario()
+    ctrl = _core.Controller(sc.controller)
+    q = np.asarray(sc.q0, dtype=float)
+    qd = np.zeros(2)
+    X = np.asarray(_core.forward_kinematics(1.0, 1.0, q))
+    Xd, Xd_dot, Xd_ddot = (np.asarray(a) for a in sc.path(0.0))
+    args = (q, qd, X, Xd, Xd_dot, Xd_ddot)
+    tau = np.zeros(2)
+    empty = lambda *a: None  # noqa: E731 - the Python call floor
+    # Interleave the three so that frequency drift hits all of them alike.
+    step, floor, into, py = [], [], [], []
+    for _ in range(repeat):
+        ctrl.reset()
+        step.append(_per_call_ns(ctrl.step, args, n, 1))
+        floor.append(_per_call_ns(ctrl._floor, args, n, 1))
+        ctrl.reset()
+        into.append(_per_call_ns(ctrl.step_into, (tau,) + args, n, 1))
+        py.append(_per_call_ns(empty, args, n, 1))
+    s, f, i, p = _median(step), _median(floor), _median(into), _median(py)
+    return [
+        _row("controller", "Controller.step()", s, "ns/call", "6 numpy (2,) arrays in, tau array out"),
+        _row("controller", "Controller._floor() (binding floor)", f, "ns/call",
+             "reads the 6 arrays as step() does and returns a (2,) array; no controller"),
+        _row("controller", "Controller.step_into()", i, "ns/call", "tau written into a preallocated array"),
+        _row("controller", "empty Python function, same args", p, "ns/call", "interpreter call floor"),
+        _row("controller", "step / floor", s / f, "ratio", "target <= 1.2"),
+        _row("controller", "step - floor (work seen from Python)", s - f, "ns/call"),
+    ]
+
+
+# ---- simulate() ---------------------------------------------------------------------------------
+
+
+class _RssPeak:
+    """Samples the process RSS in a thread (the GIL is released during simulate)."""
+
+    def __init__(self, period_s: float = 5e-4):
+        import psutil
+
+        self._p = psutil.Process()
+        self._period = period_s
+        self.base = self._p.memory_info().rss
+        self.peak = self.base
+        self._stop = threading.Event()
+        self._t = threading.Thread(target=self._run, daemon=True)
+
+    def _run(self):
+        while not self._stop.is_set():
+            self.peak = max(self.peak, self._p.memory_info().rss)
+            time.sleep(self._period)
+
+    def __enter__(self):
+        self._t.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        self._t.join()
+        self.peak = max(self.peak, self._p.memory_info().rss)
+
+
+def _have_psutil() -> bool:
+    try:
+        import psutil  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def bench_simulate(durations=(1.0, 10.0, 100.0, 1000.0), log_every_long: int = 100, repeat: int = 21,
+                   scenario: str = "tuned", progress: Callable[[], None] | None = None) -> list[dict]:
+    """Wall time and memory of rac.simulate() per duration, full log and decimated."""
+    from .results import simulate
+
+    rows = []
+    for every in (1, log_every_long):
+        for d in durations:
+            # Many repeats of the short runs (a noisy 2-core VM), a few of the long ones.
+            reps = repeat if d <= 10 else (min(repeat, 5) if d <= 100 else min(repeat, 3))
+            ts = []
+            for _ in range(reps):
+                gc.collect()
+                t0 = time.perf_counter()
+                r = simulate(scenario, duration=d, log_every=every)
+                ts.append(time.perf_counter() - t0)
+                del r
+            gc.collect()
+            _core._log_pool_clear()  # the RSS run writes into fresh memory, not recycled logs
+            rss = float("nan")
+            if _have_psutil():
+                with _RssPeak() as m:
+                    r = simulate(scenario, duration=d, log_every=every)
+                rss = (m.peak - m.base) / 2**20
+            else:
+                r = simulate(scenario, duration=d, log_every=every)
+            nbytes = sum(getattr(r, k).nbytes for k in ("t", "q", "qd", "X", "Xd", "e", "tau", "P_hat", "V", "status"))
+            n = len(r.t)
+            del r
+            gc.collect()
+            rows.append(_row("simulate", f"simulate('{scenario}', {d:g} s, log_every={every})", _median(ts) * 1e3, "ms",
+                             f"{n} rows, arrays {nbytes / 2**20:.2f} MiB, RSS growth {rss:.2f} MiB; min {min(ts) * 1e3:.3g} ms "
+                             f"of {reps}",
+                             duration_s=d, log_every=every, rows=n, array_MiB=nbytes / 2**20, rss_growth_MiB=rss,
+                             repeats=reps, per_step_ns=_median(ts) / (d / 1e-3) * 1e9))
+            if progress:
+                progress()
+    return rows
+
+
+# ---- batch ----------------------------------------------------------------------------------------
+
+
+def bench_batch(runs: int = 16, duration: float = 10.0, repeat: int = 3) -> list[dict]:
+    """_core.simulate_batch of `runs` independent tuned scenarios on 1 and 2 threads."""
+    scs = []
+    for k in range(runs):
+        sc = _core.tuned_scenario()
+        sc.duration = duration
+        sc.path = _core.Path.circle(np.array([1.0, 1.0]), 0.2, 1.0 + 0.01 * k)
+        scs.append(sc)
+    ts = {1: [], 2: []}
+    for _ in range(repeat):  # interleaved: load from other processes hits both alike
+        for threads in (1, 2):
+            t0 = time.perf_counter()
+            _core.simulate_batch(scs, threads)
+            ts[threads].append(time.perf_counter() - t0)
+    t = {k: _median(v) for k, v in ts.items()}
+    best = {k: min(v) for k, v in ts.items()}
+    note = f"target >= 1.8 on {os.cpu_count()} cores; load average {_loadavg()}"
+    return [
+        _row("batch", f"simulate_batch {runs} x {duration:g} s, threads=1", t[1] * 1e3, "ms", f"min {best[1] * 1e3:.1f} ms"),
+        _row("batch", f"simulate_batch {runs} x {duration:g} s, threads=2", t[2] * 1e3, "ms", f"min {best[2] * 1e3:.1f} ms"),
+        _row("batch", "speed-up threads=2 / threads=1 (medians)", t[1] / t[2], "ratio", note),
+        _row("batch", "speed-up threads=2 / threads=1 (minima)", best[1] / best[2], "ratio",
+             "least-disturbed repeat of each"),
+    ]
+
+
+def _loadavg() -> str:
+    try:
+        return " ".join(f"{x:.2f}" for x in os.getloadavg())
+    except OSError:
+        return "n/a"
+
+
+# ---- peers ------------------------------------------------------------------------------------------
+
+
+def find_bench_dir(given: str | None = None) -> pathlib.Path | None:
+    """bench/ of a source checkout: --bench-dir, $RAC_BENCH_DIR, ./bench, or beside the package source."""
+    cands = [given, os.environ.get("RAC_BENCH_DIR"), "bench", pathlib.Path(__file__).resolve().parents[2] / "bench"]
+    for c in cands:
+        if c and (pathlib.Path(c) / "numpy_peer.py").is_file():
+            return pathlib.Path(c).resolve()
+    return None
+
+
+def _import_peer(bench_dir: pathlib.Path, name: str):
+    if str(bench_dir) not in sys.path:
+        sys.path.insert(0, str(bench_dir))
+    return importlib.import_module(name)
+
+
+def _rac_10s_ms(repeat: int) -> float:
+    from .results import simulate
+
+    return _median([_timed(lambda: simulate("paper", duration=10.0)) for _ in range(repeat)]) * 1e3  # noqa: B023
+
+
+def _timed(f) -> float:
+    t0 = time.perf_counter()
+    f()
+    return time.perf_counter() - t0
+
+
+def bench_peers(bench_dir: pathlib.Path, quick: bool = False, progress: Callable[[], None] | None = None) -> list[dict]:
+    """NumPy, MuJoCo and Pinocchio peers, with rac measured alongside in the same run."""
+    rows = []
+    rep = 1 if quick else 3
+    dur = 1.0 if quick else 10.0
+    rac_ms = _rac_10s_ms(21) * dur / 10.0 if not quick else _median([_timed(lambda: _core.simulate(_short("paper", dur)))
+                                                                     for _ in range(3)]) * 1e3
+    rows.append(_row("peers", f"rac.simulate('paper') {dur:g} s (controller + plant + log)", rac_ms, "ms"))
+
+    np_peer = _import_peer(bench_dir, "numpy_peer")
+    chk = np_peer.check(0.2 if quick else 1.0)
+    ts = np_peer.time_closed_loop(dur, rep)
+    rows.append(_row("peers", f"NumPy closed loop {dur:g} s (bench/numpy_peer.py)", _median(ts) * 1e3, "ms",
+                     f"max abs diff to rac over {chk['duration_s']:g} s: q {chk['max_abs_diff_q_rad']:.1e} rad, "
+                     f"qd {chk['max_abs_diff_qd_rad_s']:.1e} rad/s, tau {chk['max_abs_diff_tau_Nm']:.1e} N m",
+                     check=chk))
+    rows.append(_row("peers", "NumPy / rac (closed loop)", _median(ts) * 1e3 / rac_ms, "ratio", "target >= 300"))
+    if progress:
+        progress()
+
+    try:
+        mj = _import_peer(bench_dir, "mujoco_peer")
+        import mujoco  # noqa: F401
+    except ImportError as exc:
+        rows.append(_row("peers", "MuJoCo", float("nan"), "", f"skipped: {exc}"))
+    else:
+        chk = mj.check_mass_matrix(50 if quick else 200)
+        ts = mj.time_python_loop(dur, rep)
+        rows.append(_row("peers", f"MuJoCo mj_step RK4 loop from Python {dur:g} s, plant only", _median(ts) * 1e3, "ms",
+                         "max abs(M_mj - M_rac) %.1e (rac.mujoco model: point masses with tiny inertia)" % chk["max_abs_diff_M"],
+                         check=chk))
+        rows.append(_row("peers", "MuJoCo (Python loop) / rac", _median(ts) * 1e3 / rac_ms, "ratio", "target >= 15"))
+        tr = mj.time_rollout(dur, rep)
+        if tr:
+            rows.append(_row("peers", f"MuJoCo mujoco.rollout {dur:g} s, plant only", _median(tr) * 1e3, "ms",
+                             "C++ rollout loop, open-loop controls"))
+            rows.append(_row("peers", "MuJoCo (rollout) / rac", _median(tr) * 1e3 / rac_ms, "ratio"))
+    if progress:
+        progress()
+
+    try:
+        pp = _import_peer(bench_dir, "pinocchio_peer")
+        import pinocchio  # noqa: F401
+    except ImportError as exc:
+        rows.append(_row("peers", "Pinocchio", float("nan"), "", f"skipped: {exc}"))
+    else:
+        chk = pp.check(50 if quick else 200)
+        rows.append(_row("peers", "Pinocchio vs rac: max abs diff of M, G", max(chk["max_abs_diff_M"], chk["max_abs_diff_G"]),
+                         "abs", f"M {chk['max_abs_diff_M']:.1e}, G {chk['max_abs_diff_G']:.1e}", check=chk))
+        for r in pp.time_terms(2000 if quick else 20000, 3 if quick else 5):
+            rows.append(_row("peers", f"{r['term']} from Python: Pinocchio / rac", r["ratio_pinocchio_over_rac"], "ratio",
+                             f"pinocchio {r['pinocchio_ns']:.0f} ns, rac {r['rac_ns']:.0f} ns per call", **r))
+    if progress:
+        progress()
+    return rows
+
+
+def _short(name: str, duration: float):
+    from .scenarios import scenario
+
+    sc = scenario(name)
+    sc.duration = duration
+    return sc
+
+
+# ---- driver --------------------------------------------------------------------------------------------
+
+
+def run(quick: bool = False, only: tuple[str, ...] = ("controller", "simulate", "batch", "peers"),
+        bench_dir: str | None = None, progress: bool = True) -> dict:
+    """Run the selected benchmarks; returns the report (machine, results)."""
+    durations = (1.0, 10.0) if quick else (1.0, 10.0, 100.0, 1000.0)
+    bdir = find_bench_dir(bench_dir) if "peers" in only else None
+    total = (("controller" in only) + ("simulate" in only) * 2 * len(durations) + ("batch" in only)
+             + (3 if bdir else 0))
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=total, desc="rac bench", unit="bench", leave=False)
+    tick = (lambda: bar.update(1)) if bar else None
+    rows: list[dict] = []
+    try:
+        if "controller" in only:
+            rows += bench_controller(*((5_000, 3) if quick else (100_000, 7)))
+            tick and tick()
+        if "simulate" in only:
+            rows += bench_simulate(durations, repeat=2 if quick else 21, progress=tick)
+        if "batch" in only:
+            rows += bench_batch(*((4, 1.0, 1) if quick else (16, 10.0, 9)))
+            tick and tick()
+        if "peers" in only:
+            if bdir is None:
+                rows.append(_row("peers", "peers", float("nan"), "", "skipped: bench/ not found (use --bench-dir)"))
+            else:
+                rows += bench_peers(bdir, quick=quick, progress=tick)
+    finally:
+        if bar:
+            bar.close()
+    return {"benchmark": "rac Python", "quick": quick, "machine": machine(), "results": rows}
+
+
+def format_table(report: dict) -> str:
+    """The results as a Markdown table."""
+    out = ["| group | benchmark | value | unit | note |", "|---|---|---:|---|---|"]
+    for r in report["results"]:
+        v = r["value"]
+        if v != v:
+            vs = "n/a"
+        elif r["unit"] in ("ratio",):
+            vs = f"{v:.2f}"
+        elif abs(v) >= 100:
+            vs = f"{v:.0f}"
+        elif abs(v) >= 1e-3:
+            vs = f"{v:.3g}"
+        else:
+            vs = f"{v:.1e}"
+        out.append(f"| {r['group']} | {r['name']} | {vs} | {r['unit']} | {r['note']} |")
+    return "\n".join(out)
+
+
+def cli_main(argv: list[str]) -> int:
+    """``rac bench``: run the Python benchmarks, print a table, optionally write JSON."""
+    ap = argparse.ArgumentParser(prog="rac bench", description="Timing benchmarks of rac from Python against NumPy, "
+                                 "MuJoCo and Pinocchio, measured in the same run (see bench/README.md).")
+    ap.add_argument("--quick", action="store_true", help="tiny counts (a smoke run, figures not meaningful)")
+    ap.add_argument("--only", default="controller,simulate,batch,peers",
+                    help="comma-separated subset of controller, simulate, batch, peers (default: all)")
+    ap.add_argument("--bench-dir", default=None, help="the bench/ folder of a source checkout (for the peers)")
+    ap.add_argument("--out", default=None, help="write the raw report as JSON to this file")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    a = ap.parse_args(argv)
+    only = tuple(s.strip() for s in a.only.split(",") if s.strip())
+    bad = [s for s in only if s not in ("controller", "simulate", "batch", "peers")]
+    if bad:
+        ap.error(f"unknown benchmark(s): {', '.join(bad)}")
+    report = run(quick=a.quick, only=only, bench_dir=a.bench_dir, progress=not a.no_progress)
+    report["command"] = "rac bench " + " ".join(argv)
+    m = report["machine"]
+    print(f"rac {m['versions'].get('rac', '?')} on {m['cpu']} ({m['logical_cpus']} logical CPUs), "
+          f"Python {m['versions']['python']}")
+    print(format_table(report))
+    if a.out:
+        pathlib.Path(a.out).parent.mkdir(parents=True, exist_ok=True)
+
+        def clean(o):
+            if isinstance(o, float) and o != o:
+                return None
+            if isinstance(o, dict):
+                return {k: clean(v) for k, v in o.items()}
+            if isinstance(o, list):
+                return [clean(v) for v in o]
+            return o
+
+        pathlib.Path(a.out).write_text(json.dumps(clean(report), indent=2) + "\n")
+        print(f"wrote {a.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(cli_main(sys.argv[1:]))

@@ -1,0 +1,42 @@
+"""Smoke test of rac.bench: tiny counts, the report's shape; no timing assertions."""
+
+import json
+import math
+
+import pytest
+
+rac_bench = pytest.importorskip("rac.bench")
+
+
+def test_controller_rows_are_finite():
+    rows = rac_bench.bench_controller(n=200, repeat=1)
+    names = [r["name"] for r in rows]
+    assert "Controller.step()" in names and "Controller._floor() (binding floor)" in names
+    assert all(math.isfinite(r["value"]) and r["value"] > 0 for r in rows)
+
+
+def test_simulate_and_batch_rows():
+    rows = rac_bench.bench_simulate(durations=(0.05,), log_every_long=10, repeat=1)
+    assert [r["log_every"] for r in rows] == [1, 10]
+    assert rows[0]["rows"] == 51 and rows[1]["rows"] == 6  # 0.05 s at 1 kHz, every 10th
+    batch = rac_bench.bench_batch(runs=2, duration=0.05, repeat=1)
+    assert batch[-1]["unit"] == "ratio" and batch[-1]["value"] > 0
+
+
+def test_cli_main_writes_json_and_table(tmp_path, capsys):
+    out = tmp_path / "bench.json"
+    assert rac_bench.cli_main(["--quick", "--only", "controller", "--no-progress", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "| controller | Controller.step() |" in printed
+    report = json.loads(out.read_text())
+    assert report["machine"]["logical_cpus"] >= 1
+    assert {r["group"] for r in report["results"]} == {"controller"}
+
+
+def test_cli_main_help_and_bad_subset(capsys):
+    with pytest.raises(SystemExit) as e:
+        rac_bench.cli_main(["--help"])
+    assert e.value.code == 0
+    with pytest.raises(SystemExit) as e:
+        rac_bench.cli_main(["--only", "nonsense"])
+    assert e.value.code == 2
