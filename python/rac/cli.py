@@ -87,7 +87,7 @@ def _claim_table(summaries) -> str:
 
     cols = ["paper's claim"] + [s.name for s in summaries]
     rows = [
-        ("both errors < 1 mm after [s]", ["< 1"] + [fmt(s.settle_time_s) if not s.diverged else "never" for s in summaries]),
+        ("both errors < 1 mm after [s]", ["< 1"] + [fmt(s.settle_time_s) if s.settle_time_s == s.settle_time_s else "never" for s in summaries]),
         ("max abs e for t >= 1 s (x, y) [mm]", ["< 1"] + [
             "diverged" if s.diverged else f"{fmt(s.max_error_mm[0])}, {fmt(s.max_error_mm[1])}" for s in summaries]),
         ("RMS e for t >= 1 s (x, y) [mm]", ["-"] + [

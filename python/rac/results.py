@@ -94,7 +94,8 @@ class Summary:
 
         rows = [
             ("duration [s]", f(self.duration_s, 2)),
-            (f"settle time, both \\|e\\| < {self.threshold_mm:g} mm to the end [s]", f(self.settle_time_s)),
+            (f"settle time, both \\|e\\| < {self.threshold_mm:g} mm to the end [s]",
+             f(self.settle_time_s) if math.isfinite(self.settle_time_s) else "never"),
             (f"max \\|e\\| for t >= {self.after_s:g} s (x, y) [mm]", pair(self.max_error_mm)),
             (f"RMS e for t >= {self.after_s:g} s (x, y) [mm]", pair(self.rms_error_mm)),
             ("peak \\|tau\\| (joint 1, 2) [N m]", pair(self.peak_tau_Nm, 2)),

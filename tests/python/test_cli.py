@@ -33,6 +33,9 @@ def test_report_writes_table(tmp_path):
                  "--quiet"]) == 0
     md = (tmp_path / "summary.md").read_text()
     assert "paper's claim" in md and "paper_literal" in md
+    # paper never settles and paper_literal diverges (0.606 s): both read "never".
+    settle = next(line for line in md.splitlines() if line.startswith("| both errors < 1 mm after"))
+    assert settle.split("|")[3:5] == [" never ", " never "], settle
     assert (tmp_path / "figures" / "comparison.png").is_file()
 
 
