@@ -18,6 +18,7 @@ set(_rac_results ${CMAKE_CURRENT_SOURCE_DIR}/results)
 function(rac_bench_target name source variant extra_flags)
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE rac::rac)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/cpp)  # alloc_count.hpp
   target_compile_features(${name} PRIVATE cxx_std_17)
   set(_f "${_rac_bench_flags}")
   if(extra_flags)
@@ -27,7 +28,7 @@ function(rac_bench_target name source variant extra_flags)
   endif()
   target_compile_definitions(${name} PRIVATE RAC_BENCH_FLAGS="${_f}" RAC_BENCH_VARIANT="${variant}")
   if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-    # alloc_count.hpp defines malloc and friends: they must not be treated as builtins.
+    # tests/cpp/alloc_count.hpp defines malloc and friends: they must not be treated as builtins.
     target_compile_options(${name} PRIVATE -fno-builtin-malloc -fno-builtin-calloc -fno-builtin-realloc
                                            -fno-builtin-free)
   endif()

@@ -26,7 +26,7 @@
 #define RAC_BENCH_RDTSC 1
 #endif
 
-#include "alloc_count.hpp"
+#include "alloc_count.hpp"  // tests/cpp/alloc_count.hpp
 
 namespace rac_bench {
 
@@ -139,7 +139,7 @@ class Harness {
     r.note = note;
     r.calls = calls;
     r.batch_size = kBatch;
-    alloc::start();
+    rac_alloc_count::start();
     for (long b = 0; b < nb; ++b) {
       const std::uint64_t t0 = ticks();
       for (int k = 0; k < kBatch; ++k) f();
@@ -152,7 +152,7 @@ class Harness {
       const std::uint64_t t1 = ticks();
       single_[static_cast<std::size_t>(i)] = (static_cast<double>(t1 - t0) - timer_ticks_) * ns_per_tick_;
     }
-    r.allocations = alloc::stop();
+    r.allocations = rac_alloc_count::stop();
     std::vector<double> bv(batches_.begin(), batches_.begin() + nb);
     std::vector<double> sv(single_.begin(), single_.begin() + calls);
     r.batch = stats_of(bv);
@@ -177,14 +177,14 @@ class Harness {
     r.note = note;
     r.calls = calls;
     r.batch_size = 1;
-    alloc::start();
+    rac_alloc_count::start();
     for (long i = 0; i < calls; ++i) {
       const auto t0 = clk::now();
       f();
       const auto t1 = clk::now();
       v[static_cast<std::size_t>(i)] = std::chrono::duration<double, std::nano>(t1 - t0).count();
     }
-    r.allocations = alloc::stop();
+    r.allocations = rac_alloc_count::stop();
     r.single = stats_of(v);
     r.batch = r.single;
     std::printf("  %-44s median %10.1f us (p99 %10.1f  max %10.1f)  allocs %ld\n", (group + "/" + name).c_str(),

@@ -1,7 +1,6 @@
 // tests/cpp/test_no_alloc.cpp: the real-time path allocates nothing (STYLE: Drake's
-// limit_malloc). malloc, calloc, realloc, free and the aligned allocators are
-// interposed in this executable (forwarding to glibc's __libc_* entry points) and
-// count calls while a flag is set. Eigen and operator new both end in malloc.
+// limit_malloc). alloc_count.hpp interposes the allocator in this executable and
+// counts calls while a window is open. Eigen and operator new both end in malloc.
 // A positive control proves the counter sees a std::vector allocation.
 #include <atomic>
 #include <cmath>
@@ -17,55 +16,7 @@
 #error "test_no_alloc interposes glibc's allocator (__libc_malloc); build it on glibc"
 #endif
 
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void __libc_free(void*);
-void* __libc_memalign(std::size_t, std::size_t);
-}
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_calls{0};
-inline void count() noexcept {
-  if (g_counting.load(std::memory_order_relaxed)) g_calls.fetch_add(1, std::memory_order_relaxed);
-}
-}  // namespace
-
-extern "C" {
-void* malloc(std::size_t n) {
-  count();
-  return __libc_malloc(n);
-}
-void* calloc(std::size_t n, std::size_t s) {
-  count();
-  return __libc_calloc(n, s);
-}
-void* realloc(void* p, std::size_t n) {
-  count();
-  return __libc_realloc(p, n);
-}
-void free(void* p) {
-  if (p) count();
-  __libc_free(p);
-}
-void* memalign(std::size_t a, std::size_t n) {
-  count();
-  return __libc_memalign(a, n);
-}
-void* aligned_alloc(std::size_t a, std::size_t n) {
-  count();
-  return __libc_memalign(a, n);
-}
-int posix_memalign(void** out, std::size_t a, std::size_t n) {
-  count();
-  void* p = __libc_memalign(a, n);
-  if (!p) return 12;  // ENOMEM
-  *out = p;
-  return 0;
-}
-}
+#include "alloc_count.hpp"
 
 using namespace rac;
 
@@ -74,15 +25,9 @@ namespace {
 // RAII window: counts allocator calls between construction and calls().
 class AllocCounter {
  public:
-  AllocCounter() {
-    g_calls.store(0);
-    g_counting.store(true);
-  }
-  ~AllocCounter() { g_counting.store(false); }
-  long stop() {
-    g_counting.store(false);
-    return g_calls.load();
-  }
+  AllocCounter() { rac_alloc_count::start(); }
+  ~AllocCounter() { rac_alloc_count::stop(); }
+  long stop() { return rac_alloc_count::stop(); }
 };
 
 // Sink that the optimiser cannot see through (keeps the positive control's allocation).
