@@ -2,7 +2,8 @@
 
     python bench/report.py            # print the tables
     python bench/report.py --update   # rewrite the blocks between the BENCH markers
-                                      # of bench/README.md (full) and README.md (summary)
+                                      # of bench/README.md (full) and README.md (summary),
+                                      # and draw docs/figures/bench.png
 
 Every figure comes from one of the JSON files (cpp_latency.json, cpp_latency_native.json,
 cpp_pinocchio.json, python.json); nothing is typed by hand. Ratios of the Python table
@@ -190,6 +191,57 @@ def summary() -> str:
     return f"Machine: {machine_line(d, y)}\n\n{targets(d, p, y)}"
 
 
+def figure(path: pathlib.Path) -> None:
+    """Two panels: the 10 s closed loop against the peers (log scale), and the C++ per-call
+    medians with their p99.9 (the tail a 1 kHz loop must budget for)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    d, y = _load("cpp_latency.json"), _load("python.json")
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(13, 5.2), gridspec_kw={"width_ratios": [1, 1.3]})
+    if y:
+        bars = [("rac.simulate()\ncontroller + plant + log", "rac.simulate('paper') 10 s (controller + plant + log)"),
+                ("MuJoCo mj_step loop\nplant only", "MuJoCo mj_step RK4 loop from Python 10 s, plant only"),
+                ("MuJoCo rollout\nplant only", "MuJoCo mujoco.rollout 10 s, plant only"),
+                ("NumPy\ncontroller + plant", "NumPy closed loop 10 s (bench/numpy_peer.py)")]
+        rows = [(lab, _py(y, key)) for lab, key in bars]
+        rows = [(lab, r["value"]) for lab, r in rows if r and r["value"] is not None]
+        labels, vals = zip(*rows)
+        colors = ["tab:green"] + ["tab:gray"] * (len(vals) - 1)
+        a1.barh(range(len(vals)), vals, color=colors)
+        a1.set_yticks(range(len(vals)), labels)
+        a1.invert_yaxis()
+        a1.set_xscale("log")
+        a1.set_xlabel("wall time of 10 s at 1 kHz, from Python [ms] (median)")
+        for i, v in enumerate(vals):
+            a1.text(v * 1.1, i, f"{v:.3g} ms" + ("" if i == 0 else f"  ({v / vals[0]:.0f}x)"), va="center")
+        a1.set_xlim(right=max(vals) * 12)
+        a1.set_title("closed loop against the peers (same run)")
+    groups = [r for r in d["results"] if r["group"] in ("controller_step", "plant_step", "model")
+              and r["name"] != "rk4 4 substeps"]
+    names = [f"{r['group'].replace('_step', '')}: {r['name']}" for r in groups]
+    med = [r["batch"]["median"] for r in groups]
+    tail = [r["single"]["p99_9"] for r in groups]
+    idx = range(len(groups))
+    a2.barh(idx, tail, color="tab:orange", alpha=0.35, label="p99.9 (each call timed alone)")
+    a2.barh(idx, med, color="tab:blue", label="median (batches of 16)")
+    a2.set_yticks(idx, names, fontsize=8)
+    a2.invert_yaxis()
+    a2.axvline(100, color="k", ls="--", lw=0.8)
+    a2.text(102, len(groups) - 0.5, "100 ns", fontsize=8)
+    a2.set_xlabel("ns per call (C++, -O3, this machine)")
+    a2.set_title(f"C++ per call; allocations: {sum(max(r['allocations'], 0) for r in groups)}")
+    a2.legend(loc="lower right", fontsize=8)
+    fig.suptitle(f"rac benchmarks on {d['machine']['cpu']}, {d['machine']['logical_cpus']} CPUs (bench/results/*.json)")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    print(f"wrote {path}")
+
+
 def _replace(path: pathlib.Path, text: str) -> None:
     src = path.read_text()
     pat = re.compile(r"(<!-- BENCH:BEGIN -->\n).*?(<!-- BENCH:END -->)", re.S)
@@ -206,6 +258,7 @@ def main(argv: list[str]) -> int:
     if a.update:
         _replace(HERE / "README.md", full())
         _replace(HERE.parent / "README.md", summary())
+        figure(HERE.parent / "docs" / "figures" / "bench.png")
     else:
         print(full())
     return 0

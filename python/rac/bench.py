@@ -343,12 +343,12 @@ def run(quick: bool = False, only: tuple[str, ...] = ("controller", "simulate", 
     rows: list[dict] = []
     try:
         if "controller" in only:
-            rows += bench_controller(*((5_000, 3) if quick else (100_000, 7)))
+            rows += bench_controller(*((5_000, 3) if quick else (100_000, 11)))
             tick and tick()
         if "simulate" in only:
             rows += bench_simulate(durations, repeat=2 if quick else 21, progress=tick)
         if "batch" in only:
-            rows += bench_batch(*((4, 1.0, 1) if quick else (16, 10.0, 9)))
+            rows += bench_batch(*((4, 1.0, 1) if quick else (16, 10.0, 15)))
             tick and tick()
         if "peers" in only:
             if bdir is None:
