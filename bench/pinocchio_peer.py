@@ -13,8 +13,6 @@ Run ``python bench/pinocchio_peer.py``.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 
@@ -51,21 +49,11 @@ def check(samples: int = 200) -> dict:
     return {"max_abs_diff_M": dM, "max_abs_diff_G": dG, "max_abs_diff_Cqd": dC, "samples": samples}
 
 
-def _per_call(f, args, n: int, repeat: int) -> float:
-    """Median over `repeat` of the per-call time [s] of f(*args) in a loop of n calls."""
-    best = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        for _k in range(n):
-            f(*args)
-        best.append((time.perf_counter() - t0) / n)
-    return sorted(best)[len(best) // 2]
-
-
 def time_terms(n: int = 20000, repeat: int = 5) -> list[dict]:
     """Per-call times [ns] of each term, Pinocchio and rac, measured back to back."""
     import pinocchio as pin
     import rac
+    from rac.bench import per_call_ns
 
     model = build_model()
     data = model.createData()
@@ -79,9 +67,9 @@ def time_terms(n: int = 20000, repeat: int = 5) -> list[dict]:
     ]
     out = []
     for name, (pf, pa), (rf, ra) in pairs:
-        tp = _per_call(pf, pa, n, repeat)
-        tr = _per_call(rf, ra, n, repeat)
-        out.append({"term": name, "pinocchio_ns": tp * 1e9, "rac_ns": tr * 1e9, "ratio_pinocchio_over_rac": tp / tr})
+        tp = per_call_ns(pf, pa, n, repeat)
+        tr = per_call_ns(rf, ra, n, repeat)
+        out.append({"term": name, "pinocchio_ns": tp, "rac_ns": tr, "ratio_pinocchio_over_rac": tp / tr})
     return out
 
 

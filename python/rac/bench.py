@@ -36,7 +36,7 @@ import numpy as np
 
 from . import _core
 
-__all__ = ["cli_main", "run", "bench_controller", "bench_simulate", "bench_batch", "bench_peers", "machine"]
+__all__ = ["cli_main", "run", "per_call_ns", "bench_controller", "bench_simulate", "bench_batch", "bench_peers", "machine"]
 
 
 def _median(xs):
@@ -68,7 +68,7 @@ def machine() -> dict:
     return {"cpu": cpu, "logical_cpus": os.cpu_count(), "platform": platform.platform(), "versions": versions}
 
 
-def _per_call_ns(f: Callable, args: tuple, n: int, repeat: int) -> float:
+def per_call_ns(f: Callable, args: tuple, n: int, repeat: int) -> float:
     """Median over `repeat` loops of n calls of f(*args): ns per call (loop overhead included)."""
     ts = []
     for _ in range(repeat):
@@ -97,11 +97,11 @@ def bench_controller(n: int = 100_000, repeat: int = 7) -> list[dict]:
     step, floor, into, py = [], [], [], []
     for _ in range(repeat):
         ctrl.reset()
-        step.append(_per_call_ns(ctrl.step, args, n, 1))
-        floor.append(_per_call_ns(ctrl._floor, args, n, 1))
+        step.append(per_call_ns(ctrl.step, args, n, 1))
+        floor.append(per_call_ns(ctrl._floor, args, n, 1))
         ctrl.reset()
-        into.append(_per_call_ns(ctrl.step_into, (tau,) + args, n, 1))
-        py.append(_per_call_ns(empty, args, n, 1))
+        into.append(per_call_ns(ctrl.step_into, (tau,) + args, n, 1))
+        py.append(per_call_ns(empty, args, n, 1))
     s, f, i, p = _median(step), _median(floor), _median(into), _median(py)
     return [
         _row("controller", "Controller.step()", s, "ns/call", "6 numpy (2,) arrays in, tau array out"),
