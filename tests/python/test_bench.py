@@ -12,7 +12,10 @@ def test_controller_rows_are_finite():
     rows = rac_bench.bench_controller(n=200, repeat=1)
     names = [r["name"] for r in rows]
     assert "Controller.step()" in names and "Controller._floor() (binding floor)" in names
-    assert all(math.isfinite(r["value"]) and r["value"] > 0 for r in rows)
+    assert all(math.isfinite(r["value"]) for r in rows)
+    # Per-call times and their ratio are positive; "step - floor" is a difference of two
+    # noisy 200-call timings and may be either sign at this count.
+    assert all(r["value"] > 0 for r in rows if not r["name"].startswith("step - floor"))
 
 
 def test_simulate_and_batch_rows():
