@@ -71,8 +71,11 @@ def test_recycled_log_storage_gives_identical_results():
     """simulate() reuses the memory of dropped results (bounded pool): the arrays of a
     run written into recycled storage equal those of a run into fresh memory, and a
     result still alive is never reused."""
+    import gc
+
     from rac import _core
 
+    gc.collect()  # results of earlier tests in reference cycles return their logs now, not mid-test
     _core._log_pool_clear()
     fresh = rac.simulate("tuned", duration=0.5)
     keep = fresh.e.copy()
