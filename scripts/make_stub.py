@@ -18,7 +18,7 @@ import tempfile
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 OUT = ROOT / "python" / "rac" / "_core.pyi"
-ARRAY_ARGS = ("q", "qd", "qdd", "X", "Xd", "Xd_dot", "Xd_ddot", "X_dot", "theta", "tau_out", "v", "a", "e0")
+ARRAY_ARGS = ("q", "qd", "qdd", "X", "Xd", "Xd_dot", "Xd_ddot", "X_dot", "theta", "tau", "tau_out", "v", "a", "e0")
 
 
 def _optional_none(line: str) -> str:

@@ -871,13 +871,13 @@ class Plant:
     """
     def __init__(self, arm: ArmParameters = ..., terms: UnstructuredTerms = ..., substeps: typing.SupportsInt | typing.SupportsIndex = 1) -> None:
         ...
-    def acceleration(self, t: typing.SupportsFloat | typing.SupportsIndex, q: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"], qd: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"], tau: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+    def acceleration(self, t: typing.SupportsFloat | typing.SupportsIndex, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
         """
         Forward dynamics qdd [rad/s^2].
         """
     def set_masses(self, m1: typing.SupportsFloat | typing.SupportsIndex, m2: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
-    def step(self, tau: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"], dt: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def step(self, tau: numpy.typing.ArrayLike, dt: typing.SupportsFloat | typing.SupportsIndex) -> None:
         """
         Advance dt [s] under tau [N m] (shape (2,)).
         """
@@ -1003,6 +1003,14 @@ class Scenario:
         ...
     def copy(self) -> Scenario:
         ...
+    def log_rows(self) -> int:
+        """
+        Rows of its log: steps() // log_every + 1.
+        """
+    def steps(self) -> int:
+        """
+        Controller periods of the run: round(duration / controller.dt) (ValueError if invalid).
+        """
     def validate(self) -> None:
         ...
     @property

@@ -367,9 +367,8 @@ def simulate_mujoco(scenario="paper", duration: float | None = None, progress: b
     Gamma_inv = np.linalg.inv(np.asarray(cfg.Gamma)) if adapts else np.zeros((5, 5))
     fault_mask = int(_core.status.FAULT_MASK)
 
-    steps = int(round(sc.duration / dt))
+    steps, rows = sc.steps(), sc.log_rows()  # rac's own count (round half away from zero)
     every = int(sc.log_every)
-    rows = steps // every + 1
     t_log = np.zeros(rows)
     q_log, qd_log, X_log, Xd_log, e_log, tau_log = (np.zeros((rows, 2)) for _ in range(6))
     P_log = np.zeros((rows, 5))

@@ -24,36 +24,18 @@ void bind_study(py::module_& m);  // bind_study.cpp
 
 namespace {
 
-// numpy float64 array-like -> fixed-size Eigen, with a ValueError naming the field.
-// A scalar is broadcast to every entry when `allow_scalar`.
-// Fast path of to_vec: a 1-D float64 numpy array of length N (any stride) is read in
-// place, without PyArray_FromAny (which costs more than the controller step itself).
+// A 1-D float64 numpy array of length N (any stride; writable if asked), else nullptr.
+// Checked on numpy's struct directly: PyArray_FromAny costs more than the controller step.
 template <int N>
-inline bool read_f64_array(const py::handle& obj, double* out) {
-  const auto& api = py::detail::npy_api::get();
-  if (!api.PyArray_Check_(obj.ptr())) return false;
-  const auto* p = py::detail::array_proxy(obj.ptr());
-  if (p->nd != 1 || p->dimensions[0] != N) return false;
-  static PyObject* const f64 = py::dtype::of<double>().release().ptr();  // kept for the process
-  if (!api.PyArray_EquivTypes_(p->descr, f64)) return false;
-  const char* d = p->data;
-  const py::ssize_t s = p->strides[0];
-  for (int i = 0; i < N; ++i) std::memcpy(out + i, d + i * s, sizeof(double));
-  return true;
-}
-
-// A writable 1-D float64 array of length N: its data pointer and stride, else nullptr.
-template <int N>
-inline char* writable_f64_array(const py::handle& obj, py::ssize_t& stride) {
+inline const py::detail::PyArray_Proxy* f64_array(const py::handle& obj, bool writable = false) {
   const auto& api = py::detail::npy_api::get();
   if (!api.PyArray_Check_(obj.ptr())) return nullptr;
   const auto* p = py::detail::array_proxy(obj.ptr());
-  static PyObject* const f64 = py::dtype::of<double>().release().ptr();
-  if (p->nd != 1 || p->dimensions[0] != N || !(p->flags & py::detail::npy_api::NPY_ARRAY_WRITEABLE_) ||
+  static PyObject* const f64 = py::dtype::of<double>().release().ptr();  // kept for the process
+  if (p->nd != 1 || p->dimensions[0] != N || (writable && !(p->flags & py::detail::npy_api::NPY_ARRAY_WRITEABLE_)) ||
       !api.PyArray_EquivTypes_(p->descr, f64))
     return nullptr;
-  stride = p->strides[0];
-  return p->data;
+  return p;
 }
 
 // New numpy arrays from small Eigen objects (row-major), cheaper than the Eigen caster's
@@ -73,11 +55,15 @@ inline py::array_t<double> out_mat(const Eigen::Matrix<double, R, C>& m) {
   return a;
 }
 
+// numpy float64 array-like -> fixed-size Eigen, with a ValueError naming the field.
+// A scalar is broadcast to every entry when `allow_scalar`. float64 arrays of shape (N,)
+// are read in place (the fast path); anything else goes through numpy's conversion.
 template <int N>
 Eigen::Matrix<double, N, 1> to_vec(const py::handle& obj, const char* name, bool allow_scalar = true) {
-  {
+  if (const auto* p = f64_array<N>(obj)) {
     Eigen::Matrix<double, N, 1> v;
-    if (read_f64_array<N>(obj, v.data())) return v;
+    for (int i = 0; i < N; ++i) std::memcpy(&v[i], p->data + i * p->strides[0], sizeof(double));
+    return v;
   }
   py::array_t<double, py::array::c_style | py::array::forcecast> a;
   try {
@@ -195,12 +181,6 @@ class LogPool {
     static LogPool* pool = new LogPool();  // never destroyed: capsules may die at interpreter exit
     return *pool;
   }
-  static std::size_t bytes_of(const SimulationLog& L) {
-    return sizeof(double) * (L.t.capacity() + L.q.capacity() + L.qd.capacity() + L.X.capacity() +
-                             L.Xd.capacity() + L.e.capacity() + L.tau.capacity() + L.P_hat.capacity() +
-                             L.V.capacity()) +
-           sizeof(std::uint32_t) * L.status.capacity();
-  }
   /// The smallest pooled log with room for `rows` rows, else an empty one.
   SimulationLog take(std::size_t rows) {
     std::lock_guard<std::mutex> lock(mu_);
@@ -211,15 +191,15 @@ class LogPool {
     if (best == free_.size()) return SimulationLog{};
     SimulationLog L = std::move(free_[best]);
     free_.erase(free_.begin() + static_cast<std::ptrdiff_t>(best));
-    bytes_ -= bytes_of(L);
+    bytes_ -= L.capacity_bytes();
     return L;
   }
   void give(SimulationLog&& L) {
-    const std::size_t b = bytes_of(L);
+    const std::size_t b = L.capacity_bytes();
     std::lock_guard<std::mutex> lock(mu_);
     if (b == 0 || b > kMaxBytes) return;  // L frees its memory on return
     while (!free_.empty() && (free_.size() >= kMaxLogs || bytes_ + b > kMaxBytes)) {
-      bytes_ -= bytes_of(free_.front());
+      bytes_ -= free_.front().capacity_bytes();
       free_.erase(free_.begin());  // oldest first
     }
     bytes_ += b;
@@ -240,11 +220,6 @@ class LogPool {
   std::vector<SimulationLog> free_;
   std::size_t bytes_ = 0;
 };
-
-std::size_t rows_of(const Scenario& s) {
-  if (!(s.controller.dt > 0.0) || !(s.duration >= 0.0) || s.log_every < 1) return 0;  // validate() reports it
-  return static_cast<std::size_t>(std::llround(s.duration / s.controller.dt)) / static_cast<std::size_t>(s.log_every) + 1;
-}
 
 template <typename T>
 py::array view(const std::vector<T>& v, std::vector<py::ssize_t> shape, const py::capsule& owner) {
@@ -522,7 +497,6 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("saturated", &ControlOutput::saturated)
       .def_readonly("projected", &ControlOutput::projected);
 
-  using RefV2 = Eigen::Ref<const Vec2>;
   py::class_<Controller>(m, "Controller",
                          "Robust adaptive task-space controller, eq. (38), and its baselines (ControllerConfig.law).")
       .def(py::init<const ControllerConfig&>(), py::arg_v("config", ControllerConfig{}, "ControllerConfig()"),
@@ -545,15 +519,13 @@ PYBIND11_MODULE(_core, m) {
           "step_into",
           [](Controller& c, py::handle tau_out, py::handle q, py::handle qd, py::handle X, py::handle Xd,
              py::handle Xd_dot, py::handle Xd_ddot) {
-            py::ssize_t stride = 0;
-            char* dst = writable_f64_array<2>(tau_out, stride);
-            if (!dst) throw py::type_error("tau_out must be a writable float64 numpy array of shape (2,)");
+            const auto* out = f64_array<2>(tau_out, /*writable=*/true);
+            if (!out) throw py::type_error("tau_out must be a writable float64 numpy array of shape (2,)");
             Measurement mm;
             Reference r;
             read_step_args(mm, r, q, qd, X, Xd, Xd_dot, Xd_ddot, py::none());
             const ControlOutput& o = c.step(mm, r);
-            std::memcpy(dst, &o.tau[0], sizeof(double));
-            std::memcpy(dst + stride, &o.tau[1], sizeof(double));
+            for (int i = 0; i < 2; ++i) std::memcpy(out->data + i * out->strides[0], &o.tau[i], sizeof(double));
             return o.status;
           },
           py::arg("tau_out"), py::arg("q"), py::arg("qd"), py::arg("X"), py::arg("Xd"), py::arg("Xd_dot"),
@@ -565,7 +537,7 @@ PYBIND11_MODULE(_core, m) {
              Measurement mm;
              Reference r;
              read_step_args(mm, r, q, qd, X, Xd, Xd_dot, Xd_ddot, X_dot);
-             return out_vec(Vec2(mm.q - mm.q));
+             return out_vec(Vec2(Vec2::Zero()));
            },
            py::arg("q"), py::arg("qd"), py::arg("X"), py::arg("Xd"), py::arg("Xd_dot"), py::arg("Xd_ddot"),
            py::arg("X_dot") = py::none(),
@@ -585,11 +557,12 @@ PYBIND11_MODULE(_core, m) {
   py::class_<Plant>(m, "Plant", "The true arm plus friction and disturbance, integrated by RK4 under zero-order-hold torque.")
       .def(py::init<const ArmParameters&, const UnstructuredTerms&, int>(), py::arg_v("arm", table1_arm(), "table1_arm()"),
            py::arg_v("terms", UnstructuredTerms{}, "UnstructuredTerms()"), py::arg("substeps") = 1)
-      .def("step", [](Plant& p, const RefV2& tau, double dt) { p.step(tau, dt); }, py::arg("tau"), py::arg("dt"),
-           "Advance dt [s] under tau [N m] (shape (2,)).")
+      .def("step", [](Plant& p, py::handle tau, double dt) { p.step(to_vec<2>(tau, "tau", false), dt); },
+           py::arg("tau"), py::arg("dt"), "Advance dt [s] under tau [N m] (shape (2,)).")
       .def("acceleration",
-           [](const Plant& p, double t, const RefV2& q, const RefV2& qd, const RefV2& tau) {
-             return Vec2(p.acceleration(t, q, qd, tau));
+           [](const Plant& p, double t, py::handle q, py::handle qd, py::handle tau) {
+             return out_vec(Vec2(p.acceleration(t, to_vec<2>(q, "q", false), to_vec<2>(qd, "qd", false),
+                                                to_vec<2>(tau, "tau", false))));
            },
            py::arg("t"), py::arg("q"), py::arg("qd"), py::arg("tau"), "Forward dynamics qdd [rad/s^2].")
       .def_property("q", [](const Plant& p) { return ro_copy(p.state().q); },
@@ -647,6 +620,10 @@ PYBIND11_MODULE(_core, m) {
        return o.cast<Scenario>();
      }))
       .def("validate", [](const Scenario& s) { s.validate(); })
+      .def("steps", [](const Scenario& s) { s.validate(); return s.steps(); },
+           "Controller periods of the run: round(duration / controller.dt) (ValueError if invalid).")
+      .def("log_rows", [](const Scenario& s) { s.validate(); return s.log_rows(); },
+           "Rows of its log: steps() // log_every + 1.")
       .def("copy", [](const Scenario& s) { return s; })
       .def("__copy__", [](const Scenario& s) { return s; })
       .def("__deepcopy__", [](const Scenario& s, py::dict) { return s; })
@@ -680,7 +657,8 @@ PYBIND11_MODULE(_core, m) {
         [](const Scenario& s) {
           SimulationLog L;
           {
-            Simulation sim(s, LogPool::get().take(rows_of(s)));  // validates (ValueError), GIL held
+            s.validate();  // ValueError before log_rows() is asked of it
+            Simulation sim(s, LogPool::get().take(s.log_rows()));  // GIL held while it allocates
             py::gil_scoped_release release;
             sim.run();
             L = std::move(sim.log());
@@ -693,7 +671,7 @@ PYBIND11_MODULE(_core, m) {
           for (const auto& s : scs) s.validate();  // ValueError before any work
           std::vector<SimulationLog> logs(scs.size()), storage;
           storage.reserve(scs.size());
-          for (const auto& s : scs) storage.push_back(LogPool::get().take(rows_of(s)));
+          for (const auto& s : scs) storage.push_back(LogPool::get().take(s.log_rows()));
           {
             py::gil_scoped_release release;
             std::atomic<std::size_t> next{0};

@@ -96,3 +96,17 @@ def test_recycled_log_storage_gives_identical_results():
     assert _core._log_pool()[0] <= 32
     _core._log_pool_clear()
     assert _core._log_pool() == (0, 0)
+
+
+@pytest.mark.parametrize("duration, every", [(0.5, 1), (0.5, 7), (0.0125, 1), (1.0, 100)])
+def test_scenario_counts_are_the_logs(duration, every):
+    """Scenario.steps() and log_rows() are the counts the closed loop uses (one definition,
+    in C++): a run that does not diverge logs log_rows() rows, at every log_every-th period."""
+    sc = rac.scenario("tuned")
+    sc.duration, sc.log_every = duration, every
+    r = rac.simulate(sc)
+    assert len(r.t) == sc.log_rows() == sc.steps() // every + 1
+    np.testing.assert_allclose(r.t[-1], (sc.log_rows() - 1) * every * sc.controller.dt, rtol=0, atol=1e-12)
+    sc.log_every = 0
+    with pytest.raises(ValueError, match="log_every"):
+        sc.log_rows()

@@ -51,6 +51,13 @@ struct Scenario {
   int log_every = 1;                 ///< keep every n-th sample (decimation for long runs)
   double max_joint_speed = 100.0;    ///< |qd| beyond this counts as divergence [rad/s]
 
+  /// Controller periods of the run (a validated scenario).
+  std::size_t steps() const noexcept {
+    return static_cast<std::size_t>(std::llround(duration / controller.dt));
+  }
+  /// Rows of its log: every log_every-th period from k = 0.
+  std::size_t log_rows() const noexcept { return steps() / static_cast<std::size_t>(log_every) + 1; }
+
   void validate() const {
     arm.validate("Scenario.arm");
     terms.validate("Scenario.terms");
@@ -117,6 +124,12 @@ struct SimulationLog {
     P_hat.assign(5 * rows, 0.0);
     V.assign(rows, 0.0);
     status.assign(rows, 0u);
+  }
+  /// Bytes the vectors hold (their capacity), e.g. to bound a pool of recycled logs.
+  std::size_t capacity_bytes() const noexcept {
+    return sizeof(double) * (t.capacity() + q.capacity() + qd.capacity() + X.capacity() + Xd.capacity() +
+                             e.capacity() + tau.capacity() + P_hat.capacity() + V.capacity()) +
+           sizeof(std::uint32_t) * status.capacity();
   }
   void shrink(std::size_t rows) {
     n = rows;
@@ -191,8 +204,8 @@ class Simulation {
   /// memory for every run.
   Simulation(const Scenario& sc, SimulationLog&& storage) : sc_(sc), ctrl_((sc.validate(), sc.controller)),
       plant_(sc.arm, sc.terms, sc.substeps), log_(std::move(storage)) {
-    steps_ = static_cast<std::size_t>(std::llround(sc_.duration / sc_.controller.dt));
-    rows_ = steps_ / static_cast<std::size_t>(sc_.log_every) + 1;
+    steps_ = sc_.steps();
+    rows_ = sc_.log_rows();
     delay_.assign(static_cast<std::size_t>(sc_.sensor.delay_samples) + 1, Measurement{});
     delay_trig_.assign(delay_.size(), Trig{});
     xf_ = XFilter(sc_.sensor.x_filter);

@@ -37,21 +37,19 @@ struct Trig {
   double c1, s1, c2, s2, c12, s12;
 };
 
+/// Trig from the sines and cosines of q1, q2; those of q1 + q2 by angle addition.
+inline Trig trig_from(double s1, double c1, double s2, double c2) noexcept {
+  return Trig{c1, s1, c2, s2, c1 * c2 - s1 * s2, s1 * c2 + c1 * s2};
+}
+
 inline Trig trig(const Vec2& q) noexcept {
-  Trig t;
-  t.s1 = std::sin(q[0]);
-  t.c1 = std::cos(q[0]);
-  t.s2 = std::sin(q[1]);
-  t.c2 = std::cos(q[1]);
-  t.c12 = t.c1 * t.c2 - t.s1 * t.s2;
-  t.s12 = t.s1 * t.c2 + t.c1 * t.s2;
-  return t;
+  return trig_from(std::sin(q[0]), std::cos(q[0]), std::sin(q[1]), std::cos(q[1]));
 }
 
 /// trig(q0 + dq) from t0 = trig(q0) without calling sin or cos: the angle-addition
 /// formulas with sin(dq_i), cos(dq_i) from their Taylor series, for |dq_i| <= 1/8 rad
 /// (truncation below dq^11 / 11! < 1.2e-17, under half an ulp of the result; checked
-/// against trig() in tests/cpp/test_model.cpp). Larger (or non-finite) increments fall
+/// against sin, cos in long double in tests/cpp/test_model.cpp). Larger (or non-finite) increments fall
 /// back to trig(). RK4's inner stages use it (plant.hpp): the plant then costs one
 /// sin/cos pair per angle per step, like the controller.
 inline Trig trig_shift(const Vec2& q0, const Trig& t0, const Vec2& dq) noexcept {
@@ -65,14 +63,8 @@ inline Trig trig_shift(const Vec2& q0, const Trig& t0, const Vec2& dq) noexcept 
   double sd1, cd1, sd2, cd2;
   sc(dq[0], sd1, cd1);
   sc(dq[1], sd2, cd2);
-  Trig t;
-  t.s1 = t0.s1 * cd1 + t0.c1 * sd1;
-  t.c1 = t0.c1 * cd1 - t0.s1 * sd1;
-  t.s2 = t0.s2 * cd2 + t0.c2 * sd2;
-  t.c2 = t0.c2 * cd2 - t0.s2 * sd2;
-  t.c12 = t.c1 * t.c2 - t.s1 * t.s2;
-  t.s12 = t.s1 * t.c2 + t.c1 * t.s2;
-  return t;
+  return trig_from(t0.s1 * cd1 + t0.c1 * sd1, t0.c1 * cd1 - t0.s1 * sd1, t0.s2 * cd2 + t0.c2 * sd2,
+                   t0.c2 * cd2 - t0.s2 * sd2);
 }
 
 /// All entries finite (no NaN, no Inf); cheaper than Eigen's allFinite on 2-vectors.
