@@ -111,23 +111,11 @@ std::vector<ControllerCase> controller_cases() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string out;
-  long calls = 1 << 20;
-  long loops = 300;
-  std::string command;
-  for (int i = 0; i < argc; ++i) command += (i ? " " : "") + std::string(argv[i]);
-  for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
-    else if (!std::strcmp(argv[i], "--calls") && i + 1 < argc) calls = std::atol(argv[++i]);
-    else if (!std::strcmp(argv[i], "--quick")) {
-      calls = 1 << 14;
-      loops = 5;
-    } else {
-      std::printf("usage: %s [--out FILE.json] [--calls N] [--quick]\n", argv[0]);
-      return std::strcmp(argv[i], "--help") ? 2 : 0;
-    }
-  }
-  const long warmup = std::max(1L << 10, calls / 16);
+  const rac_bench::Options opt = rac_bench::parse_options(argc, argv);
+  if (opt.exit_code >= 0) return opt.exit_code;
+  const long calls = opt.calls, loops = opt.loops, warmup = opt.warmup;
+  const std::string& out = opt.out;
+  const std::string& command = opt.command;
 
   std::printf("rac C++ latency benchmark (%s): %s\n  flags: %s\n", RAC_BENCH_VARIANT,
               rac_bench::cpuinfo("model name").c_str(), RAC_BENCH_FLAGS);

@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -199,5 +200,39 @@ class Harness {
   double timer_ticks_ = 0;
   std::vector<double> single_, batches_;
 };
+
+/// Command line shared by the benchmark executables:
+///   [--out FILE.json] [--calls N] [--quick]
+/// `exit_code` >= 0 means: stop now with that status (usage printed).
+struct Options {
+  std::string out;
+  long calls = 1 << 20;  ///< timed calls per benchmark
+  long loops = 300;      ///< timed runs of the long (closed-loop) benchmarks
+  long warmup = 0;       ///< untimed calls first: max(1024, calls / 16)
+  std::string command;   ///< the command line, for the JSON
+  int exit_code = -1;
+};
+
+inline Options parse_options(int argc, char** argv) {
+  Options o;
+  for (int i = 0; i < argc; ++i) o.command += (i ? " " : "") + std::string(argv[i]);
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--out" && i + 1 < argc) {
+      o.out = argv[++i];
+    } else if (a == "--calls" && i + 1 < argc) {
+      o.calls = std::atol(argv[++i]);
+    } else if (a == "--quick") {
+      o.calls = 1 << 14;
+      o.loops = 5;
+    } else {
+      std::printf("usage: %s [--out FILE.json] [--calls N] [--quick]\n", argv[0]);
+      o.exit_code = a == "--help" ? 0 : 2;
+      return o;
+    }
+  }
+  o.warmup = std::max(1L << 10, o.calls / 16);
+  return o;
+}
 
 }  // namespace rac_bench

@@ -5,7 +5,8 @@ What a user would pick instead of rac's plant: ``mujoco.mj_step`` from a Python
 loop, setting ``data.ctrl`` each period (no controller: a constant torque that
 holds the arm near the paper's start). Also ``mujoco.rollout`` (the C++ rollout
 loop, open-loop controls given up front), the fastest way MuJoCo steps from
-Python. The mass matrix (``mj_fullM``) is compared with ``rac.mass_matrix`` first.
+Python. The mass matrix and bias forces (``rac.mujoco.MujocoPlant``) are compared with
+rac's first.
 
 Run ``python bench/mujoco_peer.py``.
 """
@@ -16,41 +17,30 @@ import time
 
 import numpy as np
 
+
 def load():
-    """The arm of rac.mujoco (the package's one MJCF, Table 1 arm and friction), RK4 at 1 kHz."""
-    import mujoco
-    from rac.mujoco import build_model
+    """The arm of rac.mujoco (the package's one MJCF: Table 1 arm and friction), RK4 at 1 kHz."""
+    from rac.mujoco import MujocoPlant
 
-    model = build_model(timestep=1e-3)
-    return model, mujoco.MjData(model)
-
-
-def _full_m(mujoco, model, data, M):
-    # mj_fullM(m, d, dst) in MuJoCo >= 3.3 (4.x), mj_fullM(m, dst, qM) before.
-    try:
-        mujoco.mj_fullM(model, data, M)
-    except TypeError:
-        mujoco.mj_fullM(model, M, data.qM)
+    plant = MujocoPlant(timestep=1e-3)
+    return plant.model, plant.data
 
 
 def check_mass_matrix(samples: int = 200) -> dict:
     """Max |M_mujoco - M_rac| over random configurations, and |bias - (C qd + G)|."""
-    import mujoco
     import rac
+    from rac.mujoco import MujocoPlant
 
-    model, data = load()
+    plant = MujocoPlant(timestep=1e-3)
     th = rac.theta(rac.table1_arm())
     rng = np.random.default_rng(1)
     dM = dh = 0.0
-    M = np.zeros((2, 2))
     for _ in range(samples):
         q, qd = rng.uniform(-np.pi, np.pi, 2), rng.uniform(-2, 2, 2)
-        data.qpos[:], data.qvel[:] = q, qd
-        mujoco.mj_forward(model, data)
-        _full_m(mujoco, model, data, M)
-        dM = max(dM, float(np.abs(M - rac.mass_matrix(th, q)).max()))
+        plant.set_state(q, qd)
+        dM = max(dM, float(np.abs(plant.mass_matrix() - rac.mass_matrix(th, q)).max()))
         h = rac.coriolis_matrix(th, q, qd) @ qd + rac.gravity(th, q)
-        dh = max(dh, float(np.abs(data.qfrc_bias - h).max()))
+        dh = max(dh, float(np.abs(plant.bias_forces() - h).max()))
     return {"max_abs_diff_M": dM, "max_abs_diff_bias_CqdG": dh, "samples": samples}
 
 

@@ -1,7 +1,6 @@
 """Timing benchmarks of rac from Python, against what users would pick instead.
 
-``rac bench`` (or ``python bench/run_python.py``) measures, in one run on one
-machine:
+``rac bench`` measures, in one run on one machine:
 
 - ``Controller.step()`` per call against ``Controller._floor`` (a bound method with
   the same signature that does nothing: the binding's cost floor) and
@@ -241,16 +240,21 @@ def find_bench_dir(given: str | None = None) -> pathlib.Path | None:
     return None
 
 
-def _import_peer(bench_dir: pathlib.Path, name: str):
+def _import_peer(bench_dir: pathlib.Path, name: str, needs: str | None = None):
+    """bench/<name>.py as a module; None (and a skip row in `rows`) if `needs` is not installed."""
     if str(bench_dir) not in sys.path:
         sys.path.insert(0, str(bench_dir))
+    if needs:
+        importlib.import_module(needs)  # ImportError: the caller reports the peer as skipped
     return importlib.import_module(name)
 
 
-def _rac_10s_ms(repeat: int) -> float:
-    from .results import simulate
-
-    return _median([_timed(lambda: simulate("paper", duration=10.0)) for _ in range(repeat)]) * 1e3  # noqa: B023
+def _optional_peer(rows: list, bench_dir: pathlib.Path, name: str, needs: str, label: str):
+    try:
+        return _import_peer(bench_dir, name, needs)
+    except ImportError as exc:
+        rows.append(_row("peers", label, float("nan"), "", f"skipped: {exc}"))
+        return None
 
 
 def _timed(f) -> float:
@@ -261,11 +265,12 @@ def _timed(f) -> float:
 
 def bench_peers(bench_dir: pathlib.Path, quick: bool = False, progress: Callable[[], None] | None = None) -> list[dict]:
     """NumPy, MuJoCo and Pinocchio peers, with rac measured alongside in the same run."""
+    from .results import simulate
+
     rows = []
     rep = 1 if quick else 3
     dur = 1.0 if quick else 10.0
-    rac_ms = _rac_10s_ms(21) * dur / 10.0 if not quick else _median([_timed(lambda: _core.simulate(_short("paper", dur)))
-                                                                     for _ in range(3)]) * 1e3
+    rac_ms = _median([_timed(lambda: simulate("paper", duration=dur)) for _ in range(3 if quick else 21)]) * 1e3
     rows.append(_row("peers", f"rac.simulate('paper') {dur:g} s (controller + plant + log)", rac_ms, "ms"))
 
     np_peer = _import_peer(bench_dir, "numpy_peer")
@@ -279,12 +284,8 @@ def bench_peers(bench_dir: pathlib.Path, quick: bool = False, progress: Callable
     if progress:
         progress()
 
-    try:
-        mj = _import_peer(bench_dir, "mujoco_peer")
-        import mujoco  # noqa: F401
-    except ImportError as exc:
-        rows.append(_row("peers", "MuJoCo", float("nan"), "", f"skipped: {exc}"))
-    else:
+    mj = _optional_peer(rows, bench_dir, "mujoco_peer", "mujoco", "MuJoCo")
+    if mj:
         chk = mj.check_mass_matrix(50 if quick else 200)
         ts = mj.time_python_loop(dur, rep)
         rows.append(_row("peers", f"MuJoCo mj_step RK4 loop from Python {dur:g} s, plant only", _median(ts) * 1e3, "ms",
@@ -299,12 +300,8 @@ def bench_peers(bench_dir: pathlib.Path, quick: bool = False, progress: Callable
     if progress:
         progress()
 
-    try:
-        pp = _import_peer(bench_dir, "pinocchio_peer")
-        import pinocchio  # noqa: F401
-    except ImportError as exc:
-        rows.append(_row("peers", "Pinocchio", float("nan"), "", f"skipped: {exc}"))
-    else:
+    pp = _optional_peer(rows, bench_dir, "pinocchio_peer", "pinocchio", "Pinocchio")
+    if pp:
         chk = pp.check(50 if quick else 200)
         rows.append(_row("peers", "Pinocchio vs rac: max abs diff of M, G", max(chk["max_abs_diff_M"], chk["max_abs_diff_G"]),
                          "abs", f"M {chk['max_abs_diff_M']:.1e}, G {chk['max_abs_diff_G']:.1e}", check=chk))
@@ -314,14 +311,6 @@ def bench_peers(bench_dir: pathlib.Path, quick: bool = False, progress: Callable
     if progress:
         progress()
     return rows
-
-
-def _short(name: str, duration: float):
-    from .scenarios import scenario
-
-    sc = scenario(name)
-    sc.duration = duration
-    return sc
 
 
 # ---- driver --------------------------------------------------------------------------------------------
