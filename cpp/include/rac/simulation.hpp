@@ -113,26 +113,10 @@ struct SimulationLog {
   std::uint32_t status_union = 0;  ///< OR of every sample's status, logged or not
   double dt = 0.0;                 ///< controller period [s]
 
-  void reserve_rows(std::size_t rows) {
-    t.assign(rows, 0.0);
-    q.assign(2 * rows, 0.0);
-    qd.assign(2 * rows, 0.0);
-    X.assign(2 * rows, 0.0);
-    Xd.assign(2 * rows, 0.0);
-    e.assign(2 * rows, 0.0);
-    tau.assign(2 * rows, 0.0);
-    P_hat.assign(5 * rows, 0.0);
-    V.assign(rows, 0.0);
-    status.assign(rows, 0u);
-  }
-  /// Bytes the vectors hold (their capacity), e.g. to bound a pool of recycled logs.
-  std::size_t capacity_bytes() const noexcept {
-    return sizeof(double) * (t.capacity() + q.capacity() + qd.capacity() + X.capacity() + Xd.capacity() +
-                             e.capacity() + tau.capacity() + P_hat.capacity() + V.capacity()) +
-           sizeof(std::uint32_t) * status.capacity();
-  }
-  void shrink(std::size_t rows) {
-    n = rows;
+  /// Size every signal for `rows` rows. Storage already there is kept as it is, not
+  /// zeroed again (a recycled log is written over by the run); rows from n on carry no
+  /// meaning.
+  void resize_rows(std::size_t rows) {
     t.resize(rows);
     q.resize(2 * rows);
     qd.resize(2 * rows);
@@ -143,6 +127,17 @@ struct SimulationLog {
     P_hat.resize(5 * rows);
     V.resize(rows);
     status.resize(rows);
+  }
+  /// Bytes the vectors hold (their capacity), e.g. to bound a pool of recycled logs.
+  std::size_t capacity_bytes() const noexcept {
+    return sizeof(double) * (t.capacity() + q.capacity() + qd.capacity() + X.capacity() + Xd.capacity() +
+                             e.capacity() + tau.capacity() + P_hat.capacity() + V.capacity()) +
+           sizeof(std::uint32_t) * status.capacity();
+  }
+  /// Trim to the first `rows` rows (the capacity stays).
+  void shrink(std::size_t rows) {
+    n = rows;
+    resize_rows(rows);
   }
 };
 
@@ -209,7 +204,7 @@ class Simulation {
     delay_.assign(static_cast<std::size_t>(sc_.sensor.delay_samples) + 1, Measurement{});
     delay_trig_.assign(delay_.size(), Trig{});
     xf_ = XFilter(sc_.sensor.x_filter);
-    log_.reserve_rows(rows_);
+    log_.resize_rows(rows_);
   }
 
   /// Run the whole scenario from its initial state; returns the log.
