@@ -1,6 +1,6 @@
 """The same closed loop in plain NumPy: what a careful researcher would write.
 
-The controller of eq. (38) in its Slotine-Li form (paper/ERRATA.md "The controller"
+The controller of eq. (38) in its Slotine-Li form (docs/errata.md, "The controller and the simulation"
 point 2) with the `paper` scenario's configuration (Table 2: alpha 0.4, K 100,
 rho 30 constant, discontinuous u_r, Gamma = I, true-length Jacobian, P_hat(0) = 0),
 and the Table 1 arm integrated by RK4 under zero-order hold at 1 kHz (viscous 2,

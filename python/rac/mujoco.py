@@ -1,7 +1,7 @@
 """MuJoCo as an independent plant for rac's controller (optional extra ``rac[mujoco]``).
 
 The two-link elbow arm of Table 1 as an MJCF model (``rac/data/two_link_arm.xml``):
-point masses m1, m2 at the distal ends of links l1, l2 (ERRATA "The arm"), hinges
+point masses m1, m2 at the distal ends of links l1, l2 (docs/errata.md, "The arm model"), hinges
 about z, the arm in the x-y plane, gravity along -y, ``integrator="RK4"``. The C++
 controller (:class:`rac.Controller`) is stepped from Python once per period against
 MuJoCo's integration of that model, with the sampling, delay line and log of

@@ -243,7 +243,7 @@ void test_faults() {
   CHECK(cl.step(nr.m, nr.r).tau.cwiseAbs().maxCoeff() <= 0.1);
 }
 
-// --- Singular configurations (ERRATA point 9) --------------------------------------
+// --- Singular configurations (docs/errata.md, C9) --------------------------------------
 // q2 = 0, pi exactly and 1e-9 away, several q1, at rest and moving: finite torque,
 // |tau| < 1e4 N m (the damped inverse bounds |J^+| by 1/(2 lambda) = 10 m^-1; the
 // measured maximum is printed), status kSingular and no fault.

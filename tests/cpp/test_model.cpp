@@ -1,4 +1,4 @@
-// tests/cpp/test_model.cpp: identities of the arm model (eqs. 39-47, ERRATA "The arm")
+// tests/cpp/test_model.cpp: identities of the arm model (eqs. 39-47, docs/errata.md, A1-A7)
 // on random states: regressors against inverse dynamics, M against the point-mass
 // Lagrangian, Property 2 (Mdot - 2C skew), J and Jdot against finite differences,
 // inverse kinematics round trips, trig_shift against trig, and the parameter vectors
@@ -35,7 +35,7 @@ struct Rng {
   }
 };
 
-// The arm from first principles (point masses at the link ends, ERRATA "The arm"),
+// The arm from first principles (point masses at the link ends, docs/errata.md),
 // independent of dynamics.hpp: M = sum m_i J_i^T J_i, U = g sum m_i y_i.
 Mat2 mass_matrix_lagrange(const ArmParameters& p, const Vec2& q) {
   Mat2 J1;
@@ -58,7 +58,7 @@ void test_theta_tables() {
     CHECK_NEAR(t1[i], e1[i], 1e-12);
     CHECK_NEAR(t2[i], e2[i], 1e-12);
   }
-  // ERRATA point 5: P_true = theta_true - theta_known.
+  // docs/errata.md, A5: P_true = theta_true - theta_known.
   const double p[5] = {0.595, 0.595, 0.866, 5.75, 8.26};
   for (int i = 0; i < 5; ++i) CHECK_NEAR(t1[i] - t2[i], p[i], 1e-12);
 }
@@ -203,7 +203,7 @@ void test_inverse_kinematics(Rng& rng) {
   CHECK_EQ_INT(bad_unreach, 0);
 }
 
-// The paper's initial error (ERRATA points 7 and 10): e(0) = (45, 26) mm at rest, q2 > 0.
+// The paper's initial error (docs/errata.md, A7 and C10): e(0) = (45, 26) mm at rest, q2 > 0.
 // trig_shift(q0, trig(q0), dq) for |dq| <= 1/8 (the series): sin, cos of the exact sum
 // q0 + dq within 4 eps (reference in long double). Beyond: exactly trig(q0 + dq), the
 // fallback. NaN in -> NaN out.

@@ -1,7 +1,7 @@
 // tests/cpp/test_plant.cpp: the simulated arm of eq. (1) and its inputs.
 // RK4 order (error ratio ~16 when h halves), energy conservation without friction,
 // dissipation with viscous friction, forward dynamics inverts inverse dynamics,
-// substeps, the unstructured terms of Table 1 (ERRATA point 6), the paths'
+// substeps, the unstructured terms of Table 1 (docs/errata.md, A6), the paths'
 // derivatives, and the validation messages.
 #include <cmath>
 #include <cstdio>
@@ -128,7 +128,7 @@ void test_forward_dynamics() {
   }
 }
 
-// Table 1 read as ERRATA point 6: dA = 2 qd + 1 sign(qd) + 5 (exact arithmetic).
+// Table 1 read as docs/errata.md, A6: dA = 2 qd + 1 sign(qd) + 5 (exact arithmetic).
 void test_unstructured() {
   const UnstructuredTerms u;
   const Vec2 d = u(0.0, Vec2(1.0, -1.0));

@@ -1,4 +1,4 @@
-// tests/cpp/test_simulation.cpp: closed-loop outcomes (ERRATA point 10 setup).
+// tests/cpp/test_simulation.cpp: closed-loop outcomes (docs/errata.md, C10 set-up).
 // Determinism, the paper scenario (bounded, but slower than the paper claims), the
 // printed acceleration regressor (diverges), the tuned scenario (meets the claim).
 #include <cmath>
@@ -105,7 +105,7 @@ void test_paper() {
   CHECK_LT(emax, 0.065);
   // The paper claims errors below 1 mm within 1 s. With alpha = 0.4 1/s, on the sliding
   // surface Z_x = 0 the error obeys edot = -alpha e: exp(-0.4) = 67 % of e(0) is left
-  // after 1 s (ERRATA controller point 8). Measured: 36 mm at 1 s, >= 34 mm on [1, 2] s.
+  // after 1 s (docs/errata.md, C8). Measured: 36 mm at 1 s, >= 34 mm on [1, 2] s.
   CHECK_LT(1e-3, e12);
   CHECK_LT(0.5 * std::exp(-0.4) * std::hypot(0.045, 0.026), e1);  // at least half the sliding-surface value
   // Nor later: with P_hat(0) = 0 and Gamma = I the gravity mismatch (P4, P5 = 5.75,

@@ -1,4 +1,4 @@
-"""Bindings against independent numpy formulas written here from ERRATA "The arm".
+"""Bindings against independent numpy formulas written here from docs/errata.md, "The arm model".
 
 Tolerance: 1e-12 relative (both sides are a handful of flops in float64)."""
 

@@ -5,7 +5,7 @@ Measured with this code (see README, `rac report`):
                  tens of N m per sample (the discontinuous u_r of eq. 36 at 1 kHz)
   paper_literal  diverges at 0.606 s: the printed regressor needs qdd, taken as a
                  backward difference of qd; tau then depends on qdd (an algebraic loop)
-                 and the loop gain through M_u / dt is above one (ERRATA controller 2)
+                 and the loop gain through M_u / dt is above one (docs/errata.md, C2)
   tuned          meets the claim: both errors < 1 mm from t <= 1 s to 10 s
 """
 

@@ -1,5 +1,5 @@
 // rac/arm_parameters.hpp: the two-link elbow arm's physical parameters and the
-// base-parameter vector theta of eq. (45) (ERRATA "The arm", point 5).
+// base-parameter vector theta of eq. (45) (docs/errata.md, A5).
 #pragma once
 
 #include <cmath>
@@ -42,7 +42,7 @@ inline ArmParameters table1_arm() noexcept { return ArmParameters{1.0, 1.0, 1.0,
 /// Table 2: the controller's known (nominal) model.
 inline ArmParameters table2_known_arm() noexcept { return ArmParameters{0.9, 0.9, 0.9, 0.5, 9.0}; }
 
-/// eq. (45), read as ERRATA point 5: the base parameters in which M, C, G are linear,
+/// eq. (45), read as docs/errata.md, A5: the base parameters in which M, C, G are linear,
 ///   theta = [l2^2 m2, l1 l2 m2, l1^2 (m1+m2), m2 l2 g, (m1+m2) l1 g].
 inline Vec5 theta(const ArmParameters& p) noexcept {
   Vec5 th;

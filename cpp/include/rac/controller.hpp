@@ -1,19 +1,19 @@
 // rac/controller.hpp: the robust adaptive task-space controller of eq. (38),
-// implemented with the corrections of ERRATA "The controller":
+// implemented with the corrections of docs/errata.md (C1-C10):
 //
 //   e      = Xd - X,  Xdot = J qd (eq. 6) unless measured
 //   Xdot_p = alpha e + Xd_dot                                   (eq. 11)
 //   Z_x    = Xdot_p - Xdot                                       (eq. 12)
 //   qd_p   = J^-1 Xdot_p                                         (eq. 14)
-//   qdd_p  = J^-1 (alpha (Xd_dot - Xdot) + Xd_ddot - Jdot qd_p)  (eq. 15, ERRATA 1)
+//   qdd_p  = J^-1 (alpha (Xd_dot - Xdot) + Xd_ddot - Jdot qd_p)  (eq. 15, errata C1)
 //   Z_q    = qd_p - qd                                           (eq. 16)
 //   tau    = M_k qdd_p + C_k qd_p + G_k + K Z_q + J^T e + u_a + u_r           (eq. 38)
 //          = Ysl(q, qd, qd_p, qdd_p) theta_k + K Z_q + J^T e + u_a + u_r
-//   u_a    = W P_hat,  W = Ysl(q, qd, qd_p, qdd_p) (default, ERRATA 2)
+//   u_a    = W P_hat,  W = Ysl(q, qd, qd_p, qdd_p) (default, errata C2)
 //                      or Y(q, qd, qdd_hat) (printed eq. 26, qdd_hat a backward difference)
-//   u_r    = rho Z_q / |Z_q| (eq. 36) or rho Z_q / max(|Z_q|, eps) (boundary layer, ERRATA 6)
-//   rho    = constant (Table 2) or xi_f0 + xi_f1 |qd| + xi_t (eq. 33, ERRATA 5)
-//   P_hat' = Gamma W^T Z_q (eq. 36 with Gamma, ERRATA 4)
+//   u_r    = rho Z_q / |Z_q| (eq. 36) or rho Z_q / max(|Z_q|, eps) (boundary layer, errata C6)
+//   rho    = constant (Table 2) or xi_f0 + xi_f1 |qd| + xi_t (eq. 33, errata C5)
+//   P_hat' = Gamma W^T Z_q (eq. 36 with Gamma, errata C4)
 //
 // The adaptive law is integrated at the controller rate by explicit Euler,
 // P_hat[k+1] = P_hat[k] + dt Gamma W[k]^T Z_q[k], after u_a[k] = W[k] P_hat[k] is
@@ -50,7 +50,7 @@ enum class Law : int {
 
 /// Regressor W used by the adaptive term (eq. 26).
 enum class RegressorForm : int {
-  slotine_li = 0,    ///< W = Ysl(q, qd, qd_p, qdd_p): the sound form (default, ERRATA 2)
+  slotine_li = 0,    ///< W = Ysl(q, qd, qd_p, qdd_p): the sound form (default, docs/errata.md C2)
   acceleration = 1,  ///< W = Y(q, qd, qdd_hat), printed form; qdd_hat by backward difference. Unstable.
 };
 
@@ -266,7 +266,7 @@ class Controller {
       if (pseudo_inverse(J, jacobian_det(lj1, lj2, tr), Jinv)) st |= status::kSingular;
       const Mat2 Jd = jacobian_dot(lj1, lj2, tr, m.qd);
       o.q_dot_p = Jinv * Xdot_p;                                // eq. (14)
-      o.q_ddot_p = Jinv * (Xddot_p - Jd * o.q_dot_p);           // eq. (15), ERRATA 1
+      o.q_ddot_p = Jinv * (Xddot_p - Jd * o.q_dot_p);           // eq. (15), errata C1
       o.Z_q = o.q_dot_p - m.qd;                                 // eq. (16)
 
       const Mat25 Ysl = regressor_slotine_li(tr, m.qd, o.q_dot_p, o.q_ddot_p);
@@ -297,7 +297,7 @@ class Controller {
         if (cfg_.robust_mode == RobustMode::discontinuous)
           o.u_r = n > 0.0 ? Vec2(o.rho / n * o.Z_q) : Vec2::Zero();  // eq. (36)
         else
-          o.u_r = (o.rho / std::max(n, cfg_.boundary_layer)) * o.Z_q;  // ERRATA 6
+          o.u_r = (o.rho / std::max(n, cfg_.boundary_layer)) * o.Z_q;  // docs/errata.md C6
         tau += o.u_r;
       } else {
         o.u_r.setZero();

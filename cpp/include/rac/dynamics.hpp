@@ -1,7 +1,7 @@
 // rac/dynamics.hpp: M(q), C(q, qd) and G(q) of eqs. (39)-(44), written in the base
 // parameters theta of eq. (45) so that the true plant (theta_true), the known part
 // (theta_k) and the unknown part (P = theta - theta_k) share one code path.
-// Corrections (ERRATA "Errors in the print"): 1. M11's cos q2 term carries m2
+// Corrections (docs/errata.md, A1-A4): 1. M11's cos q2 term carries m2
 // (theta2); 2. M12 has cos q2, not cos q1; 4. C is the Christoffel matrix, so that
 // Mdot - 2C is skew (Property 2).
 #pragma once
@@ -19,7 +19,7 @@ inline Mat2 mass_matrix(const Vec5& th, const Trig& t) noexcept {
   return M;
 }
 
-/// Christoffel Coriolis/centrifugal matrix (ERRATA point 4), C qd = h without G:
+/// Christoffel Coriolis/centrifugal matrix (docs/errata.md, A4), C qd = h without G:
 ///   C = th2 s2 [[-qd2, -(qd1 + qd2)], [qd1, 0]]
 inline Mat2 coriolis_matrix(const Vec5& th, const Trig& t, const Vec2& qd) noexcept {
   const double k = th[1] * t.s2;

@@ -22,7 +22,7 @@ inline Mat2 jacobian(double l1, double l2, const Trig& t) noexcept {
 }
 inline Mat2 jacobian(double l1, double l2, const Vec2& q) noexcept { return jacobian(l1, l2, trig(q)); }
 
-/// dJ/dt along the joint velocity qd (eq. 15 needs Jdot qd_p, ERRATA controller point 1).
+/// dJ/dt along the joint velocity qd (eq. 15 needs Jdot qd_p, docs/errata.md, C1).
 inline Mat2 jacobian_dot(double l1, double l2, const Trig& t, const Vec2& qd) noexcept {
   const double w1 = qd[0], w12 = qd[0] + qd[1];
   Mat2 Jd;
@@ -31,7 +31,7 @@ inline Mat2 jacobian_dot(double l1, double l2, const Trig& t, const Vec2& qd) no
   return Jd;
 }
 
-/// det J = l1 l2 sin q2: zero at the singular configurations q2 = 0, pi (ERRATA point 9).
+/// det J = l1 l2 sin q2: zero at the singular configurations q2 = 0, pi (docs/errata.md, C9).
 inline double jacobian_det(double l1, double l2, const Trig& t) noexcept { return l1 * l2 * t.s2; }
 
 /// Inverse kinematics of eq. (47), elbow q2 in [0, pi] when `elbow_up` (q2 > 0).

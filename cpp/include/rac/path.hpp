@@ -1,5 +1,5 @@
 // rac/path.hpp: desired task-space paths with analytic Xd, Xd_dot, Xd_ddot (the
-// reference of eqs. 11-13). The paper gives none; ERRATA point 10 fixes the circle.
+// reference of eqs. 11-13). The paper gives none; docs/errata.md, C10 fixes the circle.
 #pragma once
 
 #include <cmath>

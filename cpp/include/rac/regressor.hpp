@@ -5,7 +5,7 @@
 
 namespace rac {
 
-/// Slotine-Li regressor (ERRATA controller point 2), Ysl theta = M a + C(q, qd) v + G:
+/// Slotine-Li regressor (docs/errata.md, C2), Ysl theta = M a + C(q, qd) v + G:
 ///   row 1 = [a1+a2, c2 (2 a1 + a2) - s2 (qd2 v1 + (qd1+qd2) v2), a1, c12, c1]
 ///   row 2 = [a1+a2, c2 a1 + s2 qd1 v1,                            0,  c12, 0 ]
 /// With v = qd_p, a = qdd_p this is the form in which eq. (38) is implemented.
@@ -17,7 +17,7 @@ inline Mat25 regressor_slotine_li(const Trig& t, const Vec2& qd, const Vec2& v, 
   return Y;
 }
 
-/// Table 3 (corrected, ERRATA point 3), Y theta = M qdd + C qd + G; equals
+/// Table 3 (corrected, docs/errata.md A3), Y theta = M qdd + C qd + G; equals
 /// regressor_slotine_li(t, qd, qd, qdd). W12 carries s2 qd2^2, W22 s2 qd1^2.
 inline Mat25 regressor(const Trig& t, const Vec2& qd, const Vec2& qdd) noexcept {
   Mat25 Y;

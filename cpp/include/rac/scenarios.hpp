@@ -1,4 +1,4 @@
-// rac/scenarios.hpp: the paper's simulation (Tables 1-2, ERRATA point 10) and the
+// rac/scenarios.hpp: the paper's simulation (Tables 1-2, docs/errata.md C10) and the
 // configurations rac ships: `paper`, `paper_literal` and `tuned`.
 #pragma once
 
@@ -10,7 +10,7 @@
 namespace rac {
 
 /// q(0) by inverse kinematics (elbow q2 > 0) such that e(0) = Xd(0) - X(0) = e0,
-/// at rest (ERRATA points 7 and 10). Throws std::invalid_argument if out of reach.
+/// at rest (docs/errata.md, A7 and C10). Throws std::invalid_argument if out of reach.
 inline PlantState initial_state_for_error(const ArmParameters& arm, const Path& path,
                                           const Vec2& e0 = Vec2(0.045, 0.026)) {
   const Vec2 X0 = path(0.0).Xd - e0;
@@ -37,7 +37,7 @@ inline Scenario paper_scenario() {
 }
 
 /// `paper` with the printed acceleration regressor of eq. (26)/Table 3 (qdd from a
-/// backward difference of qd). Documented as unstable (ERRATA controller point 2).
+/// backward difference of qd). Documented as unstable (docs/errata.md, C2).
 inline Scenario paper_literal_scenario() {
   Scenario sc = paper_scenario();
   sc.controller.regressor = RegressorForm::acceleration;

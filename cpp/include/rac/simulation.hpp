@@ -1,4 +1,4 @@
-// rac/simulation.hpp: the closed loop (ERRATA point 10): the controller sampled at
+// rac/simulation.hpp: the closed loop (docs/errata.md, C10): the controller sampled at
 // its period with zero-order hold, the plant integrated by RK4 between samples,
 // X measured from the plant's true kinematics through a sensor model, every signal
 // logged into buffers sized once for the run, divergence detected and reported.
@@ -42,7 +42,7 @@ struct Scenario {
   ArmParameters arm = table1_arm();  ///< true arm (Table 1)
   UnstructuredTerms terms;           ///< friction and disturbance (Table 1)
   ControllerConfig controller;       ///< Table 2 by default
-  Path path;                         ///< circle of ERRATA point 10
+  Path path;                         ///< circle of docs/errata.md C10
   PlantState initial;                ///< q(0), qd(0)
   int substeps = 1;                  ///< RK4 steps per controller period
   SensorModel sensor;

@@ -1,7 +1,7 @@
 // rac/unstructured.hpp: the unstructured terms of eqs. (1) and (23),
 //   dA = F_d qd + F_s(qd) + T_d(t),
 // that the controller does not model and bounds with its robust term (eqs. 32-34).
-// Table 1 read as ERRATA point 6: F_d = 2 viscous, F_s = 1 sign(qd) Coulomb, T_d = 5.
+// Table 1 read as docs/errata.md, A6: F_d = 2 viscous, F_s = 1 sign(qd) Coulomb, T_d = 5.
 #pragma once
 
 #include <cmath>

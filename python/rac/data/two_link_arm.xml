@@ -1,6 +1,6 @@
 <!-- Two-link elbow arm of Soltanpour & Shafiei (2010), Table 1, for rac.mujoco.
      Template: rac.mujoco.build_model() fills the fields in braces. Point masses m1, m2 at
-     the distal ends of links l1, l2 (ERRATA "The arm"): each body's <inertial>
+     the distal ends of links l1, l2 (docs/errata.md, "The arm model"): each body's <inertial>
      puts its mass at the link tip with a tiny diaginertia (MuJoCo needs it > 0);
      the capsules and spheres are visual only (no mass, no contact).
      q1 from the x axis, q2 relative, hinges about z, arm in the x-y plane,
