@@ -232,8 +232,8 @@ struct ChainData {
   Transform oMtip;
   std::array<spatial::Motion, N> v{}, w{}, a{};  ///< link velocity (qd), second velocity (v), acceleration
   std::array<spatial::Force, N> f{};             ///< link forces (backward pass)
-  std::array<spatial::Motion, N> S_world{};      ///< joint motion subspaces in the base frame (origin at base)
-  std::array<spatial::Inertia, N> Ic{};          ///< composite inertias in the base frame (crba)
+  std::array<spatial::Motion, N> sj{};           ///< joint axes S_j expressed in the current link frame (regressor)
+  std::array<spatial::Inertia, N> Ic{};          ///< composite inertias in link frames (crba)
   // ABA
   std::array<Matrix6, N> IA{};
   std::array<Vec6, N> pA{}, U{};

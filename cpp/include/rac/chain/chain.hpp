@@ -1,0 +1,49 @@
+// rac/chain/chain.hpp: the N-joint serial-chain core (umbrella header).
+//
+// Model (model.hpp; description in description.hpp, spatial algebra in spatial.hpp):
+//   SerialChain<N>(const ChainDescription&)      validated, immutable; throws std::invalid_argument
+//     .dof() .joint_name(i) .joint_names() .joint_type(i) .axis(i) .placement(i)
+//     .lower() .upper() .velocity_limit() .effort_limit() .damping() .friction()
+//     .parameters() (10N) .gravity() .tip() .description()
+//     .with_parameters(theta) .scaled(s) .with_payload(p10) .parameters_with_payload(p10)
+//   ChainData<N>                                 preallocated workspace
+//   Types: JointVec<N>, JointMat<N>, ChainParams<N> (10N), ChainRegressor<N> (N x 10N),
+//          ChainJacobian<N> (6 x N, [linear; angular]), Vec6, Params10, Transform.
+// Algorithms, all noexcept and allocation-free, all (const SerialChain<N>& model,
+// ChainData<N>& data, ...); those marked [theta] also take `const ChainParams<N>&
+// theta` right after data, to use other parameters than the model's:
+//   forward_kinematics(model, data, q)                        kinematics.hpp
+//   tip_pose(model, data) -> const Transform&                 kinematics.hpp
+//   frame_pose(data, link, T) -> Transform                    kinematics.hpp
+//   tip_jacobian(model, data, q, J)                           jacobian.hpp
+//   tip_bias_acceleration(model, data, q, qd) -> Vec6         jacobian.hpp
+//   rnea(model, data, [theta,] q, qd, qdd) -> JointVec<N>     rnea.hpp
+//   rnea_slotine_li(model, data, [theta,] q, qd, v, a) -> JointVec<N>     rnea_slotine_li.hpp
+//   regressor_slotine_li(model, data, q, qd, v, a, Y)         regressor.hpp
+//   crba(model, data, [theta,] q, M)                          crba.hpp
+//   coriolis_matrix(model, data, [theta,] q, qd, C)           coriolis.hpp
+//   gravity_torque(model, data, [theta,] q) -> JointVec<N>    gravity.hpp
+//   aba(model, data, [theta,] q, qd, tau) -> JointVec<N>      aba.hpp
+//   forward_dynamics_crba(model, data, [theta,] q, qd, tau) -> JointVec<N>   aba.hpp
+//   friction_torque(model, qd, eps = 0) -> JointVec<N>        friction.hpp
+//   check_state(model, q, qd) -> status word                  limits.hpp
+// Configuration time (may allocate):
+//   BaseParameters<N>(model, samples = 40, seed = 1, tol = 1e-9)     base_parameters.hpp
+//     .rank() .independent() .to_base(theta) .regressor(Y, Yb) .map()
+// Plant (plant.hpp): ChainPlant<N>(model, ChainPlantConfig), .reset(q, qd),
+//   .step(tau, tau_ext) -> status, .attach_payload(p10, t_attach), .q() .qd() .t()
+#pragma once
+
+#include "rac/chain/aba.hpp"
+#include "rac/chain/coriolis.hpp"
+#include "rac/chain/crba.hpp"
+#include "rac/chain/description.hpp"
+#include "rac/chain/friction.hpp"
+#include "rac/chain/gravity.hpp"
+#include "rac/chain/jacobian.hpp"
+#include "rac/chain/kinematics.hpp"
+#include "rac/chain/model.hpp"
+#include "rac/chain/regressor.hpp"
+#include "rac/chain/rnea.hpp"
+#include "rac/chain/rnea_slotine_li.hpp"
+#include "rac/chain/spatial.hpp"

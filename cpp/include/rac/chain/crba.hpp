@@ -1,0 +1,39 @@
+// rac/chain/crba.hpp: the joint-space inertia matrix M(q) by the composite-rigid-
+// body algorithm (Featherstone 2008, table 6.2), in link frames:
+//   Ic_i = I_i;  for i = N..1:
+//     F = Ic_i S_i;  M_ii = S_i^T F
+//     for j = i-1..1 (walking to the base):  F = X_{j+1,j}^T F;  M_ji = M_ij = S_j^T F
+//     Ic_{i-1} += X_{i,i-1}^T Ic_i X_{i,i-1}   (inertia shift, spatial.hpp)
+// Both triangles are filled (M symmetric to the last bit). The overload with theta
+// (10N) uses those parameters. Writes data.Xup, data.Ic. noexcept, no allocation.
+#pragma once
+
+#include "rac/chain/kinematics.hpp"
+
+namespace rac {
+
+/// M(q) with the inertial parameters theta.
+template <int N>
+inline void crba(const SerialChain<N>& model, ChainData<N>& data, const ChainParams<N>& theta,
+                 const JointVec<N>& q, JointMat<N>& M) noexcept {
+  using namespace spatial;
+  chain_detail::joint_transforms(model, data, q);
+  for (int i = 0; i < N; ++i) data.Ic[i] = from_parameters(theta.template segment<10>(10 * i));
+  for (int i = N - 1; i >= 0; --i) {
+    Force F = apply(data.Ic[i], chain_detail::joint_motion(model, i, 1.0));
+    M(i, i) = chain_detail::joint_project(model, i, F);
+    for (int j = i; j > 0; --j) {
+      F = force_to_parent(data.Xup[j], F);
+      M(j - 1, i) = M(i, j - 1) = chain_detail::joint_project(model, j - 1, F);
+    }
+    if (i > 0) data.Ic[i - 1] = data.Ic[i - 1] + inertia_to_parent(data.Xup[i], data.Ic[i]);
+  }
+}
+
+/// M(q) with the model's parameters.
+template <int N>
+inline void crba(const SerialChain<N>& model, ChainData<N>& data, const JointVec<N>& q, JointMat<N>& M) noexcept {
+  crba(model, data, model.parameters(), q, M);
+}
+
+}  // namespace rac

@@ -1,0 +1,64 @@
+// rac/chain/jacobian.hpp: the tip frame's geometric Jacobian and bias acceleration,
+// in Pinocchio's LOCAL_WORLD_ALIGNED convention: rows 0-2 the linear velocity of
+// the tip origin, rows 3-5 the angular velocity, both in base-frame coordinates.
+//
+// Jacobian, column j (a_j = oR_j axis_j, p_j = origin of F_j, p_t = tip origin,
+// all in the base frame):
+//   revolute:   J_j = [a_j x (p_t - p_j);  a_j]
+//   prismatic:  J_j = [a_j;                0  ]
+// Bias acceleration Jdot qd (the tip's classical acceleration at qdd = 0, no
+// gravity), by the velocity recursion in link frames (spatial.hpp):
+//   v_i = X_{i,i-1} v_{i-1} + S_i qd_i,   c_i = X_{i,i-1} c_{i-1} + v_i x S_i qd_i
+//   at the tip (T = tip in F_N):  v_t = T^-1 v_N,  c_t = T^-1 c_N
+//   Jdot qd = [oR_t (c_t,lin + v_t,ang x v_t,lin);  oR_t c_t,ang]
+// Both also run forward_kinematics (data.oMi, data.oMtip). noexcept, no allocation.
+#pragma once
+
+#include "rac/chain/kinematics.hpp"
+
+namespace rac {
+
+/// J (6 x N) of the tip frame at q, LOCAL_WORLD_ALIGNED (see the header comment).
+template <int N>
+inline void tip_jacobian(const SerialChain<N>& model, ChainData<N>& data, const JointVec<N>& q,
+                         ChainJacobian<N>& J) noexcept {
+  forward_kinematics(model, data, q);
+  const Eigen::Vector3d& pt = data.oMtip.p;
+  for (int j = 0; j < N; ++j) {
+    const Eigen::Vector3d a = data.oMi[j].R * model.axis(j);
+    if (model.is_revolute(j)) {
+      J.template block<3, 1>(0, j) = a.cross(pt - data.oMi[j].p);
+      J.template block<3, 1>(3, j) = a;
+    } else {
+      J.template block<3, 1>(0, j) = a;
+      J.template block<3, 1>(3, j).setZero();
+    }
+  }
+}
+
+/// Jdot qd of the tip frame at (q, qd), [linear; angular] in the base frame.
+template <int N>
+inline Vec6 tip_bias_acceleration(const SerialChain<N>& model, ChainData<N>& data, const JointVec<N>& q,
+                                  const JointVec<N>& qd) noexcept {
+  using namespace spatial;
+  forward_kinematics(model, data, q);
+  Motion v, c;
+  for (int i = 0; i < N; ++i) {
+    const Motion vJ = chain_detail::joint_motion(model, i, qd[i]);
+    if (i == 0) {
+      v = vJ;
+      c = Motion{};
+    } else {
+      v = motion_to_child(data.Xup[i], v) + vJ;
+      c = motion_to_child(data.Xup[i], c) + cross(v, vJ);
+    }
+  }
+  const Motion vt = motion_to_child(model.tip(), v);
+  const Motion ct = motion_to_child(model.tip(), c);
+  Vec6 r;
+  r.head<3>().noalias() = data.oMtip.R * (ct.v + vt.w.cross(vt.v));
+  r.tail<3>().noalias() = data.oMtip.R * ct.w;
+  return r;
+}
+
+}  // namespace rac
