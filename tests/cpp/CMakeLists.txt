@@ -12,6 +12,20 @@ foreach(name IN LISTS RAC_CPP_TESTS)
   set_tests_properties(${name} PROPERTIES TIMEOUT 300)
 endforeach()
 
+# Task-space controller on any arm (issue 10): each includes alloc_count.hpp.
+set(RAC_TASK_TESTS test_task_two_link)
+foreach(name IN LISTS RAC_TASK_TESTS)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE rac::rac)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(${name} PRIVATE -Wall -Wextra -fno-builtin-malloc -fno-builtin-calloc
+                                           -fno-builtin-realloc -fno-builtin-free)
+  endif()
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES TIMEOUT 300)
+endforeach()
+
 # test_no_alloc defines malloc/calloc/realloc/free itself (glibc interposition):
 # keep the compiler from treating them as builtins it may elide.
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")

@@ -1,0 +1,397 @@
+// rac/task/controller.hpp: the law of eq. (38) written once for any arm model and
+// any task space: TaskController<Model, Task> (a template; no virtual calls).
+// Model: rac/task/two_link_model.hpp (the paper's arm in closed form) or
+// rac/task/chain_model.hpp (SerialChain<N> from a URDF). Task: planar_position.hpp
+// (M = 2, the paper), position3.hpp (M = 3), pose.hpp (M = 6).
+//
+// Per period, at the measured (q, qd), with the task terms e, X_dot_p, X_ddot_p, J,
+// J_dot of the task space (rac/task/task_types.hpp):
+//
+//   J^+      = J^T (J J^T + lambda^2 I)^-1          (rac/task/damped_inverse.hpp)
+//   qd_0     = k_0 (q_posture - q)                   (posture, only if N > M)
+//   w        = X_dot_p - J qd_0
+//   qd_p     = J^+ w + qd_0 = J^+ X_dot_p + (I - J^+ J) qd_0               (eq. 14)
+//   qdd_p    = J^+ (X_ddot_p - J_dot qd_p)
+//            + (I - J^+ J) (J_dot^T (J J^T)^-1 w - k_0 qd)                  (eq. 15)
+//   Z_q      = qd_p - qd                                                     (eq. 16)
+//   tau      = M_k qdd_p + C_k qd_p + g_k + K Z_q + J^T e + u_a + u_r         (eq. 38)
+//   u_a      = W P_hat,  W = Y_sl(q, qd, qd_p, qdd_p) of the unknown parameters
+//   u_r      = rho Z_q / |Z_q| (eq. 36) or rho Z_q / max(|Z_q|, eps) (boundary layer)
+//   rho      = constant or xi_f0 + xi_f1 |qd| + xi_t                         (eq. 33)
+//   P_hat'   = Gamma W^T Z_q, explicit Euler at the controller rate, optional box
+//              projection
+//
+// How the proof carries over to a redundant arm (docs/task.md). With an undamped
+// J^+ (full row rank), J J^+ = I and J (I - J^+ J) = 0, so J qd_p = X_dot_p and
+// Z_x = X_dot_p - J qd = J Z_q exactly, as in the paper. qdd_p above is the exact
+// time derivative of qd_p (differentiate J^+ = J^T (J J^T)^-1: d/dt J^+ =
+// (I - J^+ J) J_dot^T (J J^T)^-1 - J^+ J_dot J^+), so d/dt Z_q = qdd_p - qdd and the
+// V of eq. (28), V = e^T e / 2 + Z_q^T M Z_q / 2 + P~^T Gamma^-1 P~ / 2, has
+// V_dot = -alpha |e|^2 - Z_q^T K Z_q + (robust and unstructured terms) exactly as
+// for the two-link arm: e^T e_dot = -alpha |e|^2 + e^T J Z_q and the J^T e term
+// cancels the cross term (for the orientation error see so3.hpp). The null-space
+// part of Z_q is one more component of Z_q, driven to zero by K; since
+// J (I - J^+ J) = 0 the posture velocity does not move the task to first order
+// (tested). With damping (lambda > 0) J J^+ != I: the proof's identity no longer
+// holds, and status::kSingular says so. For M = N the null-space terms vanish and
+// the law is the paper's (qdd_p = J^-1 (X_ddot_p - J_dot qd_p), ERRATA 1).
+//
+// Diagnostics cost nothing when unread: the Lyapunov function V is not computed in
+// step(); call lyapunov() with the true M and P~ when you want it (simulation only).
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Cholesky>
+
+#include "rac/controller.hpp"  // Law, RhoMode, RobustMode (shared with the two-link controller)
+#include "rac/task/damped_inverse.hpp"
+#include "rac/task/task_types.hpp"
+#include "rac/types.hpp"
+
+namespace rac {
+
+/// Configuration of TaskController<Model, Task>; validated once at construction
+/// (std::invalid_argument naming the field). Sizes of the parameter fields must equal
+/// the model's num_parameters().
+template <class Model, int M>
+struct TaskControllerConfig {
+  static constexpr int N = Model::N;
+  using VecN = Eigen::Matrix<double, N, 1>;
+  using VecM = Eigen::Matrix<double, M, 1>;
+  using ParamVector = typename Model::ParamVector;
+  using ParamMatrix = typename Model::ParamMatrix;
+
+  Law law = Law::proposed;
+  double alpha = 20.0;                     ///< eq. (11) [1/s]
+  VecN K = VecN::Constant(10.0);           ///< gain on Z_q per joint [N m s/rad]
+  RhoMode rho_mode = RhoMode::constant;
+  double rho = 0.0;                        ///< constant robust gain [N m]
+  double xi_f0 = 0.0, xi_f1 = 0.0, xi_t = 0.0;  ///< eq. (33) bounds
+  RobustMode robust_mode = RobustMode::boundary_layer;
+  double boundary_layer = 0.05;            ///< eps [rad/s]
+  ParamMatrix Gamma;                       ///< adaptation gain, symmetric positive definite (P x P)
+  ParamVector P_hat0;                      ///< initial estimate of the unknown parameters
+  bool projection = false;                 ///< clip P_hat to [P_min, P_max] after each update
+  ParamVector P_min, P_max;
+  bool torque_limit = false;               ///< clip tau to [-tau_max, tau_max]
+  VecN tau_max = VecN::Constant(1e3);      ///< [N m]
+  bool freeze_adaptation_when_saturated = false;
+  double dt = 1e-3;                        ///< controller period [s]
+  double singular_threshold = 0.05;        ///< w0: manipulability below which J^+ is damped
+  double damping = 0.05;                   ///< lambda at w = 0
+  double input_limit = 1e6;                ///< any |input| above this is a range fault
+  VecM Kp = VecM::Constant(400.0);         ///< pd_gravity: task stiffness
+  VecM Kd = VecM::Constant(40.0);          ///< pd_gravity: task damping
+  double posture_gain = 0.0;               ///< k_0 of the null-space posture term [1/s] (N > M)
+  VecN q_posture = VecN::Zero();           ///< posture the null space is pulled towards
+
+  explicit TaskControllerConfig(int num_parameters = ParamVector::RowsAtCompileTime > 0
+                                                         ? int(ParamVector::RowsAtCompileTime)
+                                                         : 0) {
+    resize_parameters(num_parameters);
+  }
+  /// Size Gamma (identity), P_hat0 (0), P_min (-1e3) and P_max (1e3) for P parameters.
+  void resize_parameters(int P) {
+    Gamma = ParamMatrix::Identity(P, P);
+    P_hat0 = ParamVector::Zero(P);
+    P_min = ParamVector::Constant(P, -1e3);
+    P_max = ParamVector::Constant(P, 1e3);
+  }
+
+  bool adapts() const noexcept { return law == Law::proposed || law == Law::adaptive; }
+  bool uses_robust() const noexcept { return law == Law::proposed || law == Law::robust; }
+
+  void validate(int num_parameters, const std::string& w = "TaskControllerConfig.") const {
+    auto need = [&](bool ok, const std::string& name, const std::string& rule) {
+      if (!ok) throw std::invalid_argument(w + name + " " + rule);
+    };
+    const int lw = static_cast<int>(law);
+    need(lw >= 0 && lw <= 4, "law", "must be one of proposed, computed_torque, adaptive, robust, pd_gravity");
+    need(std::isfinite(alpha) && alpha > 0.0, "alpha", "must be finite and > 0");
+    need(all_finite(K) && (K.array() > 0.0).all(), "K", "must be finite and > 0 per joint");
+    const int rm = static_cast<int>(rho_mode), bm = static_cast<int>(robust_mode);
+    need(rm == 0 || rm == 1, "rho_mode", "must be constant or bound");
+    need(bm == 0 || bm == 1, "robust_mode", "must be discontinuous or boundary_layer");
+    need(std::isfinite(rho) && rho >= 0.0, "rho", "must be finite and >= 0");
+    need(std::isfinite(xi_f0) && xi_f0 >= 0.0, "xi_f0", "must be finite and >= 0");
+    need(std::isfinite(xi_f1) && xi_f1 >= 0.0, "xi_f1", "must be finite and >= 0");
+    need(std::isfinite(xi_t) && xi_t >= 0.0, "xi_t", "must be finite and >= 0");
+    need(std::isfinite(boundary_layer) && boundary_layer > 0.0, "boundary_layer", "must be finite and > 0");
+    const int P = num_parameters;
+    const std::string ps = std::to_string(P);
+    need(Gamma.rows() == P && Gamma.cols() == P, "Gamma", "must be " + ps + " x " + ps + " (the model's parameters)");
+    need(P_hat0.size() == P, "P_hat0", "must have " + ps + " entries");
+    need(P_min.size() == P && P_max.size() == P, "P_min/P_max", "must have " + ps + " entries");
+    need(all_finite(Gamma), "Gamma", "must be finite");
+    if (adapts() && P > 0) {
+      need((Gamma - Gamma.transpose()).cwiseAbs().maxCoeff() <= 1e-12 * (1.0 + Gamma.cwiseAbs().maxCoeff()), "Gamma",
+           "must be symmetric");
+      Eigen::LLT<ParamMatrix> llt(Gamma);
+      need(llt.info() == Eigen::Success, "Gamma", "must be positive definite");
+    }
+    need(all_finite(P_hat0), "P_hat0", "must be finite");
+    need(all_finite(P_min) && all_finite(P_max) && (P_min.array() <= P_max.array()).all(), "P_min/P_max",
+         "must be finite with P_min <= P_max");
+    if (projection)
+      need((P_hat0.array() >= P_min.array()).all() && (P_hat0.array() <= P_max.array()).all(), "P_hat0",
+           "must lie inside [P_min, P_max] when projection is on");
+    need(all_finite(tau_max) && (tau_max.array() > 0.0).all(), "tau_max", "must be finite and > 0");
+    need(std::isfinite(dt) && dt > 0.0 && dt <= 1.0, "dt", "must be finite, > 0 and <= 1 s");
+    need(std::isfinite(singular_threshold) && singular_threshold > 0.0, "singular_threshold", "must be finite and > 0");
+    need(std::isfinite(damping) && damping > 0.0, "damping", "must be finite and > 0");
+    need(std::isfinite(input_limit) && input_limit > 0.0, "input_limit", "must be finite and > 0");
+    need(all_finite(Kp) && (Kp.array() >= 0.0).all(), "Kp", "must be finite and >= 0");
+    need(all_finite(Kd) && (Kd.array() >= 0.0).all(), "Kd", "must be finite and >= 0");
+    need(std::isfinite(posture_gain) && posture_gain >= 0.0, "posture_gain", "must be finite and >= 0");
+    need(all_finite(q_posture), "q_posture", "must be finite");
+  }
+};
+
+/// The torque, status and diagnostics of one step of TaskController.
+template <int N, int M>
+struct TaskControlOutput {
+  Eigen::Matrix<double, N, 1> tau = Eigen::Matrix<double, N, 1>::Zero();  ///< joint torque [N m]
+  std::uint32_t status = status::kOk;                                     ///< bits of rac::status
+  Eigen::Matrix<double, M, 1> e = Eigen::Matrix<double, M, 1>::Zero();      ///< task error
+  Eigen::Matrix<double, M, 1> e_dot = Eigen::Matrix<double, M, 1>::Zero();  ///< its rate
+  Eigen::Matrix<double, M, 1> Z_x = Eigen::Matrix<double, M, 1>::Zero();    ///< eq. (12)
+  Eigen::Matrix<double, N, 1> Z_q = Eigen::Matrix<double, N, 1>::Zero();    ///< eq. (16)
+  Eigen::Matrix<double, N, 1> q_dot_p = Eigen::Matrix<double, N, 1>::Zero();   ///< eq. (14)
+  Eigen::Matrix<double, N, 1> q_ddot_p = Eigen::Matrix<double, N, 1>::Zero();  ///< eq. (15)
+  Eigen::Matrix<double, N, 1> u_a = Eigen::Matrix<double, N, 1>::Zero();  ///< adaptive term
+  Eigen::Matrix<double, N, 1> u_r = Eigen::Matrix<double, N, 1>::Zero();  ///< robust term
+  double rho = 0.0;           ///< robust gain used
+  double manipulability = 0;  ///< w = sqrt(det(J J^T))
+  bool saturated = false;
+  bool projected = false;
+};
+
+/// eq. (38) on any arm model and task space. Construct (validates, may allocate
+/// nothing beyond the object itself); step() is noexcept, allocation-free and
+/// never returns a non-finite torque.
+template <class Model, template <class> class TaskT>
+class TaskController {
+ public:
+  using Task = TaskT<Model>;
+  static constexpr int N = Model::N;
+  static constexpr int M = Task::M;
+  using Config = TaskControllerConfig<Model, M>;
+  using Output = TaskControlOutput<N, M>;
+  using Measurement = ArmMeasurement<N>;
+  using VecN = Eigen::Matrix<double, N, 1>;
+  using MatN = Eigen::Matrix<double, N, N>;
+  using VecM = Eigen::Matrix<double, M, 1>;
+  using MatM = Eigen::Matrix<double, M, M>;
+  using ParamVector = typename Model::ParamVector;
+  using ParamMatrix = typename Model::ParamMatrix;
+  using Regressor = typename Model::Regressor;
+  static_assert(M <= N, "the task dimension must not exceed the joint count");
+
+  TaskController(const Model& model, const Config& config) : model_(model), cfg_(config) {
+    np_ = model_.num_parameters();
+    cfg_.validate(np_);
+    if (cfg_.adapts() && np_ > 0) Gamma_inv_ = cfg_.Gamma.llt().solve(ParamMatrix::Identity(np_, np_));
+    else Gamma_inv_ = ParamMatrix::Zero(np_, np_);
+    Gamma_diagonal_ = cfg_.Gamma.isDiagonal(0.0);
+    Gamma_diag_ = cfg_.Gamma.diagonal();
+    W_ = Regressor::Zero(N, np_);
+    P_dot_ = ParamVector::Zero(np_);
+    P_next_ = ParamVector::Zero(np_);
+    reset();
+  }
+
+  /// Restore the initial state (P_hat = P_hat0). No allocation.
+  void reset() noexcept {
+    P_hat_ = cfg_.P_hat0;
+    have_safe_ = false;
+    q_safe_.setZero();
+    out_ = Output{};
+  }
+
+  /// One control period. Returns the output (valid until the next call).
+  const Output& step(const Measurement& m, const TaskReference& r) noexcept {
+    Output& o = out_;
+    o.saturated = o.projected = false;
+    o.status = status::kOk;
+    if (!inputs_fine(m, r)) return fault(m, inputs_finite(m, r) ? status::kFaultRange : status::kFaultNonFinite);
+
+    model_.update(m.q, m.qd);
+    task_.evaluate(model_, m, r, cfg_.alpha, tt_);
+    o.e = tt_.e;
+    o.e_dot = tt_.e_dot;
+
+    VecN tau;
+    std::uint32_t st = status::kOk;
+    const bool adapt = cfg_.adapts() && np_ > 0;
+    if (adapt) P_dot_.setZero();
+    if (cfg_.law == Law::pd_gravity) {
+      tau = tt_.J.transpose() * (cfg_.Kp.cwiseProduct(o.e) + cfg_.Kd.cwiseProduct(o.e_dot)) +
+            model_.gravity_nominal(m.q);
+      o.Z_x = cfg_.alpha * o.e + o.e_dot;
+      o.Z_q.setZero();
+      o.q_dot_p.setZero();
+      o.q_ddot_p.setZero();
+      o.u_a.setZero();
+      o.u_r.setZero();
+      o.rho = 0.0;
+    } else {
+      o.Z_x = tt_.X_dot_p - tt_.X_dot;  // eq. (12)
+      if (inv_.compute(tt_.J, cfg_.singular_threshold, cfg_.damping, tt_.det)) st |= status::kSingular;
+      o.manipulability = inv_.w;
+      if constexpr (N > M) {
+        // Redundant: posture velocity in the null space, exact derivative (header).
+        const VecN qd0 = cfg_.posture_gain * (cfg_.q_posture - m.q);
+        const VecM w = tt_.X_dot_p - tt_.J * qd0;
+        o.q_dot_p = inv_.Jp * w + qd0;  // eq. (14) with the null-space term
+        const VecN y = tt_.J_dot.transpose() * (inv_.A_inv * w) - cfg_.posture_gain * m.qd;
+        o.q_ddot_p = inv_.Jp * (tt_.X_ddot_p - tt_.J_dot * o.q_dot_p) + (y - inv_.Jp * (tt_.J * y));
+      } else {
+        o.q_dot_p = inv_.Jp * tt_.X_dot_p;                                   // eq. (14)
+        o.q_ddot_p = inv_.Jp * (tt_.X_ddot_p - tt_.J_dot * o.q_dot_p);       // eq. (15), ERRATA 1
+      }
+      o.Z_q = o.q_dot_p - m.qd;  // eq. (16)
+
+      VecN tau_nominal;
+      model_.dynamics(o.q_dot_p, o.q_ddot_p, tau_nominal, adapt ? &W_ : nullptr);
+      tau = tau_nominal + cfg_.K.cwiseProduct(o.Z_q) + tt_.J.transpose() * o.e;
+
+      if (adapt) {
+        o.u_a = W_ * P_hat_;
+        P_dot_ = gamma_times(W_.transpose() * o.Z_q);
+        tau += o.u_a;
+      } else {
+        o.u_a.setZero();
+      }
+      if (cfg_.uses_robust()) {
+        o.rho = cfg_.rho_mode == RhoMode::constant ? cfg_.rho : cfg_.xi_f0 + cfg_.xi_f1 * m.qd.norm() + cfg_.xi_t;
+        const double n = o.Z_q.norm();
+        if (cfg_.robust_mode == RobustMode::discontinuous)
+          o.u_r = n > 0.0 ? VecN(o.rho / n * o.Z_q) : VecN::Zero();  // eq. (36)
+        else
+          o.u_r = (o.rho / std::max(n, cfg_.boundary_layer)) * o.Z_q;  // ERRATA 6
+        tau += o.u_r;
+      } else {
+        o.u_r.setZero();
+        o.rho = 0.0;
+      }
+    }
+
+    if (cfg_.torque_limit) {
+      const VecN clipped = tau.cwiseMax(-cfg_.tau_max).cwiseMin(cfg_.tau_max);
+      if (clipped != tau) {
+        o.saturated = true;
+        st |= status::kSaturated;
+      }
+      tau = clipped;
+    }
+
+    P_next_ = P_hat_;
+    if (adapt && !(o.saturated && cfg_.freeze_adaptation_when_saturated)) {
+      P_next_ += cfg_.dt * P_dot_;
+      if (cfg_.projection) {
+        bool moved = false;
+        for (int i = 0; i < np_; ++i) {
+          const double c = std::min(std::max(P_next_[i], cfg_.P_min[i]), cfg_.P_max[i]);
+          moved |= c != P_next_[i];
+          P_next_[i] = c;
+        }
+        if (moved) {
+          o.projected = true;
+          st |= status::kProjected;
+        }
+      }
+    }
+    if (!(all_finite(tau) && all_finite(P_next_))) return fault(m, status::kFaultNumerical);
+
+    o.tau = tau;
+    o.status = st;
+    P_hat_ = P_next_;
+    q_safe_ = m.q;
+    have_safe_ = true;
+    return o;
+  }
+
+  /// eq. (28) with Gamma^-1, on demand (not computed in step()):
+  /// V = e'e/2 + Z_q' M Z_q / 2 + P~' Gamma^-1 P~ / 2 (the last term for adaptive laws).
+  double lyapunov(const VecM& e, const VecN& Z_q, const MatN& M_true, const ParamVector& P_tilde) const noexcept {
+    double V = 0.5 * e.squaredNorm() + 0.5 * Z_q.dot(M_true * Z_q);
+    if (cfg_.adapts() && np_ > 0) {
+      if (Gamma_diagonal_) {
+        for (int i = 0; i < np_; ++i) V += 0.5 * P_tilde[i] * P_tilde[i] / Gamma_diag_[i];
+      } else {
+        V += 0.5 * P_tilde.dot(Gamma_inv_ * P_tilde);
+      }
+    }
+    return V;
+  }
+
+  const Output& output() const noexcept { return out_; }
+  const ParamVector& P_hat() const noexcept { return P_hat_; }
+  void set_P_hat(const ParamVector& P) noexcept { P_hat_ = P; }
+  const Config& config() const noexcept { return cfg_; }
+  const Model& model() const noexcept { return model_; }
+  Model& model() noexcept { return model_; }
+  int num_parameters() const noexcept { return np_; }
+
+ private:
+  template <class V>
+  static bool within(const V& v, double L) noexcept {
+    bool ok = true;
+    for (Eigen::Index i = 0; i < v.size(); ++i) ok &= std::abs(v.coeff(i)) <= L;
+    return ok;
+  }
+  bool inputs_fine(const Measurement& m, const TaskReference& r) const noexcept {
+    const double L = cfg_.input_limit;
+    return within(m.q, L) & within(m.qd, L) & (!m.has_position || within(m.position, L)) & within(r.p, L) &
+           within(r.p_dot, L) & within(r.p_ddot, L) & within(r.omega, L) & within(r.omega_dot, L) &
+           within(r.R, 1.0 + 1e-6);
+  }
+  static bool inputs_finite(const Measurement& m, const TaskReference& r) noexcept {
+    return all_finite(m.q) && all_finite(m.qd) && (!m.has_position || all_finite(m.position)) && all_finite(r.p) &&
+           all_finite(r.p_dot) && all_finite(r.p_ddot) && all_finite(r.R) && all_finite(r.omega) &&
+           all_finite(r.omega_dot);
+  }
+
+  ParamVector gamma_times(const ParamVector& v) const noexcept {
+    if (Gamma_diagonal_) return Gamma_diag_.cwiseProduct(v);
+    return cfg_.Gamma * v;
+  }
+
+  // Safe torque: nominal gravity g_k at the measured q when usable, else at the last
+  // valid q, else zero; clipped to the torque limit. P_hat untouched.
+  const Output& fault(const Measurement& m, std::uint32_t bit) noexcept {
+    Output& o = out_;
+    const bool q_ok = all_finite(m.q) && within(m.q, cfg_.input_limit);
+    VecN tau = VecN::Zero();
+    if (q_ok) tau = model_.gravity_nominal(m.q);
+    else if (have_safe_) tau = model_.gravity_nominal(q_safe_);
+    if (!all_finite(tau)) tau.setZero();
+    if (cfg_.torque_limit) tau = tau.cwiseMax(-cfg_.tau_max).cwiseMin(cfg_.tau_max);
+    o = Output{};
+    o.tau = tau;
+    o.status = bit;
+    return o;
+  }
+
+  Model model_;
+  Task task_;
+  Config cfg_;
+  int np_ = 0;
+  ParamMatrix Gamma_inv_;
+  ParamVector Gamma_diag_;
+  bool Gamma_diagonal_ = true;
+  ParamVector P_hat_, P_dot_, P_next_;
+  Regressor W_;
+  TaskTerms<M, N> tt_;
+  DampedInverse<M, N> inv_;
+  VecN q_safe_ = VecN::Zero();
+  bool have_safe_ = false;
+  Output out_;
+};
+
+}  // namespace rac

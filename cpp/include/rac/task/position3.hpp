@@ -1,0 +1,34 @@
+// rac/task/position3.hpp: the tip position in 3-D (M = 3), for a redundant arm such
+// as the Panda (N = 7):
+//   X = p_tip, J = J_v (rows 0-2 of the base-aligned tip Jacobian),
+//   e = p_d - p, e_dot = p_d_dot - J_v qd,
+//   X_dot_p = alpha e + p_d_dot (eq. 11), X_ddot_p = alpha e_dot + p_d_ddot.
+// The four extra joints are resolved by the controller's null-space posture term
+// (rac/task/controller.hpp), which leaves J qd_p, and hence the task, untouched.
+#pragma once
+
+#include "rac/task/task_types.hpp"
+
+namespace rac {
+
+template <class Model>
+struct Position3 {
+  static constexpr int M = 3;
+  static constexpr int N = Model::N;
+  static constexpr const char* name = "position";
+  static_assert(N >= 3, "a 3-D position task needs at least 3 joints");
+
+  void evaluate(const Model& model, const ArmMeasurement<N>& m, const TaskReference& r, double alpha,
+                TaskTerms<M, N>& t) const noexcept {
+    t.J = model.tip_jacobian().template topRows<3>();
+    const Eigen::Vector3d p = m.has_position ? m.position : model.tip_position();
+    t.X_dot = t.J * m.qd;
+    t.e = r.p - p;
+    t.e_dot = r.p_dot - t.X_dot;
+    t.X_dot_p = alpha * t.e + r.p_dot;
+    t.X_ddot_p = alpha * t.e_dot + r.p_ddot;
+    t.J_dot = model.tip_jacobian_dot().template topRows<3>();
+  }
+};
+
+}  // namespace rac

@@ -1,0 +1,50 @@
+// rac/task/task_types.hpp: what the generic task-space controller reads each period
+// (measurement, reference) and what a task space hands it (TaskTerms).
+//
+// A task space (planar_position.hpp, position3.hpp, pose.hpp) is a small class with
+//   static constexpr int M;     task dimension
+//   void evaluate(const Model&, const ArmMeasurement<N>&, const TaskReference&,
+//                 double alpha, TaskTerms<M, N>&) noexcept
+// that fills, at the model's current (q, qd):
+//   e       task error (position Xd - X; orientation log(R_d R^T), rac/task/so3.hpp)
+//   e_dot   its time derivative
+//   X_dot   J qd
+//   X_dot_p alpha e + Xd_dot                    (eq. 11)
+//   X_ddot_p alpha e_dot + Xd_ddot              (its exact time derivative)
+//   J, J_dot the task Jacobian (M x N) and d/dt J along qd
+#pragma once
+
+#include <Eigen/Core>
+
+namespace rac {
+
+/// Joint measurement of an N-joint arm, optionally the measured tip position [m]
+/// (else the controller's forward kinematics is used).
+template <int N>
+struct ArmMeasurement {
+  Eigen::Matrix<double, N, 1> q = Eigen::Matrix<double, N, 1>::Zero();   ///< [rad or m]
+  Eigen::Matrix<double, N, 1> qd = Eigen::Matrix<double, N, 1>::Zero();  ///< [rad/s or m/s]
+  bool has_position = false;
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< measured tip position (planar: x, y)
+};
+
+/// Desired tip motion: position, velocity, acceleration (base frame) and, for the
+/// pose task, orientation R_d with angular velocity and acceleration (base frame).
+struct TaskReference {
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  Eigen::Vector3d p_dot = Eigen::Vector3d::Zero();
+  Eigen::Vector3d p_ddot = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d omega = Eigen::Vector3d::Zero();
+  Eigen::Vector3d omega_dot = Eigen::Vector3d::Zero();
+};
+
+/// What a task space computes for the controller (see the header comment).
+template <int M, int N>
+struct TaskTerms {
+  Eigen::Matrix<double, M, 1> e, e_dot, X_dot, X_dot_p, X_ddot_p;
+  Eigen::Matrix<double, M, N> J, J_dot;
+  double det = 0.0;  ///< det J when M == N == 2 (closed-form inverse), else unused
+};
+
+}  // namespace rac
