@@ -57,7 +57,7 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/racConfig.cmake ${CMAKE_CURRENT_BINARY
 
 if(RAC_BUILD_PYTHON)
   find_package(pybind11 CONFIG REQUIRED)
-  pybind11_add_module(_core MODULE python/src/bindings.cpp python/src/bind_study.cpp)
+  pybind11_add_module(_core MODULE python/src/bindings.cpp python/src/bind_study.cpp python/src/bind_chain.cpp)
   target_link_libraries(_core PRIVATE rac::rac)
   install(TARGETS _core DESTINATION rac)
 endif()

@@ -21,6 +21,7 @@ namespace py = pybind11;
 using namespace rac;
 
 void bind_study(py::module_& m);  // bind_study.cpp
+void bind_chain(py::module_& m);  // bind_chain.cpp
 
 namespace {
 
@@ -704,4 +705,5 @@ PYBIND11_MODULE(_core, m) {
   m.def("_log_pool_clear", [] { LogPool::get().clear(); }, "Free the recycled logs.");
 
   bind_study(m);
+  bind_chain(m);
 }
