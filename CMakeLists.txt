@@ -1,5 +1,8 @@
 cmake_minimum_required(VERSION 3.18)
-project(rac VERSION 0.1.0 DESCRIPTION "Robust adaptive task-space control of manipulators" LANGUAGES CXX)
+# The version is written once, in python/rac/_version.py.
+file(STRINGS "${CMAKE_CURRENT_SOURCE_DIR}/python/rac/_version.py" _rac_version_line REGEX "^__version__")
+string(REGEX MATCH "[0-9]+\\.[0-9]+\\.[0-9]+" RAC_VERSION "${_rac_version_line}")
+project(rac VERSION ${RAC_VERSION} DESCRIPTION "Robust adaptive task-space control of manipulators" LANGUAGES CXX)
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)

@@ -371,13 +371,17 @@ def format_table(report: dict) -> str:
 
 def cli_main(argv: list[str]) -> int:
     """``rac bench``: run the Python benchmarks, print a table, optionally write JSON."""
-    ap = argparse.ArgumentParser(prog="rac bench", description="Timing benchmarks of rac from Python against NumPy, "
+    from . import _cli_args
+    from .cli import _Parser  # one-line errors, exit status 2
+
+    ap = _Parser(prog="rac bench", description="Timing benchmarks of rac from Python against NumPy, "
                                  "MuJoCo and Pinocchio, measured in the same run (see bench/README.md).")
     ap.add_argument("--quick", action="store_true", help="tiny counts (a smoke run, figures not meaningful)")
     ap.add_argument("--only", default="controller,simulate,batch,peers",
                     help="comma-separated subset of controller, simulate, batch, peers (default: all)")
     ap.add_argument("--bench-dir", default=None, help="the bench/ folder of a source checkout (for the peers)")
-    ap.add_argument("--out", default=None, help="write the raw report as JSON to this file")
+    ap.add_argument("--out", type=_cli_args.out_file_of(".json"), default=None,
+                    help="write the raw report as JSON to this file (checked before the benchmarks run)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     a = ap.parse_args(argv)
     only = tuple(s.strip() for s in a.only.split(",") if s.strip())

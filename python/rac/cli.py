@@ -1,9 +1,12 @@
 """The ``rac`` command line.
 
 Commands: ``report`` (the paper reproduction: every shipped scenario, figures,
-summary table), ``simulate`` (one scenario), ``scenarios`` (list), ``bench``
-(timing benchmarks), ``compare`` and ``sweep`` (the comparison study).
-A bad option prints one line and exits with status 2.
+summary table), ``simulate`` (one scenario, by name or from a TOML file), ``animate``
+(a GIF of the arm following its path), ``scenarios`` (list, or print one as TOML),
+``bench`` (timing benchmarks), ``compare`` and ``sweep`` (the comparison study).
+
+Every command checks all of its arguments before it runs or writes anything: a bad
+value prints one line naming it and exits with status 2.
 """
 
 from __future__ import annotations
@@ -11,7 +14,12 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from pathlib import Path
+
+from . import _cli_args as A
+from ._optional import install_hint
+from ._version import __version__
 
 PAPER_CLAIM = "errors < 1 mm within 1 s"
 
@@ -24,27 +32,55 @@ class _Parser(argparse.ArgumentParser):
         sys.exit(2)
 
 
-def _positive_float(text: str) -> float:
+class _UsageError(Exception):
+    """A value that argparse accepted but the command cannot run with (one line, exit 2)."""
+
+
+def _fail(prog: str, message: str) -> int:
+    sys.stderr.write(f"{prog}: error: {message}\n")
+    return 2
+
+
+# kept for code that imported them from here
+_positive_float = A.positive_float
+_positive_int = A.positive_int
+
+
+def _load_scenario(args, prog: str):
+    """(Scenario, name) from --scenario or --config, with --duration / --log-every applied and
+    the run's size checked. Raises _UsageError."""
+    from .scenarios import scenario, scenario_names
+
+    if getattr(args, "config", None):
+        from .config import load_scenario_named
+
+        try:
+            sc, name = load_scenario_named(args.config)
+        except ValueError as exc:
+            raise _UsageError(f"--config: {exc}") from None
+        name = name or Path(args.config).stem
+    else:
+        if args.scenario not in scenario_names():
+            raise _UsageError(f"unknown scenario '{args.scenario}'; choose one of {', '.join(scenario_names())}")
+        sc, name = scenario(args.scenario), args.scenario
+    if getattr(args, "duration", None) is not None:
+        sc.duration = args.duration
     try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got '{text}'") from None
-    if not v > 0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
-    return v
+        sc.validate()
+        steps = sc.steps()
+    except ValueError as exc:
+        raise _UsageError(str(exc)) from None
+    if getattr(args, "log_every", None) is not None:
+        if args.log_every > steps:
+            raise _UsageError(f"--log-every {args.log_every} exceeds the run's {steps} controller steps")
+        sc.log_every = args.log_every
+    problem = A.check_run_size(sc)
+    if problem:
+        raise _UsageError(problem)
+    return sc, name
 
 
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got '{text}'") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {text}")
-    return v
-
-
-def _write_run(result, out: Path, figures: bool) -> dict:
+def _write_run(result, out: Path, figures: str) -> dict:
     from . import plots
 
     out.mkdir(parents=True, exist_ok=True)
@@ -52,29 +88,51 @@ def _write_run(result, out: Path, figures: bool) -> dict:
     result.save(out / f"{result.name}.npz")
     (out / f"{result.name}_summary.md").write_text(s.to_markdown())
     (out / f"{result.name}_summary.json").write_text(s.to_json())
-    paths = plots.save_paper_figures(result, out / "figures", prefix=f"{result.name}_") if figures else []
+    paths = plots.save_paper_figures(result, out / "figures", prefix=f"{result.name}_", which=figures) \
+        if figures != "none" else []
     return {"summary": s, "figures": paths}
+
+
+def _figures_choice(args) -> str:
+    if args.no_figures:
+        return "none"
+    return "all" if getattr(args, "all_figures", False) else args.figures
 
 
 def cmd_simulate(args) -> int:
     from . import simulate
-    from .scenarios import scenario_names
 
-    if args.scenario not in scenario_names():
-        sys.stderr.write(f"rac simulate: error: unknown scenario '{args.scenario}'; choose one of "
-                         f"{', '.join(scenario_names())}\n")
-        return 2
-    r = simulate(args.scenario, duration=args.duration, log_every=args.log_every)
-    info = _write_run(r, Path(args.out), figures=not args.no_figures)
+    try:
+        sc, name = _load_scenario(args, "rac simulate")
+    except _UsageError as exc:
+        return _fail("rac simulate", str(exc))
+    out = Path(args.out)
+    r = simulate(sc, name=name)
+    figures = _figures_choice(args)
+    info = _write_run(r, out, figures)
     print(info["summary"].to_markdown())
-    print(f"wrote {args.out}/{r.name}.npz, {r.name}_summary.md/.json"
-          + (f" and {len(info['figures'])} figures in {args.out}/figures/" if info["figures"] else ""))
+    written = [out / f"{r.name}.npz", out / f"{r.name}_summary.md", out / f"{r.name}_summary.json"]
+    print("wrote " + ", ".join(str(p) for p in written)
+          + (f" and {len(info['figures'])} figures in {out / 'figures'}" if info["figures"] else ""))
     return 0
 
 
 def cmd_scenarios(args) -> int:
-    from .scenarios import SCENARIOS
+    from .scenarios import SCENARIOS, scenario, scenario_names
 
+    if args.toml:
+        if args.toml not in scenario_names():
+            return _fail("rac scenarios", f"unknown scenario '{args.toml}'; choose one of {', '.join(scenario_names())}")
+        from .config import dumps_toml, save_scenario, scenario_to_dict
+
+        if args.out:
+            p = save_scenario(scenario(args.toml), args.out, name=args.toml)
+            print(f"wrote {p} (run it with: rac simulate --config {p})")
+        else:
+            sys.stdout.write(dumps_toml(scenario_to_dict(scenario(args.toml), args.toml)))
+        return 0
+    if args.out:
+        return _fail("rac scenarios", "--out needs --toml NAME")
     width = max(map(len, SCENARIOS))
     for name, (_, doc) in SCENARIOS.items():
         print(f"{name:<{width}}  {doc}")
@@ -82,10 +140,12 @@ def cmd_scenarios(args) -> int:
 
 
 def _claim_table(summaries) -> str:
+    from .scenarios import SCENARIO_LABELS
+
     def fmt(v, nd=2):
         return "n/a" if v != v else f"{v:.{nd}f}"
 
-    cols = ["paper's claim"] + [s.name for s in summaries]
+    cols = ["paper's claim"] + [f"{SCENARIO_LABELS.get(s.name, s.name)} (`{s.name}`)" for s in summaries]
     rows = [
         ("both errors < 1 mm after [s]", ["< 1"] + [fmt(s.settle_time_s) if s.settle_time_s == s.settle_time_s else "never" for s in summaries]),
         ("max abs e for t >= 1 s (x, y) [mm]", ["< 1"] + [
@@ -94,7 +154,7 @@ def _claim_table(summaries) -> str:
             "diverged" if s.diverged else f"{fmt(s.rms_error_mm[0], 3)}, {fmt(s.rms_error_mm[1], 3)}" for s in summaries]),
         ("peak abs tau (1, 2) [N m]", ["'acceptable'"] + [f"{fmt(s.peak_tau_Nm[0], 1)}, {fmt(s.peak_tau_Nm[1], 1)}"
                                                           for s in summaries]),
-        ("chattering mean abs dtau (1, 2) [N m/sample]", ["-"] + [
+        ("chattering mean abs dtau (1, 2) [N m/sample]", ["'acceptable' (rac: <= 1)"] + [
             f"{fmt(s.chattering_Nm[0], 3)}, {fmt(s.chattering_Nm[1], 3)}" for s in summaries]),
         ("diverged", ["no"] + [f"at {s.divergence_time_s:.3f} s" if s.diverged else "no" for s in summaries]),
         ("fault samples", ["-"] + [str(s.fault_samples) for s in summaries]),
@@ -106,38 +166,94 @@ def _claim_table(summaries) -> str:
 
 
 def cmd_report(args) -> int:
+    from .scenarios import scenario, scenario_names
+
+    names = args.scenarios or scenario_names()
+    unknown = [n for n in names if n not in scenario_names()]
+    if unknown:
+        return _fail("rac report", f"unknown scenario '{unknown[0]}'; choose from {', '.join(scenario_names())}")
+    for n in names:  # every run is checked before the first one starts
+        sc = scenario(n)
+        sc.duration = args.duration
+        problem = A.check_run_size(sc)
+        if problem:
+            return _fail("rac report", problem)
+
     from tqdm.auto import tqdm
 
     from . import plots, simulate
-    from .scenarios import scenario_names
 
+    t0 = time.perf_counter()
     out = Path(args.out)
-    names = args.scenarios or scenario_names()
+    figures = _figures_choice(args)
     results, summaries = [], []
     for name in tqdm(names, desc="scenarios", unit="run", disable=args.quiet):
         r = simulate(name, duration=args.duration)
-        info = _write_run(r, out, figures=not args.no_figures)
+        info = _write_run(r, out, figures="none")
         results.append(r)
         summaries.append(info["summary"])
-    main = [r for r in results if r.name in ("paper", "paper_literal", "tuned")]
-    if not args.no_figures and main:
-        plots.save_comparison(main, out / "figures" / "comparison.png")
+    n_fig = 0
+    if figures != "none":
+        jobs = [("paper", (r, out / "figures", f"{r.name}_", figures)) for r in results]
+        main = [r for r in results if r.name in ("paper", "paper_literal", "tuned")]
+        if main:
+            jobs.insert(0, ("comparison", (main, out / "figures" / "comparison.png")))
+        jobs.insert(0, ("paths", (results, out / "figures" / "paths_xy.png")))
+        n_fig = len(plots.save_many(jobs, workers=args.jobs))
     table = _claim_table(summaries)
     md = ["# rac report: the paper's scenario reproduced", "",
           f"Duration {args.duration:g} s, controller at 1 kHz, RK4 plant; e(0) = (45, 26) mm; "
-          "circle centre (1, 1) m, radius 0.2 m, 1 rad/s (ERRATA point 10).", "", table, ""]
+          "circle centre (1, 1) m, radius 0.2 m, 1 rad/s (docs/errata.md, C10). "
+          f"rac {__version__}; each run's scenario and gains are recorded in its .npz.", "", table, ""]
     md += [s.to_markdown() for s in summaries]
     (out / "summary.md").write_text("\n".join(md))
     (out / "summary.json").write_text(json.dumps([json.loads(s.to_json()) for s in summaries], indent=2))
     print(table)
-    print(f"wrote {out}/summary.md, summary.json, <scenario>.npz"
-          + ("" if args.no_figures else f", figures in {out}/figures/ (comparison.png, <scenario>_overview.png, ...)"))
+    print(f"wrote {out / 'summary.md'}, {out / 'summary.json'}, {len(results)} <scenario>.npz"
+          + ("" if figures == "none" else f", {n_fig} figures in {out / 'figures'} (comparison.png, "
+                                          "paths_xy.png, <scenario>_overview.png, ...)")
+          + f" in {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+def cmd_animate(args) -> int:
+    from . import simulate
+    from .results import ResultFileError, SimulationResult
+
+    if args.result:
+        if args.config or args.scenario_given:
+            return _fail("rac animate", "--result cannot be combined with --scenario or --config")
+        try:
+            r = SimulationResult.load(args.result)
+        except (ResultFileError, FileNotFoundError) as exc:
+            return _fail("rac animate", f"--result: {exc}")
+    else:
+        try:
+            sc, name = _load_scenario(args, "rac animate")
+        except _UsageError as exc:
+            return _fail("rac animate", str(exc))
+        r = None
+    from .animate import animate, frame_indices
+
+    if r is None:
+        r = simulate(sc, name=name)
+    frames = len(frame_indices(r, args.fps, args.speed))
+    if frames > 3000:
+        return _fail("rac animate", f"{frames} frames is too many (at most 3000): lower --fps or raise --speed")
+    p = animate(r, args.out, fps=args.fps, speed=args.speed)
+    print(f"wrote {p} ({frames} frames at {args.fps:g} fps)")
     return 0
 
 
 def _delegate(module: str, func: str, argv: list[str]) -> int:
     import importlib
+    import importlib.util
 
+    if module == "study" and not any(a in ("-h", "--help") for a in argv):
+        missing = [m for m in ("pandas",) if importlib.util.find_spec(m) is None]
+        if missing:
+            sys.stderr.write(f"rac: error: this command needs {', '.join(missing)}: {install_hint('study')}\n")
+            return 2
     try:
         mod = importlib.import_module(f"rac.{module}")
     except ImportError as exc:
@@ -146,30 +262,61 @@ def _delegate(module: str, func: str, argv: list[str]) -> int:
     return int(getattr(mod, func)(argv) or 0)
 
 
+def _add_source(p, default_duration):
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--scenario", default="tuned", help="scenario name (see `rac scenarios`; default tuned)")
+    g.add_argument("--config", type=A.in_file, metavar="FILE.toml",
+                   help="scenario from a TOML file (write one with `rac scenarios --toml tuned --out my.toml`)")
+    p.add_argument("--duration", type=A.duration, default=default_duration,
+                   help="seconds (default: the scenario's, 10 for the shipped ones)")
+
+
 def build_parser() -> _Parser:
     p = _Parser(prog="rac", description="Robust adaptive task-space control (Soltanpour & Shafiei 2010): "
-                                        "simulate, report, benchmark, compare.")
+                                        "simulate, report, animate, benchmark, compare.")
+    p.add_argument("--version", action="version", version=f"rac {__version__} (PyPI: rac-control)")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
     r = sub.add_parser("report", help="run every shipped scenario; figures, arrays and the summary table",
                        description="The paper scenario and rac's tuned configuration, with figures and summary.")
-    r.add_argument("--out", default="results", help="output folder (default: results)")
-    r.add_argument("--duration", type=_positive_float, default=10.0, help="seconds per run (default 10)")
+    r.add_argument("--out", type=A.out_dir, default="results", help="output folder (default: results)")
+    r.add_argument("--duration", type=A.duration, default=10.0, help="seconds per run (default 10)")
     r.add_argument("--scenarios", nargs="+", metavar="NAME", help="subset of scenarios (default: all)")
+    r.add_argument("--figures", choices=("summary", "all"), default="summary",
+                   help="summary: per scenario the overview page, plus comparison.png and paths_xy.png "
+                        "(default); all: also the paper's Figs 1-8 and the X-Y path one per file")
+    r.add_argument("--all-figures", action="store_true", help="same as --figures all")
     r.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    r.add_argument("--jobs", type=A.positive_int, default=None, help="processes drawing figures (default: CPUs)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.set_defaults(func=cmd_report)
 
     s = sub.add_parser("simulate", help="run one scenario and write figures, .npz and summary",
-                       description="Run one scenario; write <out>/<name>.npz, summaries and figures.")
-    s.add_argument("--scenario", default="tuned", help="scenario name (see `rac scenarios`; default tuned)")
-    s.add_argument("--duration", type=_positive_float, default=10.0, help="seconds (default 10)")
-    s.add_argument("--out", default="results", help="output folder (default: results)")
-    s.add_argument("--log-every", type=_positive_int, default=None, help="keep every n-th sample")
+                       description="Run one scenario (by name or from a TOML file); write <out>/<name>.npz "
+                                   "(arrays, scenario, gains, rac version), summaries and figures.")
+    _add_source(s, None)
+    s.add_argument("--out", type=A.out_dir, default="results", help="output folder (default: results)")
+    s.add_argument("--log-every", type=A.positive_int, default=None, help="keep every n-th sample")
+    s.add_argument("--figures", choices=("summary", "all"), default="all",
+                   help="all: the paper's Figs 1-8, the X-Y path and the overview (default); summary: the overview")
     s.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     s.set_defaults(func=cmd_simulate)
 
-    sc = sub.add_parser("scenarios", help="list the shipped scenarios", description="List the shipped scenarios.")
+    a = sub.add_parser("animate", help="GIF (or MP4 with ffmpeg) of the arm following its path",
+                       description="Animate one run: a scenario, a TOML file or a saved result.")
+    _add_source(a, None)
+    a.add_argument("--result", type=A.in_file, metavar="FILE.npz", help="animate a saved result instead")
+    a.add_argument("--out", type=A.out_file_of(".gif", ".mp4"), default="results/animation.gif",
+                   help="output file, .gif or .mp4 (default results/animation.gif)")
+    a.add_argument("--fps", type=A.positive_float, default=15.0, help="frames per second (default 15)")
+    a.add_argument("--speed", type=A.positive_float, default=1.0, help="seconds of run per second of animation")
+    a.set_defaults(func=cmd_animate)
+
+    sc = sub.add_parser("scenarios", help="list the shipped scenarios, or print one as TOML",
+                        description="List the shipped scenarios; --toml NAME prints (or --out writes) one as a "
+                                    "TOML file for `rac simulate --config`.")
+    sc.add_argument("--toml", metavar="NAME", help="print this scenario as TOML")
+    sc.add_argument("--out", type=A.out_file_of(".toml"), default=None, help="with --toml: write to this file")
     sc.set_defaults(func=cmd_scenarios)
 
     for name, module, func, text in (("bench", "bench", "cli_main", "timing benchmarks (see bench/README.md)"),
@@ -190,6 +337,8 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "command", None):
         parser.print_help()
         return 0
+    if args.command == "animate":
+        args.scenario_given = any(x == "--scenario" or x.startswith("--scenario=") for x in argv)
     return int(args.func(args) or 0)
 
 

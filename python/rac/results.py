@@ -1,9 +1,17 @@
-"""Closed-loop results as numpy arrays, their summary, and save/load."""
+"""Closed-loop results as numpy arrays, their summary, and save/load.
+
+A saved result (``.npz``) holds the arrays, the run's metadata, the full scenario that
+made it (arm, path, sensor, controller configuration and gains: ``rac.config`` layout)
+and the rac version; :meth:`SimulationResult.load` checks all of it and raises one
+:class:`ResultFileError` naming the file and what is wrong.
+"""
 
 from __future__ import annotations
 
 import json
 import math
+import zipfile
+import zlib
 from dataclasses import asdict, dataclass, field
 from pathlib import Path as _FsPath
 from typing import Iterable, Sequence
@@ -13,6 +21,14 @@ import numpy as np
 from . import _core
 
 _ARRAYS = ("t", "q", "qd", "X", "Xd", "e", "tau", "P_hat", "V", "status")
+
+#: Version of the .npz layout written by :meth:`SimulationResult.save` (files without one
+#: are layout 0: the same arrays and metadata, no scenario or rac version).
+FILE_FORMAT = 1
+
+
+class ResultFileError(ValueError):
+    """A file is not a readable rac result (corrupt, truncated, foreign or inconsistent)."""
 
 _STATUS_NAMES = {
     _core.status.SINGULAR: "singular",
@@ -43,6 +59,9 @@ class Summary:
     chattering_Nm
         mean |tau[k] - tau[k-1]| per joint over samples with t >= 0.1 s (per logged
         sample: with ``log_every > 1`` it is per kept sample).
+    chattering_limit_Nm
+        The most chattering that still counts as the "acceptable" torque the paper
+        claims (default 1 N m per sample; the discontinuous eq. 36 at 1 kHz gives tens).
     """
 
     name: str
@@ -59,15 +78,18 @@ class Summary:
     divergence_reason: str
     fault_samples: int
     status_flags: list[str] = field(default_factory=list)
+    chattering_limit_Nm: float = 1.0
 
     @property
     def meets_claim(self) -> bool:
-        """Both errors below the threshold from ``after_s`` on, no divergence, no fault."""
+        """Both errors below the threshold from ``after_s`` on, no divergence, no fault,
+        and a torque that does not chatter by more than ``chattering_limit_Nm`` per sample."""
         return (
             not self.diverged
             and self.fault_samples == 0
             and math.isfinite(self.settle_time_s)
             and self.settle_time_s <= self.after_s
+            and all(c <= self.chattering_limit_Nm for c in self.chattering_Nm)
         )
 
     def to_dict(self) -> dict:
@@ -103,7 +125,8 @@ class Summary:
             ("diverged", "yes at %.3f s (%s)" % (self.divergence_time_s, self.divergence_reason) if self.diverged else "no"),
             ("fault samples", str(self.fault_samples)),
             ("status flags seen", ", ".join(self.status_flags) or "none"),
-            ("meets the paper's claim", "yes" if self.meets_claim else "no"),
+            ("meets the paper's claim (errors, and chattering <= %g N m per sample)" % self.chattering_limit_Nm,
+             "yes" if self.meets_claim else "no"),
         ]
         out = [f"### {self.name}", "", "| figure | value |", "|---|---|"]
         out += [f"| {k} | {v} |" for k, v in rows]
@@ -139,9 +162,41 @@ class SimulationResult:
     dt: float = 1e-3
     name: str = ""
     P_true: np.ndarray | None = None
+    #: The scenario that made the run, as plain data (``rac.config`` layout), or None.
+    config: dict | None = field(default=None, repr=False)
+    #: rac version that made the run.
+    rac_version: str = ""
+
+    def __repr__(self) -> str:
+        n = len(self.t)
+        span = f"t = {self.t[0]:g}..{self.t[-1]:g} s" if n else "empty"
+        state = (f"diverged at {self.divergence_time:.3f} s ({self.divergence_reason})" if self.diverged else "bounded")
+        label = f"'{self.name}', " if self.name else ""
+        return f"SimulationResult({label}{n} samples, {span}, {state})"
+
+    @property
+    def scenario(self):
+        """The :class:`rac.Scenario` that made the run (rebuilt from :attr:`config`), or None."""
+        if self.config is None:
+            return None
+        from .config import scenario_from_dict
+
+        return scenario_from_dict(self.config, f"result '{self.name}'")[0]
+
+    def plot(self, kind: str = "overview"):
+        """A matplotlib figure of the run: ``"overview"`` (the paper's Figs 1-8 on one page),
+        ``"path"`` (task-space X-Y path) or ``"errors"`` (|e| on a log scale)."""
+        from . import plots
+
+        makers = {"overview": plots.overview, "path": plots.task_space_path, "errors": plots.error_norm}
+        if kind not in makers:
+            raise ValueError(f"kind must be one of {', '.join(makers)}, got {kind!r}")
+        return makers[kind](self)
 
     @classmethod
-    def from_core(cls, d: dict, name: str = "", P_true=None) -> "SimulationResult":
+    def from_core(cls, d: dict, name: str = "", P_true=None, config: dict | None = None) -> "SimulationResult":
+        from ._version import __version__
+
         return cls(
             **{k: d[k] for k in _ARRAYS},
             diverged=bool(d["diverged"]),
@@ -151,6 +206,8 @@ class SimulationResult:
             dt=float(d["dt"]),
             name=name,
             P_true=None if P_true is None else np.asarray(P_true, dtype=float),
+            config=config,
+            rac_version=__version__,
         )
 
     @property
@@ -200,30 +257,85 @@ class SimulationResult:
         )
 
     def save(self, path) -> None:
-        """Write every array and the run's metadata to one ``.npz`` file."""
+        """Write every array, the run's metadata, its scenario and the rac version to one ``.npz``."""
+        from ._version import __version__
+
         meta = dict(
+            format=FILE_FORMAT,
+            rac_version=self.rac_version or __version__,
             diverged=self.diverged,
             divergence_time=self.divergence_time,
             divergence_reason=self.divergence_reason,
             status_union=self.status_union,
             dt=self.dt,
             name=self.name,
+            config=self.config,
         )
         extra = {} if self.P_true is None else {"P_true": self.P_true}
         np.savez_compressed(path, **{k: getattr(self, k) for k in _ARRAYS}, meta=json.dumps(meta), **extra)
 
     @classmethod
     def load(cls, path) -> "SimulationResult":
-        """Read a file written by :meth:`save`."""
-        with np.load(path, allow_pickle=False) as z:
-            meta = json.loads(str(z["meta"]))
-            arrays = {k: z[k] for k in _ARRAYS}
-            P_true = z["P_true"] if "P_true" in z.files else None
+        """Read a file written by :meth:`save`, checking it: keys, shapes, dtypes, metadata
+        types and the layout version. Anything wrong raises one :class:`ResultFileError`
+        (a ``ValueError``) that names the file and the problem; a missing file raises
+        ``FileNotFoundError``."""
+        p = _FsPath(path)
+        if not p.is_file():
+            raise FileNotFoundError(f"no such result file: '{p}'")
+
+        def bad(why):
+            return ResultFileError(f"'{p}' is not a readable rac result: {why}")
+
+        try:
+            with open(p, "rb") as fh:  # our handle: closed whatever np.load raises
+                z = np.load(fh, allow_pickle=False)
+                if not hasattr(z, "files"):
+                    raise bad("a single .npy array, not an .npz archive written by SimulationResult.save()")
+                files = set(z.files)
+                missing = [k for k in (*_ARRAYS, "meta") if k not in files]
+                if missing:
+                    raise bad(f"missing {', '.join(missing)} (a foreign .npz?)")
+                arrays = {k: z[k] for k in _ARRAYS}
+                meta_arr = z["meta"]
+                P_true = z["P_true"] if "P_true" in files else None
+                z.close()
+        except ResultFileError:
+            raise
+        except (zipfile.BadZipFile, EOFError, zlib.error, OSError, KeyError) as exc:
+            raise bad(f"corrupt or truncated ({type(exc).__name__}: {exc})") from None
+        except ValueError as exc:  # pickled objects, bad .npy headers
+            raise bad(f"unreadable contents ({exc})") from None
+        try:
+            meta = json.loads(str(meta_arr))
+        except ValueError as exc:
+            raise bad(f"metadata is not JSON ({exc})") from None
+        if not isinstance(meta, dict):
+            raise bad("metadata is not a JSON object")
+        fmt = meta.pop("format", 0)
+        if not isinstance(fmt, int) or not 0 <= fmt <= FILE_FORMAT:
+            raise bad(f"layout version {fmt!r}; this rac reads versions 0 to {FILE_FORMAT} (a newer rac wrote it?)")
+        types = dict(diverged=bool, divergence_time=(float, int, type(None)), divergence_reason=str, status_union=int,
+                     dt=(float, int), name=str, rac_version=str, config=(dict, type(None)))
+        unknown = set(meta) - set(types)
+        if unknown:
+            raise bad(f"unknown metadata key '{sorted(unknown)[0]}'")
+        for k in ("diverged", "divergence_time", "divergence_reason", "status_union", "dt", "name"):
+            if k not in meta:
+                raise bad(f"metadata lacks '{k}'")
+        for k, v in meta.items():
+            if not isinstance(v, types[k]) or (types[k] is int and isinstance(v, bool)):
+                raise bad(f"metadata '{k}' has type {type(v).__name__}")
+        if meta["divergence_time"] is None:
+            meta["divergence_time"] = float("nan")
+        _check_arrays(arrays, P_true, bad)
         return cls(**arrays, P_true=P_true, **meta)
 
     def to_dataframe(self):
-        """pandas DataFrame view, one row per sample (needs pandas)."""
-        import pandas as pd
+        """pandas DataFrame view, one row per sample (needs pandas: the ``study`` extra)."""
+        from ._optional import require
+
+        pd = require("pandas", "study", "SimulationResult.to_dataframe()")
 
         cols = {"t": self.t}
         for name, arr, sub in (
@@ -241,6 +353,35 @@ class SimulationResult:
         cols["V"] = self.V
         cols["status"] = self.status
         return pd.DataFrame(cols)
+
+
+def _check_arrays(arrays: dict, P_true, bad) -> None:
+    """Shapes and dtypes of a loaded result: every array has the same number of rows n;
+    t, V, status are (n,); q, qd, tau share a joint count; X, Xd, e share a task dimension;
+    P_hat is (n, p) and P_true (p,); floats are real floating point, status unsigned/int."""
+    n = None
+    for k, a in arrays.items():
+        kind = "iu" if k == "status" else "f"
+        if a.dtype.kind not in kind:
+            raise bad(f"array '{k}' has dtype {a.dtype} (expected {'integers' if k == 'status' else 'floating point'})")
+        ndim = 1 if k in ("t", "V", "status") else 2
+        if a.ndim != ndim:
+            raise bad(f"array '{k}' has shape {a.shape} (expected {ndim} dimension{'s' if ndim > 1 else ''})")
+        if n is None:
+            n = a.shape[0]
+        elif a.shape[0] != n:
+            raise bad(f"array '{k}' has {a.shape[0]} rows, 't' has {n}")
+    for group in (("q", "qd", "tau"), ("X", "Xd", "e")):
+        widths = {arrays[k].shape[1] for k in group}
+        if len(widths) != 1:
+            raise bad(f"arrays {', '.join(group)} differ in width: {[arrays[k].shape for k in group]}")
+    if P_true is not None:
+        if P_true.dtype.kind != "f" or P_true.shape != (arrays["P_hat"].shape[1],):
+            raise bad(f"array 'P_true' has shape {P_true.shape}, dtype {P_true.dtype} "
+                      f"(expected ({arrays['P_hat'].shape[1]},) floating point)")
+    t = arrays["t"]
+    if n and not (np.isfinite(t).all() and (np.diff(t) > 0).all()):
+        raise bad("time 't' is not finite and increasing")
 
 
 def _as_scenario(scenario) -> tuple[_core.Scenario, str]:
@@ -261,6 +402,12 @@ def _prepare(scenario, duration, log_every):
         sc.log_every = int(log_every)
     sc.validate()
     return sc, name
+
+
+def _config_of(sc: _core.Scenario, name: str) -> dict:
+    from .config import scenario_to_dict
+
+    return scenario_to_dict(sc, name)
 
 
 def _P_true(sc: _core.Scenario) -> np.ndarray:
@@ -284,7 +431,7 @@ def simulate(scenario="paper", duration: float | None = None, log_every: int | N
     """
     sc, label = _prepare(scenario, duration, log_every)
     d = _core.simulate(sc)
-    return SimulationResult.from_core(d, name=name or label, P_true=_P_true(sc))
+    return SimulationResult.from_core(d, name=name or label, P_true=_P_true(sc), config=_config_of(sc, name or label))
 
 
 def simulate_many(scenarios: Sequence, threads: int = 2, progress: bool = True, names: Iterable[str] | None = None,
@@ -304,7 +451,8 @@ def simulate_many(scenarios: Sequence, threads: int = 2, progress: bool = True, 
         for i in range(0, len(scs), chunk):
             part = scs[i:i + chunk]
             for j, d in enumerate(_core.simulate_batch(part, threads)):
-                out.append(SimulationResult.from_core(d, name=names[i + j], P_true=_P_true(part[j])))
+                out.append(SimulationResult.from_core(d, name=names[i + j], P_true=_P_true(part[j]),
+                                                      config=_config_of(part[j], names[i + j])))
             if bar is not None:
                 bar.update(len(part))
     finally:

@@ -1,6 +1,6 @@
 """Named scenarios and the parts to build new ones.
 
-Every scenario uses the path and initial state of ERRATA point 10 unless it says
+Every scenario uses the path and initial state of docs/errata.md, C10, unless it says
 otherwise: circle centre (1, 1) m, radius 0.2 m, 1 rad/s; the arm at rest with
 e(0) = Xd(0) - X(0) = (45, 26) mm; controller at 1 kHz; RK4 plant.
 """
@@ -13,7 +13,7 @@ import numpy as np
 
 from . import _core
 
-#: The paper's initial task error e(0) = Xd(0) - X(0) [m] (ERRATA point 7).
+#: The paper's initial task error e(0) = Xd(0) - X(0) [m] (docs/errata.md, A7).
 PAPER_INITIAL_ERROR = np.array([0.045, 0.026])
 
 
@@ -67,6 +67,17 @@ SCENARIOS: dict[str, tuple[Callable[[], _core.Scenario], str]] = {
     "tuned_payload": (_tuned_payload, "tuned, m2 grows by 50 % at t = 5 s"),
     "tuned_delay": (_tuned_delay, "tuned, one-sample measurement delay"),
     "tuned_lissajous": (_tuned_lissajous, "tuned on the figure-eight x = 1 + 0.2 sin t, y = 1 + 0.1 sin 2t"),
+}
+
+
+#: name -> words for legends and tables
+SCENARIO_LABELS: dict[str, str] = {
+    "paper": "paper's gains (Table 2)",
+    "paper_literal": "printed regressor (eq. 26)",
+    "tuned": "tuned",
+    "tuned_payload": "tuned, +50 % payload at 5 s",
+    "tuned_delay": "tuned, one-sample delay",
+    "tuned_lissajous": "tuned, figure-eight path",
 }
 
 

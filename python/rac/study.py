@@ -690,6 +690,9 @@ def plot_tradeoff(agg, path, noise_std: float = 1e-4) -> Path:
 # ---------------------------------------------------------------------------------------
 # Command lines
 # ---------------------------------------------------------------------------------------
+from . import _cli_args  # noqa: E402  (argument checks shared by every rac command)
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
         sys.stderr.write(f"{self.prog}: error: {message} (see {self.prog} --help)\n")
@@ -763,10 +766,10 @@ def cli_compare(argv: list[str]) -> int:
     p.add_argument("--conditions", type=_csv_list(CONDITIONS, allow_plus=True), default=list(DEFAULT_COMPARE_CONDITIONS),
                    help="comma-separated condition names, compose with + (default: %s)" % ",".join(DEFAULT_COMPARE_CONDITIONS))
     _base_arg(p)
-    p.add_argument("--duration", type=_pos_float, default=None, help="seconds (default: the base scenario's)")
+    p.add_argument("--duration", type=_cli_args.duration, default=None, help="seconds (default: the base scenario's)")
     p.add_argument("--threads", type=_pos_int, default=2, help="C++ threads (default 2)")
-    p.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
-    p.add_argument("--out", default="results/compare", help="output folder (default results/compare)")
+    p.add_argument("--seed", type=_cli_args.seed, default=0, help="noise seed (default 0)")
+    p.add_argument("--out", type=_cli_args.out_dir, default="results/compare", help="output folder (default results/compare)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     a = p.parse_args(argv)
     out = Path(a.out)
@@ -788,7 +791,7 @@ def cli_sweep(argv: list[str]) -> int:
     """``rac sweep``: Monte Carlo over random plants and conditions, metrics only."""
     p = _Parser(prog="rac sweep", description=(
         "Monte Carlo: --runs random plant draws (masses, friction, T_d) per condition, each run for every law; "
-        "metrics only (C++ thread pool, or a Dask local cluster). Writes runs.parquet/.csv, summary.md/.csv, "
+        "metrics only (C++ thread pool, or a Dask local cluster). Writes runs.csv (and runs.parquet when pyarrow is installed), summary.md/.csv, "
         "box plots and success bars into --out. --preset noise_tradeoff runs the noise-remedy curve instead."))
     p.add_argument("--preset", choices=("monte_carlo", "noise_tradeoff"), default="monte_carlo",
                    help="what to sweep (default monte_carlo)")
@@ -798,15 +801,15 @@ def cli_sweep(argv: list[str]) -> int:
                    help="comma-separated condition names, compose with + (default nominal)")
     p.add_argument("--spread", type=float, default=0.3, help="relative spread of masses and friction (default 0.3)")
     _base_arg(p)
-    p.add_argument("--duration", type=_pos_float, default=None, help="seconds (default: the base scenario's)")
-    p.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
+    p.add_argument("--duration", type=_cli_args.duration, default=None, help="seconds (default: the base scenario's)")
+    p.add_argument("--seed", type=_cli_args.seed, default=0, help="first seed (default 0)")
     p.add_argument("--executor", choices=("cpp", "threads", "dask"), default="cpp",
                    help="cpp: C++ std::thread pool (default); threads: concurrent.futures.ThreadPoolExecutor; "
                         "dask: dask.distributed LocalCluster (processes)")
     p.add_argument("--workers", type=_pos_int, default=2, help="threads or Dask worker processes (default 2)")
     p.add_argument("--noise", type=_pos_float, default=1e-4, help="noise_tradeoff: X noise std [m] (default 1e-4)")
     p.add_argument("--seeds", type=_pos_int, default=3, help="noise_tradeoff: noise seeds per setting (default 3)")
-    p.add_argument("--out", default="results/sweep", help="output folder (default results/sweep)")
+    p.add_argument("--out", type=_cli_args.out_dir, default="results/sweep", help="output folder (default results/sweep)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     a = p.parse_args(argv)
     if not 0.0 <= a.spread < 1.0:

@@ -110,3 +110,168 @@ def test_scenario_counts_are_the_logs(duration, every):
     sc.log_every = 0
     with pytest.raises(ValueError, match="log_every"):
         sc.log_rows()
+
+
+# ---- provenance, repr, plot ------------------------------------------------------------------
+
+def test_saved_result_records_scenario_gains_and_version(tmp_path):
+    sc = rac.scenario("tuned")
+    sc.controller.alpha = 60.0
+    r = rac.simulate(sc, duration=0.5, name="mine")
+    r.save(tmp_path / "r.npz")
+    back = rac.SimulationResult.load(tmp_path / "r.npz")
+    assert back.rac_version == rac.__version__
+    assert back.config["scenario"]["controller"]["alpha"] == 60.0
+    rebuilt = back.scenario
+    assert rebuilt == r.scenario and rebuilt.controller.alpha == 60.0 and rebuilt.duration == 0.5
+    np.testing.assert_array_equal(rac.simulate(rebuilt).tau, r.tau)  # the file reproduces the run
+
+
+def test_short_repr_and_plot():
+    r = rac.simulate("paper_literal")
+    text = repr(r)
+    assert text.startswith("SimulationResult('paper_literal', ") and "diverged at 0.6" in text and len(text) < 160
+    import matplotlib.pyplot as plt
+
+    for kind in ("overview", "path", "errors"):
+        fig = r.plot(kind)
+        assert fig.axes and all(ax.get_xlabel() for ax in fig.axes if ax.get_visible())
+        plt.close(fig)
+    with pytest.raises(ValueError, match="kind"):
+        r.plot("nope")
+
+
+def test_every_axis_has_units():
+    import matplotlib.pyplot as plt
+
+    r = rac.simulate("tuned", duration=1.0)
+    for fig in (rac.plots.overview(r), rac.plots.compare([r]), rac.plots.task_space_paths([r, r])):
+        for ax in fig.axes:
+            if ax.get_visible():
+                assert "[" in ax.get_ylabel() and "[" in ax.get_xlabel(), (ax.get_title(), ax.get_ylabel())
+        plt.close(fig)
+
+
+def test_estimate_legend_names_true_values_and_bounds():
+    import matplotlib.pyplot as plt
+
+    fig = rac.plots.parameter_estimates(rac.simulate("tuned", duration=0.5), [3, 4])
+    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert any("true 5.75" in s and "bounds [0, 20]" in s for s in labels), labels
+    plt.close(fig)
+
+
+# ---- loading checks every part of the file --------------------------------------------------
+
+def _saved(tmp_path):
+    p = tmp_path / "good.npz"
+    rac.simulate("tuned", duration=0.2).save(p)
+    with np.load(p) as z:
+        return p, {k: z[k] for k in z.files}
+
+
+def _write(tmp_path, arrays, name="bad.npz"):
+    p = tmp_path / name
+    np.savez(p, **arrays)
+    return p
+
+
+@pytest.mark.parametrize("mutate, words", [
+    (lambda a: a.pop("tau"), "missing tau"),
+    (lambda a: a.update(q=a["q"][:-1]), "rows"),
+    (lambda a: a.update(e=a["e"].ravel()), "shape"),
+    (lambda a: a.update(status=a["status"].astype(float)), "dtype"),
+    (lambda a: a.update(t=a["t"].astype(np.complex128)), "dtype"),
+    (lambda a: a.update(tau=a["tau"][:, :1]), "differ in width"),
+    (lambda a: a.update(P_true=np.zeros(3)), "P_true"),
+    (lambda a: a.update(t=a["t"][::-1].copy()), "increasing"),
+    (lambda a: a.update(meta=np.array("{not json")), "JSON"),
+    (lambda a: a.update(meta=np.array('{"format": 7}')), "layout version 7"),
+    (lambda a: a.update(meta=np.array(str(a["meta"]).replace('"dt": 0.001', '"dt": "fast"'))), "'dt'"),
+])
+def test_load_rejects_inconsistent_files_with_one_clear_error(tmp_path, mutate, words):
+    _, arrays = _saved(tmp_path)
+    mutate(arrays)
+    with pytest.raises(rac.results.ResultFileError, match=words):
+        rac.SimulationResult.load(_write(tmp_path, arrays))
+
+
+def test_load_rejects_corrupt_truncated_and_foreign_files(tmp_path):
+    p, _ = _saved(tmp_path)
+    data = p.read_bytes()
+    cases = {"truncated.npz": data[: len(data) // 2], "garbage.npz": b"\x00" * 100, "text.npz": b"hello\n"}
+    for name, blob in cases.items():
+        (tmp_path / name).write_bytes(blob)
+    np.save(tmp_path / "single.npy", np.zeros(3))
+    np.savez(tmp_path / "foreign.npz", x=np.zeros(3))
+    for name in (*cases, "single.npy", "foreign.npz"):
+        with pytest.raises(rac.results.ResultFileError, match="not a readable rac result"):
+            rac.SimulationResult.load(tmp_path / name)
+    with pytest.raises(FileNotFoundError):
+        rac.SimulationResult.load(tmp_path / "absent.npz")
+    assert issubclass(rac.results.ResultFileError, ValueError)
+
+
+def test_layout_0_files_still_load(tmp_path):
+    _, arrays = _saved(tmp_path)
+    import json
+
+    meta = json.loads(str(arrays["meta"]))
+    for k in ("format", "rac_version", "config"):
+        meta.pop(k)
+    arrays["meta"] = np.array(json.dumps(meta))
+    r = rac.SimulationResult.load(_write(tmp_path, arrays))
+    assert r.config is None and r.scenario is None and len(r.t) == 201
+
+
+def test_missing_pandas_names_the_extra(monkeypatch):
+    import builtins
+
+    real = builtins.__import__
+
+    def fake(name, *a, **k):
+        if name == "pandas" or name.startswith("pandas."):
+            raise ImportError("No module named 'pandas'")
+        return real(name, *a, **k)
+
+    monkeypatch.setattr(builtins, "__import__", fake)
+    monkeypatch.delitem(__import__("sys").modules, "pandas", raising=False)
+    with pytest.raises(ImportError, match=r"pip install 'rac-control\[study\]'"):
+        rac.simulate("tuned", duration=0.1).to_dataframe()
+
+
+# ---- status flags and batched model functions -----------------------------------------------
+
+def test_status_is_an_intflag():
+    import enum
+
+    assert issubclass(rac.status, enum.IntFlag)
+    w = rac.status.SINGULAR | rac.status.FAULT_NONFINITE
+    assert int(w) == int(rac._core.status.SINGULAR) | int(rac._core.status.FAULT_NONFINITE)
+    assert rac.status.is_fault(w) and not rac.status.is_fault(rac.status.SATURATED)
+    assert rac.status.names(w) == ["singular", "fault_nonfinite"]
+    r = rac.simulate("tuned", duration=0.3)
+    assert rac.status.SATURATED in rac.status(int(r.status_union))
+
+
+def test_model_functions_take_batches():
+    rng = np.random.default_rng(3)
+    th = rac.theta(rac.table1_arm())
+    q, qd, v, a = (rng.uniform(-2, 2, (7, 2)) for _ in range(4))
+    cases = [
+        (rac.mass_matrix, (th,), (q,)), (rac.coriolis_matrix, (th,), (q, qd)), (rac.gravity, (th,), (q,)),
+        (rac.regressor, (), (q, qd, a)), (rac.regressor_slotine_li, (), (q, qd, v, a)),
+        (rac.forward_kinematics, (1.0, 1.0), (q,)), (rac.jacobian, (1.0, 1.0), (q,)),
+        (rac.jacobian_dot, (1.0, 1.0), (q, qd)),
+    ]
+    for f, fixed, states in cases:
+        batch = f(*fixed, *states)
+        one = np.stack([f(*fixed, *(s[i] for s in states)) for i in range(7)])
+        assert batch.shape == one.shape and batch.shape[0] == 7, f.__name__
+        np.testing.assert_array_equal(batch, one)
+    # a (2,) argument broadcasts against a batch; mismatched batches and bad shapes still raise
+    np.testing.assert_array_equal(rac.coriolis_matrix(th, q, qd[0])[3], rac.coriolis_matrix(th, q[3], qd[0]))
+    with pytest.raises(ValueError, match="first dimension"):
+        rac.coriolis_matrix(th, q, qd[:3])
+    with pytest.raises(ValueError, match="q"):
+        rac.mass_matrix(th, np.zeros((4, 3)))
