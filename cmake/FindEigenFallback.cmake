@@ -1,7 +1,12 @@
 # Locate Eigen 3.4: the system's CMake package first (Debian libeigen3-dev), else the
-# PyPI distribution cmeel-eigen, whose prefix is `cmeel.prefix` inside it.
+# PyPI distribution cmeel-eigen, whose prefix is `cmeel.prefix` inside it: first the one
+# installed beside the rac wheel (RAC_CMEEL_PREFIX_HINT, set by racConfig.cmake: no
+# Python needed), then the one the Python interpreter finds.
 macro(rac_find_eigen)
   find_package(Eigen3 3.4 CONFIG QUIET)
+  if(NOT Eigen3_FOUND AND RAC_CMEEL_PREFIX_HINT AND EXISTS "${RAC_CMEEL_PREFIX_HINT}")
+    find_package(Eigen3 3.4 CONFIG QUIET PATHS "${RAC_CMEEL_PREFIX_HINT}" NO_DEFAULT_PATH)
+  endif()
   if(NOT Eigen3_FOUND)
     if(NOT Python_EXECUTABLE)
       find_package(Python COMPONENTS Interpreter QUIET)

@@ -81,19 +81,30 @@ class Summary:
     chattering_limit_Nm: float = 1.0
 
     @property
-    def meets_claim(self) -> bool:
-        """Both errors below the threshold from ``after_s`` on, no divergence, no fault,
-        and a torque that does not chatter by more than ``chattering_limit_Nm`` per sample."""
+    def tracking_met(self) -> bool:
+        """The error part of the claim: both errors below the threshold from ``after_s`` on,
+        no divergence, no fault (the comparison study's ``success``)."""
         return (
             not self.diverged
             and self.fault_samples == 0
             and math.isfinite(self.settle_time_s)
             and self.settle_time_s <= self.after_s
-            and all(c <= self.chattering_limit_Nm for c in self.chattering_Nm)
         )
+
+    @property
+    def torque_acceptable(self) -> bool:
+        """The torque part: mean |dtau| per sample at most ``chattering_limit_Nm`` on each joint."""
+        return all(c <= self.chattering_limit_Nm for c in self.chattering_Nm)
+
+    @property
+    def meets_claim(self) -> bool:
+        """The paper's claim, read by rac: :attr:`tracking_met` and :attr:`torque_acceptable`."""
+        return self.tracking_met and self.torque_acceptable
 
     def to_dict(self) -> dict:
         d = asdict(self)
+        d["tracking_met"] = self.tracking_met
+        d["torque_acceptable"] = self.torque_acceptable
         d["meets_claim"] = self.meets_claim
         return d
 
@@ -126,7 +137,8 @@ class Summary:
             ("fault samples", str(self.fault_samples)),
             ("status flags seen", ", ".join(self.status_flags) or "none"),
             ("meets the paper's claim (errors, and chattering <= %g N m per sample)" % self.chattering_limit_Nm,
-             "yes" if self.meets_claim else "no"),
+             "yes" if self.meets_claim else
+             ("no: the errors meet it but the torque chatters" if self.tracking_met else "no")),
         ]
         out = [f"### {self.name}", "", "| figure | value |", "|---|---|"]
         out += [f"| {k} | {v} |" for k, v in rows]

@@ -275,3 +275,15 @@ def test_model_functions_take_batches():
         rac.coriolis_matrix(th, q, qd[:3])
     with pytest.raises(ValueError, match="q"):
         rac.mass_matrix(th, np.zeros((4, 3)))
+
+
+def test_chattering_run_does_not_meet_the_claim():
+    # 0.1 mm of task-space noise: the errors stay below 1 mm but the torque chatters by
+    # several N m per sample (measured 5-6 N m); rac does not call that the paper's claim.
+    sc = rac.scenario("tuned")
+    sc.sensor.x_noise_std = 1e-4
+    s = rac.simulate(sc, duration=2.0).summary()
+    assert max(s.chattering_Nm) > s.chattering_limit_Nm
+    assert not s.torque_acceptable and not s.meets_claim
+    assert "torque chatters" in s.to_markdown() or not s.tracking_met
+    assert rac.simulate("tuned", duration=2.0).summary().meets_claim

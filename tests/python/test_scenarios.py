@@ -83,3 +83,21 @@ def test_scenario_parts_compose():
     np.testing.assert_allclose(Xd0 - X0, [0.045, 0.026], atol=1e-12)
     r = rac.simulate(sc, duration=1.0)
     assert not r.diverged
+
+
+def test_nominal_jacobian_lengths_leave_a_bias():
+    """docs/errata.md, C7: with the exact model (computed torque, known = Table 1, no friction
+    or disturbance) the error converges with the true Jacobian and settles to a bias with
+    the nominal lengths 0.9 m. Measured on [5, 10] s: max |e| 2.2e-4 mm (true J) against a
+    mean |e| of 0.35, 0.33 mm (nominal J); asserted < 1e-2 mm and > 0.1 mm."""
+    late = {}
+    for lengths in (1.0, 0.9):
+        sc = rac.scenario("tuned")
+        sc.controller.jacobian_lengths = [lengths, lengths]
+        sc.controller.law = "computed_torque"
+        sc.controller.known = rac.table1_arm()
+        sc.terms = rac.UnstructuredTerms.none()
+        r = rac.simulate(sc)
+        late[lengths] = np.abs(r.e_mm[r.t >= 5.0])
+    assert late[1.0].max() < 1e-2
+    assert (late[0.9].mean(axis=0) > 0.1).all()

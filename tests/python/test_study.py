@@ -94,7 +94,7 @@ def test_metrics_batch_agrees_with_summary(cond, law, log_every):
     want = s.max_error_mm + s.rms_error_mm + s.peak_tau_Nm + s.chattering_Nm
     np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
     assert (math.isnan(m["settle_time_s"]) and math.isnan(s.settle_time_s)) or m["settle_time_s"] == s.settle_time_s
-    assert bool(m["success"]) == s.meets_claim
+    assert bool(m["success"]) == s.tracking_met  # the study's success is the error part of the claim
     assert bool(m["diverged"]) == s.diverged and int(m["fault_samples"]) == s.fault_samples
 
 
