@@ -1,0 +1,387 @@
+"""rac.Arm: an N-joint serial arm (1 to 7 joints) from a URDF, with numpy dynamics.
+
+An :class:`Arm` wraps the C++ model ``SerialChain<N>`` (``cpp/include/rac/chain/``)
+through ``rac._core.SerialChainN``; every function below is one call of the C++
+algorithm named in its docstring. Conventions (those of Pinocchio, so that values can
+be compared with ``pinocchio`` directly):
+
+* q [rad or m], qd [rad/s or m/s], qdd [rad/s^2 or m/s^2], tau [N m or N].
+* Inertial parameters: 10 per link, link 1 first, each
+  ``[m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz]`` in the joint frame
+  F_i, I about its origin (Pinocchio's ``Inertia.toDynamicParameters`` order).
+* Tip Jacobian (6, N) and Jdot qd (6,): rows 0-2 the linear velocity of the tip origin,
+  rows 3-5 the angular velocity, both in base-frame axes (Pinocchio's
+  ``LOCAL_WORLD_ALIGNED``).
+* C(q, qd) is the Christoffel matrix: Mdot - 2 C is skew and
+  ``regressor_slotine_li(q, qd, v, a) @ parameters() == M a + C(q, qd) v + g``.
+* Joint friction (URDF ``<dynamics damping friction>``) is not in
+  ``inverse_dynamics``/``forward_dynamics`` (rigid-body terms, as Pinocchio's rnea and
+  aba); ``friction_torque(qd)`` gives it.
+
+Bad input: a wrong shape or a non-finite entry (NaN, inf) in any argument is a
+``ValueError`` naming the argument, never a NaN passed on. Positions outside the joint
+limits are computed (the model is defined there); ``limit_violations`` reports them.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Dict, List, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _core
+from .urdf import ChainDescription, load_urdf
+
+__all__ = ["Arm", "ROBOTS_DIR", "payload_parameters"]
+
+#: Directory of the shipped URDFs (panda.urdf, ur5.urdf, two_link.urdf and their LICENSE).
+ROBOTS_DIR = Path(__file__).resolve().parent / "data" / "robots"
+
+#: The paper's gravity (Table 1): 9.8 m/s^2 along -y of the two-link arm's base frame.
+TWO_LINK_GRAVITY = (0.0, -9.8, 0.0)
+
+
+def _skew(c: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -c[2], c[1]], [c[2], 0.0, -c[0]], [-c[1], c[0], 0.0]])
+
+
+def _sym(p: np.ndarray) -> np.ndarray:
+    """The rotational inertia of 10 parameters (order above) as a 3x3 matrix."""
+    return np.array([[p[4], p[5], p[7]], [p[5], p[6], p[8]], [p[7], p[8], p[9]]])
+
+
+def payload_parameters(mass: float, com: Sequence[float] = (0.0, 0.0, 0.0),
+                       inertia: Optional[Sequence[Sequence[float]]] = None) -> np.ndarray:
+    """The 10 parameters of a rigid payload, about the origin of the frame `com` is given in.
+
+    mass [kg] > 0; com [m], its centre of mass; inertia [kg m^2], its (3, 3) rotational
+    inertia about the centre of mass (default zero: a point mass), symmetric positive
+    semi-definite. Returns ``[m, m c, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz]`` with
+    I = inertia + m S(c)^T S(c).
+    """
+    m = float(mass)
+    if not (math.isfinite(m) and m > 0.0):
+        raise ValueError(f"mass must be finite and > 0 (got {mass})")
+    c = np.asarray(com, dtype=float)
+    if c.shape != (3,) or not np.all(np.isfinite(c)):
+        raise ValueError(f"com must be 3 finite numbers (got {com!r})")
+    Ic = np.zeros((3, 3)) if inertia is None else np.asarray(inertia, dtype=float)
+    if Ic.shape != (3, 3) or not np.all(np.isfinite(Ic)) or not np.allclose(Ic, Ic.T, rtol=0, atol=1e-15):
+        raise ValueError("inertia must be a finite symmetric (3, 3) matrix")
+    if np.linalg.eigvalsh(Ic)[0] < -1e-12 * (1.0 + np.trace(Ic)):
+        raise ValueError("inertia must be positive semi-definite")
+    S = _skew(c)
+    I = Ic + m * S.T @ S
+    h = m * c
+    return np.array([m, h[0], h[1], h[2], I[0, 0], I[0, 1], I[1, 1], I[0, 2], I[1, 2], I[2, 2]])
+
+
+class Arm:
+    """A serial arm: model functions of ``SerialChain<N>`` on numpy arrays.
+
+    Build one with :meth:`from_urdf`, :meth:`panda`, :meth:`ur5` or :meth:`two_link`, or
+    from a :class:`rac.urdf.ChainDescription` (or its ``to_dict()``). Construction
+    validates the description (``ValueError`` naming the joint or link) and checks that
+    the mass matrix is positive definite at four configurations inside the limits.
+    Instances are immutable; :meth:`with_payload`, :meth:`scaled` and
+    :meth:`with_parameters` return new arms. Not thread-safe: each Arm owns one
+    workspace (make one Arm per thread).
+    """
+
+    def __init__(self, description: Union[ChainDescription, Mapping], notes: Sequence[str] = ()):
+        if isinstance(description, ChainDescription):
+            notes = tuple(description.notes) + tuple(notes)
+            description = description.to_dict()
+        elif not isinstance(description, Mapping):
+            raise ValueError("description must be a rac.urdf.ChainDescription or a dict")
+        n = len(description.get("joints", ()))
+        if not (1 <= n <= _core.CHAIN_MAX_DOF):
+            raise ValueError(f"description has {n} moving joints; rac.Arm supports 1 to {_core.CHAIN_MAX_DOF}")
+        self._init(_core.serial_chain(dict(description)), tuple(notes))
+        self._check_mass_matrix()
+
+    def _init(self, chain, notes):
+        self._chain = chain
+        self._notes = tuple(notes)
+
+    @classmethod
+    def _wrap(cls, chain, notes) -> "Arm":
+        arm = cls.__new__(cls)
+        arm._init(chain, notes)
+        return arm
+
+    # --- construction ---------------------------------------------------------------------
+
+    @classmethod
+    def from_urdf(cls, path, base_link: str, tip_link: str, locked_joints: Optional[Mapping[str, float]] = None,
+                  gravity: Sequence[float] = (0.0, 0.0, -9.81)) -> "Arm":
+        """The chain from `base_link` to `tip_link` of a URDF file (rules: :mod:`rac.urdf`).
+
+        locked_joints: {joint name: position [rad or m]} of movable joints held fixed (in
+        the chain, or on a branch such as a gripper's fingers); gravity [m/s^2] in the
+        base_link frame. Defaults the URDF left open (missing effort or velocity limits:
+        +inf; continuous joints: no position limits) are listed in :attr:`notes`.
+        """
+        return cls(load_urdf(path, base_link, tip_link, locked_joints, gravity))
+
+    @classmethod
+    def panda(cls, fingers: float = 0.0) -> "Arm":
+        """Franka Emika Panda (example-robot-data 6.0.0, inertia only): 7 arm joints,
+        base ``panda_link0``, tip ``panda_link8`` (the flange); the hand and both fingers,
+        locked at opening `fingers` [m] each (0 to 0.04), are merged into link 7.
+        Gravity (0, 0, -9.81)."""
+        return cls.from_urdf(ROBOTS_DIR / "panda.urdf", "panda_link0", "panda_link8",
+                             {"panda_finger_joint1": fingers, "panda_finger_joint2": fingers})
+
+    @classmethod
+    def ur5(cls) -> "Arm":
+        """Universal Robots UR5 (example-robot-data 6.0.0, inertia only): 6 joints, base
+        ``base_link``, tip ``tool0``. Gravity (0, 0, -9.81)."""
+        return cls.from_urdf(ROBOTS_DIR / "ur5.urdf", "base_link", "tool0")
+
+    @classmethod
+    def two_link(cls) -> "Arm":
+        """The paper's two-link arm (Table 1: l1 = l2 = 1 m, point masses m1 = m2 = 1 kg at
+        the distal ends) from two_link.urdf, moving in the x-y plane of its base frame
+        with gravity 9.8 m/s^2 along -y, so that its M, C, g, FK and J equal rac's closed
+        form (``rac.mass_matrix(rac.theta(rac.table1_arm()), q)``, ...). The tip is the
+        second mass. No torque limits (the URDF gives none: +inf, see :attr:`notes`)."""
+        return cls.from_urdf(ROBOTS_DIR / "two_link.urdf", "base", "tip", gravity=TWO_LINK_GRAVITY)
+
+    # --- description ----------------------------------------------------------------------
+
+    @property
+    def chain(self):
+        """The underlying ``rac._core.SerialChainN`` object."""
+        return self._chain
+
+    @property
+    def dof(self) -> int:
+        """Number of moving joints N."""
+        return self._chain.dof
+
+    @property
+    def name(self) -> str:
+        return self._chain.name
+
+    @property
+    def joint_names(self) -> List[str]:
+        return list(self._chain.joint_names)
+
+    @property
+    def link_names(self) -> List[str]:
+        """The moving links (URDF child link of each joint)."""
+        return list(self._chain.link_names)
+
+    @property
+    def joint_types(self) -> List[str]:
+        """'revolute' or 'prismatic' per joint."""
+        return list(self._chain.joint_types)
+
+    @property
+    def lower(self) -> np.ndarray:
+        """Lower position limits [rad or m] (-inf where none)."""
+        return self._chain.lower
+
+    @property
+    def upper(self) -> np.ndarray:
+        """Upper position limits [rad or m] (+inf where none)."""
+        return self._chain.upper
+
+    @property
+    def velocity_limit(self) -> np.ndarray:
+        """Velocity limits [rad/s or m/s] (+inf where none)."""
+        return self._chain.velocity_limit
+
+    @property
+    def effort_limit(self) -> np.ndarray:
+        """Effort limits [N m or N] (+inf where none)."""
+        return self._chain.effort_limit
+
+    @property
+    def damping(self) -> np.ndarray:
+        """Viscous joint friction [N m s/rad or N s/m]."""
+        return self._chain.damping
+
+    @property
+    def friction(self) -> np.ndarray:
+        """Coulomb joint friction [N m or N]."""
+        return self._chain.friction
+
+    @property
+    def gravity_vector(self) -> np.ndarray:
+        """Gravitational acceleration in the base frame [m/s^2], (3,)."""
+        return self._chain.gravity
+
+    @property
+    def tip(self) -> np.ndarray:
+        """Pose of the tip frame in the last joint frame F_N, (4, 4)."""
+        return self._chain.tip
+
+    @property
+    def notes(self) -> tuple:
+        """Defaults the loader used (missing limits and the like), one sentence each."""
+        return self._notes
+
+    def description(self) -> dict:
+        """The validated description (the dict form of :class:`rac.urdf.ChainDescription`)."""
+        return self._chain.description()
+
+    def parameters(self) -> np.ndarray:
+        """The 10N inertial parameters (order in the module docstring) [kg, kg m, kg m^2]."""
+        return self._chain.parameters()
+
+    def __repr__(self) -> str:
+        return f"Arm({self.name!r}, dof={self.dof}, joints={self.joint_names})"
+
+    # --- kinematics -----------------------------------------------------------------------
+
+    def forward_kinematics(self, q) -> np.ndarray:
+        """Tip pose in the base frame, (4, 4) homogeneous [m] (rac/chain/kinematics.hpp)."""
+        return self._chain.forward_kinematics(q)
+
+    def link_poses(self, q) -> np.ndarray:
+        """Poses of the joint frames F_1..F_N in the base frame, (N, 4, 4)."""
+        return self._chain.link_poses(q)
+
+    def jacobian(self, q) -> np.ndarray:
+        """Tip Jacobian (6, N): [linear [m/rad]; angular [1]] in base-frame axes
+        (rac/chain/jacobian.hpp, Pinocchio's LOCAL_WORLD_ALIGNED)."""
+        return self._chain.jacobian(q)
+
+    def bias_acceleration(self, q, qd) -> np.ndarray:
+        """Jdot(q, qd) qd of the tip (6,): the tip's linear [m/s^2] and angular [rad/s^2]
+        acceleration at qdd = 0 without gravity (Pinocchio's classical acceleration)."""
+        return self._chain.bias_acceleration(q, qd)
+
+    # --- dynamics -------------------------------------------------------------------------
+
+    def mass_matrix(self, q, theta=None) -> np.ndarray:
+        """M(q) (N, N) [kg m^2 / kg] by CRBA (rac/chain/crba.hpp); `theta` (10N) replaces
+        the arm's parameters."""
+        return self._chain.mass_matrix(q, theta)
+
+    def coriolis_matrix(self, q, qd, theta=None) -> np.ndarray:
+        """The Christoffel matrix C(q, qd) (N, N) [N m s/rad] (rac/chain/coriolis.hpp)."""
+        return self._chain.coriolis_matrix(q, qd, theta)
+
+    def gravity(self, q, theta=None) -> np.ndarray:
+        """g(q) (N,) [N m or N] (rac/chain/gravity.hpp)."""
+        return self._chain.gravity_torque(q, theta)
+
+    def inverse_dynamics(self, q, qd, qdd, theta=None) -> np.ndarray:
+        """tau = M(q) qdd + C(q, qd) qd + g(q) (N,) by RNEA (rac/chain/rnea.hpp)."""
+        return self._chain.rnea(q, qd, qdd, theta)
+
+    def inverse_dynamics_slotine_li(self, q, qd, v, a, theta=None) -> np.ndarray:
+        """M(q) a + C(q, qd) v + g(q) (N,) by the two-velocity RNEA (rac/chain/rnea_slotine_li.hpp)."""
+        return self._chain.rnea_slotine_li(q, qd, v, a, theta)
+
+    def regressor_slotine_li(self, q, qd, v, a) -> np.ndarray:
+        """Y_sl(q, qd, v, a) (N, 10N) with Y_sl @ parameters() = M(q) a + C(q, qd) v + g(q),
+        in one recursive pass (rac/chain/regressor.hpp)."""
+        return self._chain.regressor_slotine_li(q, qd, v, a)
+
+    def forward_dynamics(self, q, qd, tau, method: str = "aba", theta=None) -> np.ndarray:
+        """qdd = M(q)^-1 (tau - C(q, qd) qd - g(q)) (N,), by the articulated-body algorithm
+        (method='aba') or CRBA + Cholesky ('crba') (rac/chain/aba.hpp). Joint friction is
+        not included: pass ``tau + friction_torque(qd)`` for the arm with friction."""
+        if method == "aba":
+            return self._chain.aba(q, qd, tau, theta)
+        if method == "crba":
+            return self._chain.forward_dynamics_crba(q, qd, tau, theta)
+        raise ValueError(f"method must be 'aba' or 'crba' (got {method!r})")
+
+    def friction_torque(self, qd, eps: float = 0.0) -> np.ndarray:
+        """-damping qd - friction sgn(qd) (N,) [N m or N]; sgn smoothed as tanh(qd/eps) when
+        eps > 0 [rad/s or m/s] (rac/chain/friction.hpp)."""
+        return self._chain.friction_torque(qd, eps)
+
+    def limit_violations(self, q, qd=None, tau=None) -> List[str]:
+        """The joints outside their position, velocity or effort limits, one sentence each
+        (empty when none). ValueError on a wrong shape or a non-finite entry."""
+        out = []
+        checks = [("q", q, self.lower, self.upper, "position")]
+        if qd is not None:
+            checks.append(("qd", qd, -self.velocity_limit, self.velocity_limit, "velocity"))
+        if tau is not None:
+            checks.append(("tau", tau, -self.effort_limit, self.effort_limit, "effort"))
+        for arg, x, lo, hi, what in checks:
+            x = self._vector(x, arg)
+            for i in np.nonzero((x < lo) | (x > hi))[0]:
+                out.append(f"joint '{self.joint_names[i]}': {arg} = {x[i]:.6g} outside its {what} limits "
+                           f"[{lo[i]:.6g}, {hi[i]:.6g}]")
+        return out
+
+    # --- copies with other parameters -----------------------------------------------------
+
+    def with_parameters(self, theta) -> "Arm":
+        """A copy with the 10N inertial parameters `theta` (validated: ValueError naming the link)."""
+        return Arm._wrap(self._chain.with_parameters(theta), self._notes)
+
+    def with_payload(self, mass: Optional[float] = None, com: Sequence[float] = (0.0, 0.0, 0.0),
+                     inertia=None, parameters=None) -> "Arm":
+        """A copy with a rigid payload fixed to the tip frame and merged into link N.
+
+        Either mass [kg], com [m] (in the tip frame) and inertia [kg m^2] (about the
+        payload's centre of mass, tip-frame axes; default zero = point mass), or its 10
+        `parameters` about the tip origin (see :func:`payload_parameters`).
+        """
+        if parameters is None:
+            if mass is None:
+                raise ValueError("with_payload needs mass (and com, inertia) or parameters")
+            parameters = payload_parameters(mass, com, inertia)
+        elif mass is not None:
+            raise ValueError("with_payload takes mass/com/inertia or parameters, not both")
+        return Arm._wrap(self._chain.with_payload(parameters), self._notes)
+
+    def scaled(self, mass: float = 1.0, inertia: Optional[float] = None) -> "Arm":
+        """A nominal copy: every link's mass times `mass` (centres of mass kept) and its
+        rotational inertia about the centre of mass times `inertia` (default: `mass`, so
+        that all 10 parameters scale together). Both factors finite and > 0."""
+        s_m = float(mass)
+        s_i = s_m if inertia is None else float(inertia)
+        for name, s in (("mass", s_m), ("inertia", s_i)):
+            if not (math.isfinite(s) and s > 0.0):
+                raise ValueError(f"{name} factor must be finite and > 0 (got {s})")
+        theta = self.parameters().copy()
+        for i in range(self.dof):
+            p = theta[10 * i:10 * i + 10]
+            m, h = p[0], p[1:4]
+            c = h / m
+            S = _skew(c)
+            Ic = _sym(p) - m * S.T @ S
+            I = s_i * Ic + s_m * m * S.T @ S
+            theta[10 * i:10 * i + 10] = [s_m * m, *(s_m * h), I[0, 0], I[0, 1], I[1, 1], I[0, 2], I[1, 2], I[2, 2]]
+        return self.with_parameters(theta)
+
+    # --- helpers --------------------------------------------------------------------------
+
+    def _vector(self, x, name: str) -> np.ndarray:
+        a = np.asarray(x, dtype=float)
+        if a.shape != (self.dof,):
+            raise ValueError(f"{name} must have shape ({self.dof},) (got {a.shape})")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"{name} must be finite (got {a.tolist()})")
+        return a
+
+    def _check_mass_matrix(self) -> None:
+        """M(q) positive definite at q = the limits' midpoints (0 where unlimited) and at
+        three seeded random configurations inside the limits; ValueError naming the joint."""
+        lo = np.where(np.isfinite(self.lower), self.lower, -math.pi)
+        hi = np.where(np.isfinite(self.upper), self.upper, math.pi)
+        rng = np.random.default_rng(0)
+        qs = [0.5 * (lo + hi)]  # 0 where unlimited
+        qs += [rng.uniform(lo, hi) for _ in range(3)]
+        for q in qs:
+            M = self.mass_matrix(q)
+            for k in range(1, self.dof + 1):
+                try:
+                    np.linalg.cholesky(M[:k, :k])
+                except np.linalg.LinAlgError:
+                    raise ValueError(
+                        f"the mass matrix is not positive definite at q = {np.round(q, 6).tolist()}: joint "
+                        f"'{self.joint_names[k - 1]}' moves no inertia that the joints before it do not "
+                        "(a point mass on its axis, or a massless end?)") from None
