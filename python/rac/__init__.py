@@ -1,8 +1,9 @@
 """rac: robust adaptive task-space control of manipulators.
 
 A C++17 core (header-only, allocation-free 1 kHz ``step()``) implementing the
-controller of Soltanpour & Shafiei (2010), eq. (38), with the corrections of
-``paper/ERRATA.md``, and Python bindings for scripting, testing and plotting.
+controller of Soltanpour & Shafiei (2010), eq. (38), with the corrections listed in
+``docs/errata.md``, and Python bindings for scripting, testing and plotting.
+Install with ``pip install rac-control`` (the import name is ``rac``).
 
 Main entry points
 -----------------
@@ -14,6 +15,10 @@ simulate(scenario, duration=None)
     The closed loop in C++, returning a :class:`SimulationResult`.
 scenario(name), scenario_names()
     The shipped scenarios: ``paper``, ``paper_literal``, ``tuned`` and variations.
+load_scenario(path), save_scenario(scenario, path)
+    A scenario as a TOML file (``rac simulate --config FILE``).
+plots, animate, study, mujoco, config
+    Submodules, imported on first use (``rac.plots.overview(result)``).
 """
 
 from __future__ import annotations
@@ -37,17 +42,8 @@ from ._core import (  # noqa: F401
     Scenario,
     SensorModel,
     UnstructuredTerms,
-    coriolis_matrix,
-    forward_kinematics,
-    gravity,
     initial_state_for_error,
     inverse_kinematics,
-    jacobian,
-    jacobian_dot,
-    mass_matrix,
-    regressor,
-    regressor_slotine_li,
-    status,
     table1_arm,
     table2_known_arm,
     theta,
@@ -56,7 +52,30 @@ from .results import SimulationResult, Summary, simulate, simulate_many  # noqa:
 from .scenarios import SCENARIOS, scenario, scenario_names  # noqa: F401
 from ._paths import cmake_dir, include_dir  # noqa: F401
 from .arm import Arm  # noqa: F401  (an N-joint arm from a URDF: rac.Arm.panda(), .ur5(), .two_link())
+from ._version import __version__  # noqa: F401
+from ._wrappers import (  # noqa: F401  (batched model functions, status as an IntFlag)
+    coriolis_matrix,
+    forward_kinematics,
+    gravity,
+    jacobian,
+    jacobian_dot,
+    mass_matrix,
+    regressor,
+    regressor_slotine_li,
+    status,
+)
+from .config import load_scenario, save_scenario  # noqa: F401
+from ._optional import MissingDependency  # noqa: F401
 
-__version__ = "0.1.0"
+_LAZY = ("plots", "animate", "study", "mujoco", "config", "bench")
 
-__all__ = [name for name in dir() if not name.startswith("_")]
+
+def __getattr__(name):  # PEP 562: rac.plots etc. import on first use (matplotlib is slow to import)
+    if name in _LAZY:
+        import importlib
+
+        return importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+__all__ = [name for name in dir() if not name.startswith("_") and name not in _LAZY]
