@@ -1,6 +1,8 @@
 # C++ tests: one executable per area (each Eigen TU is slow to compile), no framework;
 # tests/cpp/check.hpp provides the CHECK macros. Each test returns nonzero on failure.
 set(RAC_CPP_TESTS test_model test_plant test_controller test_simulation test_no_alloc)
+# The serial-chain core (rac/chain/): identities, base parameters and plant, allocations.
+list(APPEND RAC_CPP_TESTS test_chain)
 foreach(name IN LISTS RAC_CPP_TESTS)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE rac::rac)
