@@ -360,7 +360,10 @@ class Arm:
     # --- helpers --------------------------------------------------------------------------
 
     def _vector(self, x, name: str) -> np.ndarray:
-        a = np.asarray(x, dtype=float)
+        try:
+            a = np.asarray(x, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"{name} must be a float array of shape ({self.dof},)") from None
         if a.shape != (self.dof,):
             raise ValueError(f"{name} must have shape ({self.dof},) (got {a.shape})")
         if not np.all(np.isfinite(a)):

@@ -95,13 +95,18 @@ py::array_t<double> transform_array(const Transform& T) {
   return a;
 }
 
+/// A vector as a 1-D array.
 template <typename M>
 py::array_t<double> out(const Eigen::MatrixBase<M>& m) {
-  if (M::ColsAtCompileTime == 1) {
-    py::array_t<double> a(static_cast<py::ssize_t>(m.rows()));
-    for (Eigen::Index i = 0; i < m.rows(); ++i) a.mutable_data()[i] = m(i, 0);
-    return a;
-  }
+  static_assert(M::ColsAtCompileTime == 1, "out() is for vectors; out_mat() for matrices");
+  py::array_t<double> a(static_cast<py::ssize_t>(m.rows()));
+  for (Eigen::Index i = 0; i < m.rows(); ++i) a.mutable_data()[i] = m(i, 0);
+  return a;
+}
+
+/// A matrix as a 2-D array (also when it has one column: M and J of a one-joint chain).
+template <typename M>
+py::array_t<double> out_mat(const Eigen::MatrixBase<M>& m) {
   py::array_t<double> a({static_cast<py::ssize_t>(m.rows()), static_cast<py::ssize_t>(m.cols())});
   double* d = a.mutable_data();
   for (Eigen::Index i = 0; i < m.rows(); ++i)
@@ -268,7 +273,7 @@ void bind_n(py::module_& m) {
       .def("jacobian", [q_](C& c, py::handle q) {
              ChainJacobian<N> J;
              tip_jacobian(c.model, c.data, q_(q), J);
-             return out(J);
+             return out_mat(J);
            }, py::arg("q"), "Tip Jacobian (6, N), rows [linear; angular], base-frame axes.")
       .def("bias_acceleration", [q_](C& c, py::handle q, py::handle qd) {
              return out(tip_bias_acceleration(c.model, c.data, q_(q), read_vec<N>(qd, "qd")));
@@ -285,17 +290,17 @@ void bind_n(py::module_& m) {
              ChainRegressor<N> Y;
              regressor_slotine_li(c.model, c.data, q_(q), read_vec<N>(qd, "qd"), read_vec<N>(v, "v"),
                                   read_vec<N>(a, "a"), Y);
-             return out(Y);
+             return out_mat(Y);
            }, py::arg("q"), py::arg("qd"), py::arg("v"), py::arg("a"))
       .def("mass_matrix", [q_](C& c, py::handle q, py::handle theta) {
              JointMat<N> M;
              crba(c.model, c.data, c.theta_or_model(theta), q_(q), M);
-             return out(M);
+             return out_mat(M);
            }, py::arg("q"), py::arg("theta") = py::none())
       .def("coriolis_matrix", [q_](C& c, py::handle q, py::handle qd, py::handle theta) {
              JointMat<N> Cm;
              coriolis_matrix(c.model, c.data, c.theta_or_model(theta), q_(q), read_vec<N>(qd, "qd"), Cm);
-             return out(Cm);
+             return out_mat(Cm);
            }, py::arg("q"), py::arg("qd"), py::arg("theta") = py::none())
       .def("gravity_torque", [q_](C& c, py::handle q, py::handle theta) {
              return out(gravity_torque(c.model, c.data, c.theta_or_model(theta), q_(q)));

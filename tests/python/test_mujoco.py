@@ -18,7 +18,7 @@ import pytest
 
 import rac
 
-mujoco = pytest.importorskip("mujoco", reason="MuJoCo not installed: pip install rac[mujoco]")
+mujoco = pytest.importorskip("mujoco", reason="MuJoCo not installed: pip install rac-control[mujoco]")
 
 from rac.mujoco import DEFAULT_INERTIA_RATIO, MujocoPlant, build_model, simulate_mujoco  # noqa: E402
 from rac.scenarios import with_delay, with_payload  # noqa: E402

@@ -34,7 +34,7 @@
 // J (I - J^+ J) = 0 the posture velocity does not move the task to first order
 // (tested). With damping (lambda > 0) J J^+ != I: the proof's identity no longer
 // holds, and status::kSingular says so. For M = N the null-space terms vanish and
-// the law is the paper's (qdd_p = J^-1 (X_ddot_p - J_dot qd_p), ERRATA 1).
+// the law is the paper's (qdd_p = J^-1 (X_ddot_p - J_dot qd_p), docs/errata.md C1).
 //
 // Diagnostics cost nothing when unread: the Lyapunov function V is not computed in
 // step(); call lyapunov() with the true M and P~ when you want it (simulation only).
@@ -252,7 +252,7 @@ class TaskController {
         o.q_ddot_p = inv_.Jp * (tt_.X_ddot_p - tt_.J_dot * o.q_dot_p) + (y - inv_.Jp * (tt_.J * y));
       } else {
         o.q_dot_p = inv_.Jp * tt_.X_dot_p;                                   // eq. (14)
-        o.q_ddot_p = inv_.Jp * (tt_.X_ddot_p - tt_.J_dot * o.q_dot_p);       // eq. (15), ERRATA 1
+        o.q_ddot_p = inv_.Jp * (tt_.X_ddot_p - tt_.J_dot * o.q_dot_p);       // eq. (15), docs/errata.md C1
       }
       o.Z_q = o.q_dot_p - m.qd;  // eq. (16)
 
@@ -273,7 +273,7 @@ class TaskController {
         if (cfg_.robust_mode == RobustMode::discontinuous)
           o.u_r = n > 0.0 ? VecN(o.rho / n * o.Z_q) : VecN::Zero();  // eq. (36)
         else
-          o.u_r = (o.rho / std::max(n, cfg_.boundary_layer)) * o.Z_q;  // ERRATA 6
+          o.u_r = (o.rho / std::max(n, cfg_.boundary_layer)) * o.Z_q;  // docs/errata.md C6
         tau += o.u_r;
       } else {
         o.u_r.setZero();
