@@ -61,8 +61,8 @@ inline void add_articulated_to_parent(const Transform& X, const Eigen::Matrix<do
 
 /// qdd by the articulated-body algorithm, with the inertial parameters theta.
 template <int N>
-inline JointVec<N> aba(const SerialChain<N>& model, ChainData<N>& data, const ChainParams<N>& theta,
-                       const JointVec<N>& q, const JointVec<N>& qd, const JointVec<N>& tau) noexcept {
+inline JointVec<N> aba(const SerialChain<N>& model, ChainData<N>& data, const ChainParamsIn<N>& theta,
+                       const JointVecIn<N>& q, const JointVecIn<N>& qd, const JointVecIn<N>& tau) noexcept {
   using namespace spatial;
   chain_detail::joint_transforms(model, data, q);
   for (int i = 0; i < N; ++i) {
@@ -115,16 +115,16 @@ inline JointVec<N> aba(const SerialChain<N>& model, ChainData<N>& data, const Ch
 
 /// qdd by the articulated-body algorithm, with the model's parameters.
 template <int N>
-inline JointVec<N> aba(const SerialChain<N>& model, ChainData<N>& data, const JointVec<N>& q, const JointVec<N>& qd,
-                       const JointVec<N>& tau) noexcept {
+inline JointVec<N> aba(const SerialChain<N>& model, ChainData<N>& data, const JointVecIn<N>& q, const JointVecIn<N>& qd,
+                       const JointVecIn<N>& tau) noexcept {
   return aba(model, data, model.parameters(), q, qd, tau);
 }
 
 /// qdd by CRBA + Cholesky, with the inertial parameters theta (M left in data.M).
 template <int N>
-inline JointVec<N> forward_dynamics_crba(const SerialChain<N>& model, ChainData<N>& data, const ChainParams<N>& theta,
-                                         const JointVec<N>& q, const JointVec<N>& qd,
-                                         const JointVec<N>& tau) noexcept {
+inline JointVec<N> forward_dynamics_crba(const SerialChain<N>& model, ChainData<N>& data, const ChainParamsIn<N>& theta,
+                                         const JointVecIn<N>& q, const JointVecIn<N>& qd,
+                                         const JointVecIn<N>& tau) noexcept {
   crba(model, data, theta, q, data.M);
   data.tmp = tau - rnea(model, data, theta, q, qd, JointVec<N>(JointVec<N>::Zero()));
   data.llt.compute(data.M);
@@ -133,8 +133,8 @@ inline JointVec<N> forward_dynamics_crba(const SerialChain<N>& model, ChainData<
 
 /// qdd by CRBA + Cholesky, with the model's parameters.
 template <int N>
-inline JointVec<N> forward_dynamics_crba(const SerialChain<N>& model, ChainData<N>& data, const JointVec<N>& q,
-                                         const JointVec<N>& qd, const JointVec<N>& tau) noexcept {
+inline JointVec<N> forward_dynamics_crba(const SerialChain<N>& model, ChainData<N>& data, const JointVecIn<N>& q,
+                                         const JointVecIn<N>& qd, const JointVecIn<N>& tau) noexcept {
   return forward_dynamics_crba(model, data, model.parameters(), q, qd, tau);
 }
 

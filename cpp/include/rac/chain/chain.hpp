@@ -27,14 +27,20 @@
 //   forward_dynamics_crba(model, data, [theta,] q, qd, tau) -> JointVec<N>   aba.hpp
 //   friction_torque(model, qd, eps = 0) -> JointVec<N>        friction.hpp
 //   check_state(model, q, qd) -> status word                  limits.hpp
+//   check_effort(model, tau) -> status word                   limits.hpp
+//     (bits: status::kFaultNonFinite, chain_status::kPositionLimit/kVelocityLimit/kEffortLimit)
 // Configuration time (may allocate):
-//   BaseParameters<N>(model, samples = 40, seed = 1, tol = 1e-9)     base_parameters.hpp
-//     .rank() .independent() .to_base(theta) .regressor(Y, Yb) .map()
-// Plant (plant.hpp): ChainPlant<N>(model, ChainPlantConfig), .reset(q, qd),
-//   .step(tau, tau_ext) -> status, .attach_payload(p10, t_attach), .q() .qd() .t()
+//   BaseParameters<N>(model, samples = 50, seed = 1, tol = 1e-9)     base_parameters.hpp
+//     .rank() .independent() .dependent() .K_d() .map() (r x 10N)
+//     real time: .to_base(theta, tb) .regressor(Y, Yb)   (tb: BaseVec, Yb: BaseRegressor,
+//     fixed-capacity Eigen types, no heap)
+// Plant (plant.hpp): ChainPlant<N>(model, ChainPlantConfig), .reset(q, qd, t = 0),
+//   .step(tau[, tau_ext]) -> status, .attach_payload(p10, t_attach), .detach_payload(),
+//   .acceleration(q, qd, u), .q() .qd() .qdd() .t() .payload_attached() .parameters()
 #pragma once
 
 #include "rac/chain/aba.hpp"
+#include "rac/chain/base_parameters.hpp"
 #include "rac/chain/coriolis.hpp"
 #include "rac/chain/crba.hpp"
 #include "rac/chain/description.hpp"
@@ -42,7 +48,9 @@
 #include "rac/chain/gravity.hpp"
 #include "rac/chain/jacobian.hpp"
 #include "rac/chain/kinematics.hpp"
+#include "rac/chain/limits.hpp"
 #include "rac/chain/model.hpp"
+#include "rac/chain/plant.hpp"
 #include "rac/chain/regressor.hpp"
 #include "rac/chain/rnea.hpp"
 #include "rac/chain/rnea_slotine_li.hpp"

@@ -18,8 +18,8 @@ namespace rac {
 
 /// C(q, qd) with the inertial parameters theta.
 template <int N>
-inline void coriolis_matrix(const SerialChain<N>& model, ChainData<N>& data, const ChainParams<N>& theta,
-                            const JointVec<N>& q, const JointVec<N>& qd, JointMat<N>& C) noexcept {
+inline void coriolis_matrix(const SerialChain<N>& model, ChainData<N>& data, const ChainParamsIn<N>& theta,
+                            const JointVecIn<N>& q, const JointVecIn<N>& qd, JointMat<N>& C) noexcept {
   using namespace spatial;
   chain_detail::joint_transforms(model, data, q);
   std::array<Inertia, N> I;
@@ -55,8 +55,8 @@ inline void coriolis_matrix(const SerialChain<N>& model, ChainData<N>& data, con
 
 /// C(q, qd) with the model's parameters.
 template <int N>
-inline void coriolis_matrix(const SerialChain<N>& model, ChainData<N>& data, const JointVec<N>& q,
-                            const JointVec<N>& qd, JointMat<N>& C) noexcept {
+inline void coriolis_matrix(const SerialChain<N>& model, ChainData<N>& data, const JointVecIn<N>& q,
+                            const JointVecIn<N>& qd, JointMat<N>& C) noexcept {
   coriolis_matrix(model, data, model.parameters(), q, qd, C);
 }
 

@@ -14,8 +14,8 @@ namespace rac {
 
 /// M(q) with the inertial parameters theta.
 template <int N>
-inline void crba(const SerialChain<N>& model, ChainData<N>& data, const ChainParams<N>& theta,
-                 const JointVec<N>& q, JointMat<N>& M) noexcept {
+inline void crba(const SerialChain<N>& model, ChainData<N>& data, const ChainParamsIn<N>& theta,
+                 const JointVecIn<N>& q, JointMat<N>& M) noexcept {
   using namespace spatial;
   chain_detail::joint_transforms(model, data, q);
   for (int i = 0; i < N; ++i) data.Ic[i] = from_parameters(theta.template segment<10>(10 * i));
@@ -32,7 +32,7 @@ inline void crba(const SerialChain<N>& model, ChainData<N>& data, const ChainPar
 
 /// M(q) with the model's parameters.
 template <int N>
-inline void crba(const SerialChain<N>& model, ChainData<N>& data, const JointVec<N>& q, JointMat<N>& M) noexcept {
+inline void crba(const SerialChain<N>& model, ChainData<N>& data, const JointVecIn<N>& q, JointMat<N>& M) noexcept {
   crba(model, data, model.parameters(), q, M);
 }
 

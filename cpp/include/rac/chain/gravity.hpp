@@ -11,8 +11,8 @@ namespace rac {
 
 /// g(q) with the inertial parameters theta.
 template <int N>
-inline JointVec<N> gravity_torque(const SerialChain<N>& model, ChainData<N>& data, const ChainParams<N>& theta,
-                                  const JointVec<N>& q) noexcept {
+inline JointVec<N> gravity_torque(const SerialChain<N>& model, ChainData<N>& data, const ChainParamsIn<N>& theta,
+                                  const JointVecIn<N>& q) noexcept {
   using namespace spatial;
   chain_detail::joint_transforms(model, data, q);
   Motion a{Eigen::Vector3d::Zero(), -model.gravity()};
@@ -31,7 +31,7 @@ inline JointVec<N> gravity_torque(const SerialChain<N>& model, ChainData<N>& dat
 
 /// g(q) with the model's parameters.
 template <int N>
-inline JointVec<N> gravity_torque(const SerialChain<N>& model, ChainData<N>& data, const JointVec<N>& q) noexcept {
+inline JointVec<N> gravity_torque(const SerialChain<N>& model, ChainData<N>& data, const JointVecIn<N>& q) noexcept {
   return gravity_torque(model, data, model.parameters(), q);
 }
 

@@ -20,7 +20,7 @@ namespace rac {
 
 /// J (6 x N) of the tip frame at q, LOCAL_WORLD_ALIGNED (see the header comment).
 template <int N>
-inline void tip_jacobian(const SerialChain<N>& model, ChainData<N>& data, const JointVec<N>& q,
+inline void tip_jacobian(const SerialChain<N>& model, ChainData<N>& data, const JointVecIn<N>& q,
                          ChainJacobian<N>& J) noexcept {
   forward_kinematics(model, data, q);
   const Eigen::Vector3d& pt = data.oMtip.p;
@@ -38,8 +38,8 @@ inline void tip_jacobian(const SerialChain<N>& model, ChainData<N>& data, const 
 
 /// Jdot qd of the tip frame at (q, qd), [linear; angular] in the base frame.
 template <int N>
-inline Vec6 tip_bias_acceleration(const SerialChain<N>& model, ChainData<N>& data, const JointVec<N>& q,
-                                  const JointVec<N>& qd) noexcept {
+inline Vec6 tip_bias_acceleration(const SerialChain<N>& model, ChainData<N>& data, const JointVecIn<N>& q,
+                                  const JointVecIn<N>& qd) noexcept {
   using namespace spatial;
   forward_kinematics(model, data, q);
   Motion v, c;

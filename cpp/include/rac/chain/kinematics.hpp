@@ -18,7 +18,7 @@ namespace chain_detail {
 
 /// data.Xup from q (the only place joint angles enter: one sin/cos per revolute joint).
 template <int N>
-inline void joint_transforms(const SerialChain<N>& model, ChainData<N>& data, const JointVec<N>& q) noexcept {
+inline void joint_transforms(const SerialChain<N>& model, ChainData<N>& data, const JointVecIn<N>& q) noexcept {
   for (int i = 0; i < N; ++i) {
     const Transform& P = model.placement(i);
     Transform& X = data.Xup[i];
@@ -62,7 +62,7 @@ inline void world_poses(const SerialChain<N>& model, ChainData<N>& data) noexcep
 
 /// Link poses (data.Xup, data.oMi) and the tip pose (data.oMtip) at q.
 template <int N>
-inline void forward_kinematics(const SerialChain<N>& model, ChainData<N>& data, const JointVec<N>& q) noexcept {
+inline void forward_kinematics(const SerialChain<N>& model, ChainData<N>& data, const JointVecIn<N>& q) noexcept {
   chain_detail::joint_transforms(model, data, q);
   chain_detail::world_poses(model, data);
 }

@@ -45,8 +45,8 @@ inline void add_inertia_row(Row&& row, double c, const spatial::Motion& s, const
 
 /// Y_sl(q, qd, v, a) into Y (N x 10N); column block i = link i's 10 parameters.
 template <int N>
-inline void regressor_slotine_li(const SerialChain<N>& model, ChainData<N>& data, const JointVec<N>& q,
-                                 const JointVec<N>& qd, const JointVec<N>& v, const JointVec<N>& a,
+inline void regressor_slotine_li(const SerialChain<N>& model, ChainData<N>& data, const JointVecIn<N>& q,
+                                 const JointVecIn<N>& qd, const JointVecIn<N>& v, const JointVecIn<N>& a,
                                  ChainRegressor<N>& Y) noexcept {
   using namespace spatial;
   chain_detail::joint_transforms(model, data, q);

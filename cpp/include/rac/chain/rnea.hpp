@@ -17,8 +17,8 @@ namespace rac {
 
 /// RNEA with the inertial parameters theta (10N).
 template <int N>
-inline JointVec<N> rnea(const SerialChain<N>& model, ChainData<N>& data, const ChainParams<N>& theta,
-                        const JointVec<N>& q, const JointVec<N>& qd, const JointVec<N>& qdd) noexcept {
+inline JointVec<N> rnea(const SerialChain<N>& model, ChainData<N>& data, const ChainParamsIn<N>& theta,
+                        const JointVecIn<N>& q, const JointVecIn<N>& qd, const JointVecIn<N>& qdd) noexcept {
   using namespace spatial;
   chain_detail::joint_transforms(model, data, q);
   const Motion a0{Eigen::Vector3d::Zero(), -model.gravity()};
@@ -45,8 +45,8 @@ inline JointVec<N> rnea(const SerialChain<N>& model, ChainData<N>& data, const C
 
 /// RNEA with the model's parameters.
 template <int N>
-inline JointVec<N> rnea(const SerialChain<N>& model, ChainData<N>& data, const JointVec<N>& q,
-                        const JointVec<N>& qd, const JointVec<N>& qdd) noexcept {
+inline JointVec<N> rnea(const SerialChain<N>& model, ChainData<N>& data, const JointVecIn<N>& q,
+                        const JointVecIn<N>& qd, const JointVecIn<N>& qdd) noexcept {
   return rnea(model, data, model.parameters(), q, qd, qdd);
 }
 

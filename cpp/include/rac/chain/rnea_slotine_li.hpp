@@ -30,8 +30,8 @@ namespace chain_detail {
 /// Forward pass of the two-velocity recursion (data.v, data.w, data.a), after joint_transforms.
 /// `with_gravity` false drops a_0 (the Coriolis matrix).
 template <int N>
-inline void slotine_li_forward(const SerialChain<N>& model, ChainData<N>& data, const JointVec<N>& qd,
-                               const JointVec<N>& v, const JointVec<N>& a, bool with_gravity) noexcept {
+inline void slotine_li_forward(const SerialChain<N>& model, ChainData<N>& data, const JointVecIn<N>& qd,
+                               const JointVecIn<N>& v, const JointVecIn<N>& a, bool with_gravity) noexcept {
   using namespace spatial;
   const Motion a0{Eigen::Vector3d::Zero(), with_gravity ? Eigen::Vector3d(-model.gravity()) : Eigen::Vector3d::Zero()};
   for (int i = 0; i < N; ++i) {
@@ -54,7 +54,7 @@ inline void slotine_li_forward(const SerialChain<N>& model, ChainData<N>& data, 
 /// Link forces f_i and the backward pass; returns tau.
 template <int N>
 inline JointVec<N> slotine_li_backward(const SerialChain<N>& model, ChainData<N>& data,
-                                       const ChainParams<N>& theta) noexcept {
+                                       const ChainParamsIn<N>& theta) noexcept {
   using namespace spatial;
   for (int i = 0; i < N; ++i) {
     const Inertia I = from_parameters(theta.template segment<10>(10 * i));
@@ -73,9 +73,9 @@ inline JointVec<N> slotine_li_backward(const SerialChain<N>& model, ChainData<N>
 
 /// M(q) a + C(q, qd) v + g(q) with the inertial parameters theta (10N).
 template <int N>
-inline JointVec<N> rnea_slotine_li(const SerialChain<N>& model, ChainData<N>& data, const ChainParams<N>& theta,
-                                   const JointVec<N>& q, const JointVec<N>& qd, const JointVec<N>& v,
-                                   const JointVec<N>& a) noexcept {
+inline JointVec<N> rnea_slotine_li(const SerialChain<N>& model, ChainData<N>& data, const ChainParamsIn<N>& theta,
+                                   const JointVecIn<N>& q, const JointVecIn<N>& qd, const JointVecIn<N>& v,
+                                   const JointVecIn<N>& a) noexcept {
   chain_detail::joint_transforms(model, data, q);
   chain_detail::slotine_li_forward(model, data, qd, v, a, true);
   return chain_detail::slotine_li_backward(model, data, theta);
@@ -83,8 +83,8 @@ inline JointVec<N> rnea_slotine_li(const SerialChain<N>& model, ChainData<N>& da
 
 /// M(q) a + C(q, qd) v + g(q) with the model's parameters.
 template <int N>
-inline JointVec<N> rnea_slotine_li(const SerialChain<N>& model, ChainData<N>& data, const JointVec<N>& q,
-                                   const JointVec<N>& qd, const JointVec<N>& v, const JointVec<N>& a) noexcept {
+inline JointVec<N> rnea_slotine_li(const SerialChain<N>& model, ChainData<N>& data, const JointVecIn<N>& q,
+                                   const JointVecIn<N>& qd, const JointVecIn<N>& v, const JointVecIn<N>& a) noexcept {
   return rnea_slotine_li(model, data, model.parameters(), q, qd, v, a);
 }
 

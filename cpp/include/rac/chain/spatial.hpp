@@ -43,6 +43,19 @@ using ChainRegressor = Eigen::Matrix<double, N, 10 * N>;  ///< Y: N x 10N
 template <int N>
 using ChainJacobian = Eigen::Matrix<double, 6, N>;  ///< rows [linear; angular] (Pinocchio order)
 using Vec6 = Eigen::Matrix<double, 6, 1>;
+
+namespace chain_detail {
+template <class T>
+struct identity {
+  using type = T;
+};
+}  // namespace chain_detail
+/// Input types of the algorithms: not deduced (N comes from the model), so that
+/// Eigen expressions (JointVec<N>::Zero(), q + h * qd) are accepted as arguments.
+template <int N>
+using JointVecIn = typename chain_detail::identity<JointVec<N>>::type;
+template <int N>
+using ChainParamsIn = typename chain_detail::identity<ChainParams<N>>::type;
 using Params10 = Eigen::Matrix<double, 10, 1>;
 
 namespace spatial {

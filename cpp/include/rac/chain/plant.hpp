@@ -1,0 +1,133 @@
+// rac/chain/plant.hpp: the simulated arm on a SerialChain<N>.
+//
+//   qdd = FD(q, qd, tau + tau_ext + tau_f(qd))        FD: aba (default) or CRBA + Cholesky
+//   tau_f = -damping qd - friction tanh(qd / coulomb_eps)   (friction.hpp; eps = 0: sign, sign(0) = 0)
+// integrated by classical RK4 with `substeps` equal substeps per step of dt, the
+// torques held constant over the step (zero-order hold). A payload (10 parameters
+// in the tip frame, spatial.hpp order) attached with attach_payload(p, t_attach)
+// joins link N from the first step that starts at t >= t_attach (the parameter set
+// is switched; nothing else changes). Joint limits are reported in the status word
+// (limits.hpp bits), never clamped. step() is noexcept and allocation-free: a
+// non-finite torque returns status::kFaultNonFinite with the state untouched; a
+// non-finite result returns status::kFaultNumerical with the state untouched.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "rac/chain/aba.hpp"
+#include "rac/chain/friction.hpp"
+#include "rac/chain/limits.hpp"
+
+namespace rac {
+
+/// How the plant computes the joint accelerations.
+enum class ForwardDynamicsMethod : int { aba = 0, crba_cholesky = 1 };
+
+struct ChainPlantConfig {
+  double dt = 1e-3;            ///< step [s] (> 0)
+  int substeps = 1;            ///< RK4 substeps per step (>= 1)
+  double coulomb_eps = 1e-2;   ///< Coulomb smoothing velocity [rad/s or m/s] (>= 0; 0 = sign)
+  bool friction = true;        ///< apply the model's joint friction
+  ForwardDynamicsMethod method = ForwardDynamicsMethod::aba;
+
+  /// Throws std::invalid_argument naming the field.
+  void validate(const std::string& where = "ChainPlantConfig") const {
+    if (!std::isfinite(dt) || !(dt > 0.0)) throw std::invalid_argument(where + ".dt must be finite and > 0");
+    if (substeps < 1) throw std::invalid_argument(where + ".substeps must be >= 1");
+    if (!std::isfinite(coulomb_eps) || !(coulomb_eps >= 0.0))
+      throw std::invalid_argument(where + ".coulomb_eps must be finite and >= 0");
+  }
+};
+
+template <int N>
+class ChainPlant {
+ public:
+  using Vec = JointVec<N>;
+
+  ChainPlant(const SerialChain<N>& model, const ChainPlantConfig& cfg = {})
+      : model_(model), cfg_((cfg.validate(), cfg)), theta_(model.parameters()), theta_payload_(theta_) {}
+
+  /// Sets the state; throws std::invalid_argument unless finite.
+  void reset(const Vec& q, const Vec& qd, double t = 0.0) {
+    if (!all_finite(q) || !all_finite(qd) || !std::isfinite(t))
+      throw std::invalid_argument("ChainPlant::reset: q, qd and t must be finite");
+    q_ = q;
+    qd_ = qd;
+    t_ = t;
+    qdd_.setZero();
+  }
+
+  /// Attach `payload` (10 parameters in the tip frame) at time t_attach (configuration time: throws).
+  void attach_payload(const Params10& payload, double t_attach) {
+    if (std::isnan(t_attach)) throw std::invalid_argument("ChainPlant::attach_payload: t_attach must not be NaN");
+    theta_payload_ = model_.parameters_with_payload(payload);
+    model_.with_parameters(theta_payload_);  // validates the loaded link (throws naming it)
+    t_attach_ = t_attach;
+  }
+  void detach_payload() noexcept { t_attach_ = std::numeric_limits<double>::infinity(); }
+
+  /// One step of dt with the drive torque tau and an external joint torque tau_ext.
+  std::uint32_t step(const Vec& tau, const Vec& tau_ext) noexcept {
+    if (!all_finite(tau) || !all_finite(tau_ext)) return status::kFaultNonFinite;
+    const ChainParams<N>& th = payload_attached() ? theta_payload_ : theta_;
+    const Vec u = tau + tau_ext;
+    const double h = cfg_.dt / cfg_.substeps;
+    Vec q = q_, qd = qd_, a1 = Vec::Zero();
+    for (int k = 0; k < cfg_.substeps; ++k) {
+      a1 = accel(th, q, qd, u);
+      const Vec q2 = q + 0.5 * h * qd, v2 = qd + 0.5 * h * a1;
+      const Vec a2 = accel(th, q2, v2, u);
+      const Vec q3 = q + 0.5 * h * v2, v3 = qd + 0.5 * h * a2;
+      const Vec a3 = accel(th, q3, v3, u);
+      const Vec q4 = q + h * v3, v4 = qd + h * a3;
+      const Vec a4 = accel(th, q4, v4, u);
+      q += (h / 6.0) * (qd + 2.0 * v2 + 2.0 * v3 + v4);
+      qd += (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+    }
+    if (!all_finite(q) || !all_finite(qd)) return status::kFaultNumerical;
+    q_ = q;
+    qd_ = qd;
+    qdd_ = a1;
+    t_ += cfg_.dt;
+    return check_state(model_, q_, qd_) | check_effort(model_, tau);
+  }
+  std::uint32_t step(const Vec& tau) noexcept { return step(tau, Vec::Zero()); }
+
+  /// qdd at (q, qd) under the joint torque u (friction added), current parameter set.
+  Vec acceleration(const Vec& q, const Vec& qd, const Vec& u) noexcept {
+    return accel(payload_attached() ? theta_payload_ : theta_, q, qd, u);
+  }
+
+  const Vec& q() const noexcept { return q_; }
+  const Vec& qd() const noexcept { return qd_; }
+  /// qdd at the start of the last step.
+  const Vec& qdd() const noexcept { return qdd_; }
+  double t() const noexcept { return t_; }
+  bool payload_attached() const noexcept { return t_ >= t_attach_; }
+  const SerialChain<N>& model() const noexcept { return model_; }
+  const ChainPlantConfig& config() const noexcept { return cfg_; }
+  /// The parameters in use now (10N).
+  const ChainParams<N>& parameters() const noexcept { return payload_attached() ? theta_payload_ : theta_; }
+
+ private:
+  Vec accel(const ChainParams<N>& th, const Vec& q, const Vec& qd, const Vec& u) noexcept {
+    Vec t = u;
+    if (cfg_.friction) t += friction_torque(model_, qd, cfg_.coulomb_eps);
+    return cfg_.method == ForwardDynamicsMethod::aba ? aba(model_, data_, th, q, qd, t)
+                                                     : forward_dynamics_crba(model_, data_, th, q, qd, t);
+  }
+
+  SerialChain<N> model_;
+  ChainPlantConfig cfg_;
+  ChainData<N> data_;
+  ChainParams<N> theta_, theta_payload_;
+  double t_attach_ = std::numeric_limits<double>::infinity();
+  Vec q_ = Vec::Zero(), qd_ = Vec::Zero(), qdd_ = Vec::Zero();
+  double t_ = 0.0;
+};
+
+}  // namespace rac
