@@ -58,6 +58,25 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/racConfigVersion.cm
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/racConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/racConfigVersion.cmake
   cmake/FindEigenFallback.cmake DESTINATION ${RAC_INSTALL_CMAKEDIR})
 
+# Optional component `urdf`: the C++ URDF loader rac/chain/urdf_loader.hpp over urdfdom
+# (find_package(rac COMPONENTS urdf) -> rac::urdf; Debian liburdfdom-dev or PyPI
+# cmeel-urdfdom + cmeel-urdfdom-headers). The header is installed always, the target
+# exists where urdfdom is found: the core stays header-only Eigen.
+include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/FindUrdfdomFallback.cmake)
+install(DIRECTORY cpp/urdf/include/rac DESTINATION ${RAC_INSTALL_INCLUDEDIR})
+install(FILES cmake/FindUrdfdomFallback.cmake DESTINATION ${RAC_INSTALL_CMAKEDIR})
+option(RAC_WITH_URDF "Configure rac::urdf (the C++ URDF loader) when urdfdom is found" ON)
+if(RAC_WITH_URDF)
+  rac_find_urdfdom()
+  if(urdfdom_FOUND)
+    add_library(rac_urdf INTERFACE)
+    add_library(rac::urdf ALIAS rac_urdf)
+    target_include_directories(rac_urdf INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/urdf/include>)
+    target_link_libraries(rac_urdf INTERFACE rac::rac urdfdom::urdfdom_model)
+    message(STATUS "rac: urdfdom found: rac::urdf (C++ URDF loader) configured")
+  endif()
+endif()
+
 if(RAC_BUILD_PYTHON)
   find_package(pybind11 CONFIG REQUIRED)
   pybind11_add_module(_core MODULE python/src/bindings.cpp python/src/bind_study.cpp python/src/bind_chain.cpp)

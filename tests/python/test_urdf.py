@@ -288,7 +288,9 @@ def test_good_reference_loads(tmp_path):
     assert d.dof == 2 and [j.name for j in d.joints] == ["ja", "jb"] and d.notes == []
 
 
-@pytest.mark.parametrize("body, base, tip, locked, match", [
+# (URDF body, base_link, tip_link, locked_joints, regex the message must match); also used by
+# test_urdf_cpp.py for the C++ loader.
+BAD_CASES = [
     (two_link(extra=rev("jloop", "base", "b")), "base", "b", None, "link 'b' is the child of two joints"),
     (LINK.format("a") + LINK.format("b") + rev("j1", "a", "b") + rev("j2", "b", "a"), "a", "b", None,
      "kinematic loop through link"),
@@ -320,7 +322,7 @@ def test_good_reference_loads(tmp_path):
                                   '<link name="side"><inertial><mass value="nan"/>'), "base", "b", None,
      "link 'side': mass"),
     (two_link(joint2=rev("jb", "a", "b").replace('lower="-1"', 'lower="2"')), "base", "b", None,
-     "joint 'jb': <limit> lower 2.0 > upper 1.0"),
+     "joint 'jb': <limit> lower 2(.0)? > upper 1"),
     (two_link(joint2=rev("jb", "a", "b").replace('effort="5"', 'effort="-5"')), "base", "b", None,
      "joint 'jb': <limit> effort must be >= 0"),
     (two_link(joint2=rev("jb", "a", "b", '<dynamics damping="-0.1"/>')), "base", "b", None,
@@ -328,13 +330,16 @@ def test_good_reference_loads(tmp_path):
     (two_link(), "base", "base", None, "has 0 moving joints"),
     (two_link(), "base", "b", {"ja": 0.1, "jb": 0.2}, "has 0 moving joints"),
     (two_link(), "base", "b", {"jz": 0.1}, "locked_joints: robot 'robot' has no joint 'jz'"),
-    (two_link(), "base", "b", {"jb": 2.0}, r"locked_joints\['jb'\] = 2.0 is outside"),
+    (two_link(), "base", "b", {"jb": 2.0}, r"locked_joints\['jb'\] = 2(.0)? is outside"),
     (two_link(), "base", "b", {"jb": "open"}, r"locked_joints\['jb'\] must be a number"),
     (two_link(extra='<link name="t"/><joint name="jt" type="fixed"><parent link="b"/><child link="t"/></joint>'),
      "base", "t", {"jt": 0.0}, "locked_joints: joint 'jt' is fixed"),
     (two_link() + LINK.format("a"), "base", "b", None, "link 'a' is defined twice"),
     (two_link() + rev("ja", "a", "b"), "base", "b", None, "joint 'ja' is defined twice"),
-])
+]
+
+
+@pytest.mark.parametrize("body, base, tip, locked, match", BAD_CASES)
 def test_bad_urdf_names_the_element(tmp_path, body, base, tip, locked, match):
     with pytest.raises(ValueError, match=match):
         ru.load_urdf(write(tmp_path, body), base, tip, locked)

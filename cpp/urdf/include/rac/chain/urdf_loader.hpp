@@ -1,0 +1,364 @@
+// rac/chain/urdf_loader.hpp: a URDF file or string -> ChainDescription, through
+// urdfdom (the optional CMake component `urdf`: find_package(rac COMPONENTS urdf),
+// target rac::urdf; urdfdom from Debian liburdfdom-dev or PyPI cmeel-urdfdom +
+// cmeel-urdfdom-headers). Configuration time: allocates and throws. The core
+// (rac/chain/*.hpp) does not include this header and stays header-only Eigen.
+//
+// The rules are those of the Python loader (python/rac/urdf.py), so that both give the
+// same description (tests/python/test_urdf_cpp.py compares them on Panda, UR5 and the
+// two-link arm):
+// - The chain is the path base_link -> tip_link. revolute, continuous (no position
+//   limits) and prismatic joints move; fixed joints, and joints listed in `locked`
+//   at their given value, are folded into the next placement (or into `tip`);
+//   floating, planar and mimic joints in the chain are rejected.
+// - Frames: F_i = the child link frame of moving joint i; placement = pose of F_i in
+//   F_{i-1} at q_i = 0; axis (unit) in F_i; tip = pose of tip_link in F_N.
+// - Each moving link's 10 parameters (Pinocchio's toDynamicParameters order about
+//   the origin of F_i, rac/chain/description.hpp) collect every body rigidly attached
+//   to it: fixed-joint children, locked joints at their value, side branches, bodies
+//   below tip_link. A movable joint on such a branch must be locked; a mimic joint
+//   whose master is locked follows it (value = multiplier * master + offset). The
+//   base (base_link and what is rigidly attached to it) carries no parameters.
+// - Errors (std::invalid_argument naming the element): what urdfdom itself rejects
+//   (malformed XML, a missing link, a link with two parents, a missing <limit> on a
+//   revolute or prismatic joint: urdfdom prints its reason on stderr), base_link or
+//   tip_link missing, tip_link not below base_link, floating/planar/mimic/zero-axis
+//   joints in the chain, an unlocked movable joint on a branch, a locked joint that
+//   does not exist, is fixed or is outside its limits, a negative or non-finite mass,
+//   a non-zero inertia with zero mass, a rotational inertia about the centre of mass
+//   that is not positive semidefinite or breaks the triangle inequality, a moving link
+//   whose merged body has no mass, lower > upper, negative effort/velocity/damping/
+//   friction, and no moving joint.
+// - Known difference: urdfdom drops an <inertial> it cannot parse (a mass "nan", say)
+//   with an error on stderr and loads the rest; the Python loader rejects the file.
+// - Defaults, one sentence each in `notes` (if given): an effort or velocity limit of
+//   0 reads +inf; continuous joints have limits -inf..+inf. (urdfdom itself requires
+//   effort and velocity in every <limit>, where the Python loader also accepts them
+//   missing.)
+#pragma once
+
+#include <cmath>
+#include <functional>
+#include <map>
+#include <memory>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+
+#include <urdf_parser/urdf_parser.h>
+
+#include "rac/chain/description.hpp"
+
+namespace rac {
+
+namespace urdf_detail {
+
+inline std::string num(double x) {
+  std::ostringstream s;
+  s.precision(17);
+  s << x;
+  return s.str();
+}
+
+inline Transform pose(const urdf::Pose& p) {
+  double x, y, z, w;
+  p.rotation.getQuaternion(x, y, z, w);
+  Transform T;
+  T.R = Eigen::Quaterniond(w, x, y, z).normalized().toRotationMatrix();
+  T.p = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
+  return T;
+}
+
+inline Transform compose(const Transform& A, const Transform& B) {
+  Transform T;
+  T.R = A.R * B.R;
+  T.p = A.R * B.p + A.p;
+  return T;
+}
+
+inline bool movable(const urdf::Joint& j) {
+  return j.type == urdf::Joint::REVOLUTE || j.type == urdf::Joint::CONTINUOUS || j.type == urdf::Joint::PRISMATIC;
+}
+
+inline const char* type_name(const urdf::Joint& j) {
+  switch (j.type) {
+    case urdf::Joint::REVOLUTE: return "revolute";
+    case urdf::Joint::CONTINUOUS: return "continuous";
+    case urdf::Joint::PRISMATIC: return "prismatic";
+    case urdf::Joint::FLOATING: return "floating";
+    case urdf::Joint::PLANAR: return "planar";
+    case urdf::Joint::FIXED: return "fixed";
+    default: return "unknown";
+  }
+}
+
+inline Eigen::Vector3d unit_axis(const urdf::Joint& j) {
+  const Eigen::Vector3d a(j.axis.x, j.axis.y, j.axis.z);
+  const double n = a.allFinite() ? a.norm() : 0.0;
+  if (!(n > 0.0))
+    throw std::invalid_argument("joint '" + j.name + "' has a zero or non-finite <axis>");
+  return a / n;
+}
+
+inline void limits_of(const urdf::Joint& j, double& lo, double& hi) {
+  lo = -INFINITY;
+  hi = INFINITY;
+  if (j.type != urdf::Joint::CONTINUOUS && j.limits) {
+    lo = j.limits->lower;
+    hi = j.limits->upper;
+  }
+}
+
+/// The motion of a movable joint at `value` (child frame in the joint frame).
+inline Transform motion(const urdf::Joint& j, double value) {
+  Transform T;
+  if (value == 0.0) return T;
+  const Eigen::Vector3d a = unit_axis(j);
+  if (j.type == urdf::Joint::PRISMATIC)
+    T.p = a * value;
+  else
+    T.R = Eigen::AngleAxisd(value, a).toRotationMatrix();
+  return T;
+}
+
+/// 10 parameters about the origin of F of a link whose frame has pose T in F.
+inline Eigen::Matrix<double, 10, 1> link_parameters(const urdf::Link& link, const Transform& T) {
+  Eigen::Matrix<double, 10, 1> p = Eigen::Matrix<double, 10, 1>::Zero();
+  if (!link.inertial) return p;
+  const urdf::Inertial& in = *link.inertial;
+  const std::string where = "link '" + link.name + "'";
+  const double m = in.mass;
+  Eigen::Matrix3d Ic;
+  Ic << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
+  if (!std::isfinite(m) || m < 0.0) throw std::invalid_argument(where + ": mass must be finite and >= 0 (got " + num(m) + ")");
+  if (!Ic.allFinite()) throw std::invalid_argument(where + ": <inertial> has a non-finite entry");
+  if (m == 0.0) {
+    if (!Ic.isZero(0.0))
+      throw std::invalid_argument(where + ": mass is 0 but the rotational inertia is not (a massless link must have zero inertia)");
+    return p;
+  }
+  const Eigen::Vector3d e = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(Ic, Eigen::EigenvaluesOnly).eigenvalues();
+  const double tol = 1e-12 * std::max(e.cwiseAbs().maxCoeff(), 1e-300);
+  if (e[0] < -tol)
+    throw std::invalid_argument(where + ": rotational inertia is not positive semi-definite (smallest principal moment " +
+                                num(e[0]) + ")");
+  if (e[0] + e[1] < e[2] - tol)
+    throw std::invalid_argument(where + ": rotational inertia breaks the triangle inequality I1 + I2 >= I3: not a physical body");
+  const Transform com = compose(T, pose(in.origin));
+  const Eigen::Vector3d c = com.p;
+  const Eigen::Matrix3d I = com.R * Ic * com.R.transpose() + m * (c.squaredNorm() * Eigen::Matrix3d::Identity() - c * c.transpose());
+  p << m, m * c[0], m * c[1], m * c[2], I(0, 0), I(0, 1), I(1, 1), I(0, 2), I(1, 2), I(2, 2);
+  return p;
+}
+
+}  // namespace urdf_detail
+
+/// The chain base_link -> tip_link of a parsed urdfdom model (rules in the header comment).
+/// `locked`: joint name -> position [rad or m]; `gravity` [m/s^2] in the base_link frame;
+/// `notes`, if given, receives the defaults used. Throws std::invalid_argument.
+inline ChainDescription chain_from_urdf_model(const urdf::ModelInterface& model, const std::string& base_link,
+                                              const std::string& tip_link,
+                                              std::map<std::string, double> locked = {},
+                                              const Eigen::Vector3d& gravity = Eigen::Vector3d(0.0, 0.0, -9.81),
+                                              std::vector<std::string>* notes = nullptr) {
+  using namespace urdf_detail;
+  using JointPtr = urdf::JointConstSharedPtr;
+  const std::string robot = model.getName();
+  for (const auto& kv : {std::make_pair(std::string("base_link"), base_link), std::make_pair(std::string("tip_link"), tip_link)})
+    if (!model.getLink(kv.second))
+      throw std::invalid_argument(kv.first + " '" + kv.second + "' is not a link of robot '" + robot + "'");
+  if (!gravity.allFinite()) throw std::invalid_argument("gravity must be finite");
+  {  // urdfdom keeps the last parent of a link with two: a kinematic loop
+    std::map<std::string, std::string> parent_of;
+    for (const auto& kv : model.joints_) {
+      const urdf::Joint& j = *kv.second;
+      const auto it = parent_of.find(j.child_link_name);
+      if (it != parent_of.end())
+        throw std::invalid_argument("link '" + j.child_link_name + "' is the child of two joints ('" + it->second +
+                                    "' and '" + j.name + "'): a kinematic loop, which a serial chain cannot hold");
+      parent_of[j.child_link_name] = j.name;
+    }
+  }
+
+  // locked joints: validated; mimic joints follow a locked master
+  for (auto& kv : locked) {
+    const JointPtr j = model.getJoint(kv.first);
+    if (!j) throw std::invalid_argument("locked_joints: robot '" + robot + "' has no joint '" + kv.first + "'");
+    if (!movable(*j))
+      throw std::invalid_argument("locked_joints: joint '" + kv.first + "' is " + type_name(*j) +
+                                  "; only revolute, continuous and prismatic joints can be locked");
+    double lo, hi;
+    limits_of(*j, lo, hi);
+    if (!std::isfinite(kv.second) || !(lo <= kv.second && kv.second <= hi))
+      throw std::invalid_argument("locked_joints['" + kv.first + "'] = " + num(kv.second) + " is outside the joint's limits [" +
+                                  num(lo) + ", " + num(hi) + "]");
+  }
+  for (const auto& kv : model.joints_) {
+    const urdf::Joint& j = *kv.second;
+    if (j.mimic && !locked.count(j.name) && locked.count(j.mimic->joint_name) && movable(j))
+      locked[j.name] = j.mimic->multiplier * locked[j.mimic->joint_name] + j.mimic->offset;
+  }
+  auto fold = [&](const urdf::Joint& j) {
+    const Transform o = pose(j.parent_to_joint_origin_transform);
+    return j.type == urdf::Joint::FIXED ? o : compose(o, motion(j, locked.at(j.name)));
+  };
+
+  // the path base_link -> tip_link
+  std::vector<JointPtr> path;
+  for (std::string ln = tip_link; ln != base_link;) {
+    const urdf::LinkConstSharedPtr link = model.getLink(ln);
+    if (!link->parent_joint)
+      throw std::invalid_argument("tip_link '" + tip_link + "' is not below base_link '" + base_link + "' in robot '" + robot + "'");
+    path.push_back(link->parent_joint);
+    ln = link->parent_joint->parent_link_name;
+  }
+  std::vector<JointPtr> rpath(path.rbegin(), path.rend());
+  std::vector<JointPtr> moving;
+  for (const JointPtr& j : rpath) {
+    if (j->type == urdf::Joint::FIXED || locked.count(j->name)) continue;
+    if (j->type == urdf::Joint::FLOATING || j->type == urdf::Joint::PLANAR)
+      throw std::invalid_argument("joint '" + j->name + "' is " + type_name(*j) +
+                                  ": only revolute, continuous, prismatic and fixed joints may lie between base_link '" +
+                                  base_link + "' and tip_link '" + tip_link + "'");
+    if (!movable(*j)) throw std::invalid_argument("joint '" + j->name + "' has unknown type");
+    if (j->mimic)
+      throw std::invalid_argument("joint '" + j->name + "' mimics joint '" + j->mimic->joint_name +
+                                  "': mimic joints inside the chain are not supported (lock both, or remove the mimic tag)");
+    moving.push_back(j);
+  }
+  if (moving.empty())
+    throw std::invalid_argument("the chain from '" + base_link + "' to '" + tip_link + "' has 0 moving joints");
+  std::set<std::string> moving_names;
+  for (const JointPtr& j : moving) moving_names.insert(j->name);
+
+  // bodies rigidly attached to a moving link
+  std::function<void(const urdf::Link&, const Transform&, Eigen::Matrix<double, 10, 1>&)> collect =
+      [&](const urdf::Link& link, const Transform& T, Eigen::Matrix<double, 10, 1>& acc) {
+        acc += link_parameters(link, T);
+        for (const auto& cj : link.child_joints) {
+          if (moving_names.count(cj->name)) continue;
+          if (cj->type == urdf::Joint::FIXED || locked.count(cj->name)) {
+            collect(*model.getLink(cj->child_link_name), compose(T, fold(*cj)), acc);
+          } else {
+            throw std::invalid_argument("joint '" + cj->name + "' (" + (cj->mimic ? "mimic " : "") + type_name(*cj) +
+                                        ", child of link '" + cj->parent_link_name +
+                                        "') is movable and lies on a branch rigidly attached to the chain: lock it with "
+                                        "locked_joints={'" + cj->name + "': value}");
+          }
+        }
+      };
+  // transform from link `from` along the path to the parent frame of `until` (nullptr: to tip_link)
+  auto between = [&](const std::string& from, const urdf::Joint* until) {
+    Transform T;
+    bool started = false;
+    for (const JointPtr& pj : rpath) {
+      if (!started) {
+        started = pj->parent_link_name == from;
+        if (!started) continue;
+      }
+      if (until && pj.get() == until) return T;
+      T = compose(T, fold(*pj));
+      if (!until && pj->child_link_name == tip_link) return T;
+    }
+    return T;
+  };
+
+  ChainDescription d;
+  d.name = robot;
+  d.base_link = base_link;
+  d.tip_link = tip_link;
+  d.gravity = gravity;
+  std::string prev = base_link;
+  for (const JointPtr& jp : moving) {
+    const urdf::Joint& j = *jp;
+    JointDescription jd;
+    jd.name = j.name;
+    jd.link = j.child_link_name;
+    jd.type = j.type == urdf::Joint::PRISMATIC ? JointType::prismatic : JointType::revolute;
+    jd.placement = compose(prev == j.parent_link_name ? Transform() : between(prev, &j), pose(j.parent_to_joint_origin_transform));
+    jd.axis = unit_axis(j);
+    limits_of(j, jd.lower, jd.upper);
+    if (jd.lower > jd.upper)
+      throw std::invalid_argument("joint '" + j.name + "': <limit> lower " + num(jd.lower) + " > upper " + num(jd.upper));
+    if (j.type == urdf::Joint::CONTINUOUS && notes)
+      notes->push_back("joint '" + j.name + "' is continuous: position limits -inf..+inf");
+    double vel = j.limits ? j.limits->velocity : 0.0, eff = j.limits ? j.limits->effort : 0.0;
+    if (std::isnan(vel) || vel < 0.0) throw std::invalid_argument("joint '" + j.name + "': <limit> velocity must be >= 0 (got " + num(vel) + ")");
+    if (std::isnan(eff) || eff < 0.0) throw std::invalid_argument("joint '" + j.name + "': <limit> effort must be >= 0 (got " + num(eff) + ")");
+    if (vel == 0.0) {
+      vel = INFINITY;
+      if (notes) notes->push_back("joint '" + j.name + "' gives no velocity limit: +inf used");
+    }
+    if (eff == 0.0) {
+      eff = INFINITY;
+      if (notes) notes->push_back("joint '" + j.name + "' gives no effort limit: +inf used");
+    }
+    jd.velocity = vel;
+    jd.effort = eff;
+    jd.damping = j.dynamics ? j.dynamics->damping : 0.0;
+    jd.friction = j.dynamics ? j.dynamics->friction : 0.0;
+    if (!std::isfinite(jd.damping) || jd.damping < 0.0)
+      throw std::invalid_argument("joint '" + j.name + "': <dynamics> damping must be finite and >= 0 (got " + num(jd.damping) + ")");
+    if (!std::isfinite(jd.friction) || jd.friction < 0.0)
+      throw std::invalid_argument("joint '" + j.name + "': <dynamics> friction must be finite and >= 0 (got " + num(jd.friction) + ")");
+    collect(*model.getLink(j.child_link_name), Transform(), jd.inertia);
+    if (!(jd.inertia[0] > 0.0))
+      throw std::invalid_argument("link '" + j.child_link_name + "' (moved by joint '" + j.name +
+                                  "') has no mass, counting every body rigidly attached to it: a moving link needs mass > 0");
+    d.joints.push_back(jd);
+    prev = j.child_link_name;
+  }
+  d.tip = prev == tip_link ? Transform() : between(prev, nullptr);
+  if (notes) {
+    std::set<std::string> on_path;
+    for (const JointPtr& j : rpath) on_path.insert(j->name);
+    const std::string first = moving.front()->child_link_name;
+    for (const auto& kv : locked) {
+      if (on_path.count(kv.first)) continue;
+      bool below = false;  // is the locked joint's parent link `first` or below it?
+      for (std::string ln = model.getJoint(kv.first)->parent_link_name;;) {
+        if (ln == first) {
+          below = true;
+          break;
+        }
+        const urdf::LinkConstSharedPtr l = model.getLink(ln);
+        if (!l || !l->parent_joint) break;
+        ln = l->parent_joint->parent_link_name;
+      }
+      if (!below) notes->push_back("locked joint '" + kv.first + "' moves no body of the chain (it hangs on the base)");
+    }
+  }
+  return d;
+}
+
+/// chain_from_urdf_model on a URDF string (urdf::parseURDF).
+inline ChainDescription chain_from_urdf_string(const std::string& xml, const std::string& base_link,
+                                               const std::string& tip_link, std::map<std::string, double> locked = {},
+                                               const Eigen::Vector3d& gravity = Eigen::Vector3d(0.0, 0.0, -9.81),
+                                               std::vector<std::string>* notes = nullptr) {
+  const urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(xml);
+  if (!model)
+    throw std::invalid_argument("urdfdom could not parse the URDF (its reason is on stderr: malformed XML, a missing "
+                                "link, a link with two parents, a missing <limit>, ...)");
+  return chain_from_urdf_model(*model, base_link, tip_link, std::move(locked), gravity, notes);
+}
+
+/// chain_from_urdf_model on a URDF file (urdf::parseURDFFile).
+inline ChainDescription chain_from_urdf_file(const std::string& path, const std::string& base_link,
+                                             const std::string& tip_link, std::map<std::string, double> locked = {},
+                                             const Eigen::Vector3d& gravity = Eigen::Vector3d(0.0, 0.0, -9.81),
+                                             std::vector<std::string>* notes = nullptr) {
+  const urdf::ModelInterfaceSharedPtr model = urdf::parseURDFFile(path);
+  if (!model)
+    throw std::invalid_argument("urdfdom could not read or parse '" + path + "' (its reason is on stderr: a missing "
+                                "file, malformed XML, a missing link, a link with two parents, a missing <limit>, ...)");
+  return chain_from_urdf_model(*model, base_link, tip_link, std::move(locked), gravity, notes);
+}
+
+}  // namespace rac

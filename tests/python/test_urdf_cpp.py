@@ -1,0 +1,130 @@
+"""The C++ URDF loader (rac/chain/urdf_loader.hpp, CMake component rac::urdf over urdfdom)
+gives the same ChainDescription as the Python loader (rac.urdf), and rejects the same
+inputs.
+
+tests/cpp/urdf/ is a small CMake project that takes rac from this source tree and links
+rac::urdf; its program urdf_to_json prints the description as JSON. Skipped, with the
+reason, when cmake or urdfdom (PyPI cmeel-urdfdom + cmeel-urdfdom-headers, or the
+system's liburdfdom-dev) is not available. Tolerance 1e-14: urdfdom turns rpy into a
+quaternion, yourdfpy into a matrix."""
+
+import json
+import math
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rac import urdf as ru
+
+ROOT = Path(__file__).resolve().parents[2]
+BUILD = ROOT / "build" / "urdf-loader"
+ROBOTS = Path(ru.__file__).resolve().parent / "data" / "robots"
+
+
+@pytest.fixture(scope="module")
+def urdf_to_json():
+    cmake = shutil.which("cmake")
+    if cmake is None:
+        pytest.skip("cmake not found (test extra)")
+    if not (ROOT / "tests" / "cpp" / "urdf" / "CMakeLists.txt").is_file():
+        pytest.skip("not run from a source checkout")
+    gen = ["-G", "Ninja"] if shutil.which("ninja") else []
+    p = subprocess.run([cmake, "-S", ROOT / "tests" / "cpp" / "urdf", "-B", BUILD, *gen, "-DCMAKE_BUILD_TYPE=Release",
+                        f"-DPython_EXECUTABLE={sys.executable}"], capture_output=True, text=True)
+    if p.returncode != 0:
+        if "rac::urdf was not configured" in p.stdout + p.stderr:
+            pytest.skip("urdfdom not found: pip install cmeel-urdfdom cmeel-urdfdom-headers (or liburdfdom-dev)")
+        raise AssertionError(p.stdout[-4000:] + p.stderr[-4000:])
+    p = subprocess.run([cmake, "--build", BUILD], capture_output=True, text=True, timeout=900)
+    assert p.returncode == 0, p.stdout[-4000:] + p.stderr[-4000:]
+    exe = BUILD / "urdf_to_json"
+
+    def run(path, base, tip, locked=None, gravity=None):
+        args = [str(exe), str(path), base, tip] + [f"{k}={v!r}" for k, v in (locked or {}).items()]
+        if gravity is not None:
+            args += ["--gravity", *map(repr, gravity)]
+        return subprocess.run(args, capture_output=True, text=True, timeout=60)
+
+    return run
+
+
+def assert_same(cpp: dict, py: ru.ChainDescription, tol=1e-14):
+    assert cpp["name"] == py.name and len(cpp["joints"]) == py.dof
+    np.testing.assert_allclose(cpp["tip"], py.tip, rtol=0, atol=tol)
+    np.testing.assert_array_equal(cpp["gravity"], py.gravity)
+    assert sorted(cpp["notes"]) == sorted(py.notes)  # same sentences (C++ orders locked joints by name)
+    for c, p in zip(cpp["joints"], py.joints):
+        assert (c["name"], c["link"], c["type"]) == (p.name, p.link, p.type)
+        np.testing.assert_allclose(c["placement"], p.placement, rtol=0, atol=tol)
+        np.testing.assert_allclose(c["axis"], p.axis, rtol=0, atol=tol)
+        np.testing.assert_allclose(c["inertia"], p.inertia, rtol=0, atol=tol * max(1.0, np.abs(p.inertia).max()))
+        for k in ("lower", "upper", "velocity", "effort", "damping", "friction"):
+            assert c[k] == getattr(p, k), (p.name, k)
+
+
+@pytest.mark.parametrize("urdf, base, tip, locked, gravity", [
+    ("panda.urdf", "panda_link0", "panda_link8", {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}, None),
+    ("panda.urdf", "panda_link0", "panda_link8", {"panda_finger_joint1": 0.03}, None),  # the mimic finger follows
+    ("panda.urdf", "panda_link0", "panda_hand_tcp", {"panda_finger_joint1": 0.01, "panda_joint7": 0.5}, None),
+    ("ur5.urdf", "base_link", "tool0", None, None),
+    ("ur5.urdf", "world", "wrist_2_link", {"wrist_3_joint": 0.2}, None),
+    ("two_link.urdf", "base", "tip", None, (0.0, -9.8, 0.0)),
+])
+def test_cpp_loader_equals_python_loader(urdf_to_json, urdf, base, tip, locked, gravity):
+    p = urdf_to_json(ROBOTS / urdf, base, tip, locked, gravity)
+    assert p.returncode == 0, p.stderr
+    py = ru.load_urdf(ROBOTS / urdf, base, tip, locked, gravity if gravity is not None else (0.0, 0.0, -9.81))
+    assert_same(json.loads(p.stdout), py)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_cpp_loader_on_random_trees(urdf_to_json, tmp_path, seed):
+    from test_urdf import random_tree
+
+    rng = np.random.default_rng(500 + seed)
+    xml, tip, locked = random_tree(rng, 2 + seed)
+    path = tmp_path / "random.urdf"
+    path.write_text(xml)
+    p = urdf_to_json(path, "root", tip, locked)
+    assert p.returncode == 0, p.stderr
+    assert_same(json.loads(p.stdout), ru.load_urdf(path, "root", tip, locked), tol=1e-13)
+
+
+# Known difference: a non-numeric mass makes urdfdom drop the link's <inertial> (with an
+# error on stderr) and load the rest, where the Python loader rejects the file.
+URDFDOM_DROPS = {"link 'side': mass"}
+
+
+def test_cpp_loader_rejects_what_python_rejects(urdf_to_json, tmp_path):
+    """Every broken URDF of test_urdf.py is rejected (exit 2). The message names the
+    element as the Python loader's does, except where urdfdom itself refuses the file
+    (then it says so and urdfdom prints its reason)."""
+    from test_urdf import BAD_CASES, write
+
+    same, by_urdfdom = 0, 0
+    for i, (body, base, tip, locked, match) in enumerate(BAD_CASES):
+        if locked and not all(isinstance(v, (int, float)) for v in locked.values()):
+            continue  # the command line takes numbers only
+        path = write(tmp_path, body, name=f"robot{i}")
+        if "robot 'robot'" in match:
+            match = match.replace("robot 'robot'", f"robot 'robot{i}'")
+        with pytest.raises(ValueError):
+            ru.load_urdf(path, base, tip, locked)
+        p = urdf_to_json(path, base, tip, locked)
+        if match in URDFDOM_DROPS:
+            # urdfdom prints an error, drops the <inertial> it cannot parse and goes on
+            assert p.returncode == 0 and "Could not parse inertial element" in p.stderr, p.stderr
+            continue
+        assert p.returncode == 2, (match, p.stdout, p.stderr)
+        if re.search(match, p.stderr):
+            same += 1
+        else:
+            assert "urdfdom could not" in p.stderr, (match, p.stderr)
+            by_urdfdom += 1
+    print(f"C++ loader: {same} rejections with the Python loader's message, {by_urdfdom} by urdfdom's parser")
+    assert same >= 15
