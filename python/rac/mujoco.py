@@ -52,7 +52,7 @@ def _mujoco():
         import mujoco
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise ImportError(
-            "rac.mujoco needs the MuJoCo Python bindings: pip install rac[mujoco] (or pip install mujoco)"
+            "rac.mujoco needs the MuJoCo Python bindings: pip install 'rac-control[mujoco]' (or pip install mujoco)"
         ) from exc
     return mujoco
 

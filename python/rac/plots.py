@@ -75,11 +75,11 @@ def _line(ax, t, y, *args, semilogy: bool = False, **kw):
 def _plain_log_ticks(ax) -> None:
     """Decimal tick labels (0.01, 0.1, 1, 10) on a log axis: easier to read in mm than
     10^-2 and much cheaper to draw than mathtext."""
-    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullLocator
 
     ax.yaxis.set_major_locator(LogLocator(base=10.0, numticks=12))
     ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
-    ax.yaxis.set_minor_formatter(NullFormatter())
+    ax.yaxis.set_minor_locator(NullLocator())  # decades only: minor ticks cost half the drawing time
 
 
 def _title(r: SimulationResult, text: str) -> str:

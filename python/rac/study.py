@@ -840,7 +840,7 @@ def cli_sweep(argv: list[str]) -> int:
             try:
                 from distributed import Client, LocalCluster
             except ImportError:
-                sys.stderr.write("rac sweep: error: --executor dask needs dask[distributed] (pip install 'rac[study]')\n")
+                sys.stderr.write("rac sweep: error: --executor dask needs dask[distributed] (pip install 'rac-control[study]')\n")
                 return 2
             cluster = LocalCluster(n_workers=a.workers, threads_per_worker=1, processes=True,
                                    dashboard_address=None)
