@@ -281,7 +281,19 @@ PYBIND11_MODULE(_core, m) {
   py::enum_<PathKind>(m, "PathKind")
       .value("circle", PathKind::circle)
       .value("lissajous", PathKind::lissajous)
-      .value("point_to_point", PathKind::point_to_point);
+      .value("point_to_point", PathKind::point_to_point)
+      .value("circle_multisine", PathKind::circle_multisine, "circle plus a multi-sine (Path.exciting())");
+  py::enum_<Estimator>(m, "Estimator", "Adaptive law updating P_hat (docs/adaptation.md).")
+      .value("gradient", Estimator::gradient, "P_hat' = Gamma W^T Z_q: the paper's law")
+      .value("composite", Estimator::composite, "Slotine-Li 1989: tracking plus filtered-torque prediction error");
+  py::enum_<adaptation::GainUpdate>(m, "GainUpdate", "Gain of the composite law.")
+      .value("constant", adaptation::GainUpdate::constant)
+      .value("bounded_forgetting", adaptation::GainUpdate::bounded_forgetting,
+             "least-squares gain with bounded-gain forgetting");
+  py::enum_<adaptation::Leakage>(m, "Leakage", "Leakage (robust modification) of the adaptive law.")
+      .value("none", adaptation::Leakage::none)
+      .value("sigma", adaptation::Leakage::sigma, "- sigma (P_hat - P_hat0)")
+      .value("e_modification", adaptation::Leakage::e_modification, "- sigma |Z_q| (P_hat - P_hat0)");
 
   // status bits
   py::module_ st = m.def_submodule("status", "Bits of the status word (0 = nominal).");
@@ -409,6 +421,8 @@ PYBIND11_MODULE(_core, m) {
                   py::arg("phases") = Vec2::Zero().eval(), "Xd_i = centre_i + amplitude_i sin(frequency_i t + phases_i).")
       .def_static("point_to_point", &Path::point_to_point, py::arg("start"), py::arg("goal"), py::arg("duration"),
                   "Quintic move from start to goal over duration, then hold.")
+      .def_static("exciting", &Path::exciting,
+                  "rac's exciting path: the paper's circle plus sines at 1.7, 2.9, 4.3, 6.1 rad/s (docs/adaptation.md).")
       .def_property("kind", [](const Path& p) { return p.kind; },
                     [](Path& p, py::object v) { p.kind = to_enum<PathKind>(v, "Path.kind"); })
       .def_readwrite("radius", &Path::radius)
@@ -426,6 +440,9 @@ PYBIND11_MODULE(_core, m) {
   RAC_VEC_PROP(path, Path, 2, amplitude, "[m]");
   RAC_VEC_PROP(path, Path, 2, frequency, "[rad/s]");
   RAC_VEC_PROP(path, Path, 2, phases, "[rad]");
+  RAC_VEC_PROP(path, Path, 4, ms_frequency, "circle_multisine: frequencies of the sines [rad/s]");
+  RAC_VEC_PROP(path, Path, 4, ms_amplitude_x, "circle_multisine: x amplitudes (sin) [m]");
+  RAC_VEC_PROP(path, Path, 4, ms_amplitude_y, "circle_multisine: y amplitudes (cos) [m]");
   RAC_VEC_PROP(path, Path, 2, start, "[m]");
   RAC_VEC_PROP(path, Path, 2, goal, "[m]");
 
@@ -471,7 +488,32 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("singular_det", &ControllerConfig::singular_det, "[m^2]")
       .def_readwrite("damping", &ControllerConfig::damping, "[m]")
       .def_readwrite("input_limit", &ControllerConfig::input_limit)
-      .def_readwrite("has_true_parameters", &ControllerConfig::has_true_parameters);
+      .def_readwrite("has_true_parameters", &ControllerConfig::has_true_parameters)
+      .def_property("estimator", [](const ControllerConfig& c) { return c.estimator; },
+                    [](ControllerConfig& c, py::object v) { c.estimator = to_enum<Estimator>(v, "ControllerConfig.estimator"); },
+                    "gradient (paper) or composite (docs/adaptation.md)")
+      .def_readwrite("prediction_bandwidth", &ControllerConfig::prediction_bandwidth,
+                     "composite: lambda of the filtered torque model [rad/s]")
+      .def_readwrite("prediction_gain", &ControllerConfig::prediction_gain, "composite: kappa")
+      .def_readwrite("prediction_normalisation", &ControllerConfig::prediction_normalisation,
+                     "composite: nu of m^2 = 1 + nu |W_f|^2")
+      .def_property("gain_update", [](const ControllerConfig& c) { return c.gain_update; },
+                    [](ControllerConfig& c, py::object v) {
+                      c.gain_update = to_enum<adaptation::GainUpdate>(v, "ControllerConfig.gain_update");
+                    }, "composite: constant or bounded_forgetting")
+      .def_readwrite("forgetting", &ControllerConfig::forgetting, "lambda_0 of bounded-gain forgetting [1/s]")
+      .def_readwrite("gain_bound", &ControllerConfig::gain_bound, "k_0: bound on |Gamma|_F")
+      .def_readwrite("dead_zone", &ControllerConfig::dead_zone, "no adaptation while |Z_q| <= dead_zone [rad/s]")
+      .def_property("leakage", [](const ControllerConfig& c) { return c.leakage; },
+                    [](ControllerConfig& c, py::object v) {
+                      c.leakage = to_enum<adaptation::Leakage>(v, "ControllerConfig.leakage");
+                    }, "none, sigma or e_modification")
+      .def_readwrite("leakage_gain", &ControllerConfig::leakage_gain, "sigma of the leakage")
+      .def_readwrite("coulomb_velocity", &ControllerConfig::coulomb_velocity,
+                     "joint Coulomb column tanh(qd / coulomb_velocity) [rad/s]");
+  RAC_VEC_PROP(cc, ControllerConfig, 6, Gamma_joint,
+               "gains of the joint terms [b1, b2, Fv1, Fv2, Fc1, Fc2] (0 = not estimated)");
+  RAC_VEC_PROP(cc, ControllerConfig, 6, joint_max, "projection bounds of the joint terms (|b| <= max, 0 <= F <= max)");
   RAC_VEC_PROP(cc, ControllerConfig, 2, jacobian_lengths, "l1, l2 used for J [m]");
   RAC_VEC_PROP(cc, ControllerConfig, 2, K, "gain on Z_q per joint (scalar broadcasts)");
   RAC_VEC_PROP(cc, ControllerConfig, 5, P_hat0, "initial P_hat");
@@ -552,6 +594,14 @@ PYBIND11_MODULE(_core, m) {
                              "ControlOutput of the last step.")
       .def_property_readonly("status", [](const Controller& c) { return c.output().status; })
       .def_property_readonly("theta_known", [](const Controller& c) { return ro_copy(c.theta_known()); })
+      .def_property_readonly("joint_terms", [](const Controller& c) { return ro_copy(c.joint_terms()); },
+                             "estimated [b1, b2, Fv1, Fv2, Fc1, Fc2] (zero unless Gamma_joint > 0)")
+      .def_property_readonly("adaptation_gain", [](const Controller& c) { return ro_copy(c.adaptive_law().gain()); },
+                             "current gain of the extended law (11, 11): [P_hat; joint terms]")
+      .def_property_readonly("prediction_gram", [](const Controller& c) { return ro_copy(c.adaptive_law().gram()); },
+                             "composite: integral of W_f^T W_f dt (11, 11), the excitation Gram matrix")
+      .def_property_readonly("prediction_error", [](const Controller& c) { return ro_copy(c.adaptive_law().prediction_error()); },
+                             "composite: eps of the last update [N m]")
       .def_property_readonly("config", &Controller::config);
 
   // ---- plant ------------------------------------------------------------------------------
@@ -646,6 +696,8 @@ PYBIND11_MODULE(_core, m) {
   m.def("paper_scenario", &paper_scenario, "Tables 1-2 as printed, corrected equations, Slotine-Li regressor.");
   m.def("paper_literal_scenario", &paper_literal_scenario, "paper with the printed acceleration regressor.");
   m.def("tuned_scenario", &tuned_scenario, "rac's configuration meeting the paper's claim at 1 kHz.");
+  m.def("identify_scenario", &identify_scenario, "tuned on the exciting path, viscous friction estimated too.");
+  m.def("tuned_noise_scenario", &tuned_noise_scenario, "tuned with 0.05 mm X noise and the complementary X filter.");
   m.def("initial_state_for_error",
         [](const ArmParameters& arm, const Path& p, py::object e0) {
           PlantState s = initial_state_for_error(arm, p, to_vec<2>(e0, "e0", false));

@@ -36,3 +36,15 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(test_chain_alloc PRIVATE -fno-builtin-malloc -fno-builtin-calloc -fno-builtin-realloc
                                                   -fno-builtin-free)
 endif()
+
+# Estimators of rac/adaptation/ (issue 11, docs/adaptation.md); counts allocations with
+# alloc_count.hpp.
+add_executable(test_adaptation test_adaptation.cpp)
+target_link_libraries(test_adaptation PRIVATE rac::rac)
+target_include_directories(test_adaptation PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(test_adaptation PRIVATE -Wall -Wextra -fno-builtin-malloc -fno-builtin-calloc
+                                                 -fno-builtin-realloc -fno-builtin-free)
+endif()
+add_test(NAME test_adaptation COMMAND test_adaptation)
+set_tests_properties(test_adaptation PROPERTIES TIMEOUT 300)

@@ -31,6 +31,8 @@
 
 #include <Eigen/Cholesky>
 
+#include "rac/adaptation/composite.hpp"
+#include "rac/adaptation/filtered_regressor.hpp"
 #include "rac/arm_parameters.hpp"
 #include "rac/dynamics.hpp"
 #include "rac/kinematics.hpp"
@@ -64,6 +66,18 @@ enum class RobustMode : int {
   boundary_layer = 1,  ///< rho Z_q / max(|Z_q|, boundary_layer)
 };
 
+/// Which adaptive law updates P_hat (rac/adaptation/, docs/adaptation.md).
+enum class Estimator : int {
+  gradient = 0,   ///< P_hat' = Gamma W^T Z_q (eq. 36 with Gamma): the paper's law
+  composite = 1,  ///< Slotine-Li 1989: tracking error plus the filtered-torque prediction error
+};
+
+/// Joint-level terms the adaptive part may also estimate (columns appended to W):
+/// a constant torque b_i, viscous F_v,i and Coulomb F_c,i per joint, the structure of
+/// the unstructured terms of eq. (23). Order of Gamma_joint, joint_max, joint_terms():
+/// [b_1, b_2, F_v,1, F_v,2, F_c,1, F_c,2].
+using JointTerms = Eigen::Matrix<double, 6, 1>;
+
 /// Everything the controller needs, validated once by Controller's constructor.
 /// Defaults are Table 2 with the corrected equations (the `paper` scenario).
 struct ControllerConfig {
@@ -82,6 +96,20 @@ struct ControllerConfig {
   bool projection = false;                   ///< clip P_hat to [P_min, P_max] after each update
   Vec5 P_min = Vec5::Constant(-1e3);
   Vec5 P_max = Vec5::Constant(1e3);
+  // ---- adaptive law (rac/adaptation/, docs/adaptation.md) ----
+  Estimator estimator = Estimator::gradient;
+  double prediction_bandwidth = 20.0;       ///< composite: lambda of the filtered torque model [rad/s]
+  double prediction_gain = 1.0;             ///< composite: kappa, weight of W_f^T eps against W^T Z_q
+  double prediction_normalisation = 0.0;    ///< composite: nu of m^2 = 1 + nu |W_f|^2
+  adaptation::GainUpdate gain_update = adaptation::GainUpdate::constant;  ///< composite: Gamma constant or bounded-gain forgetting
+  double forgetting = 1.0;                  ///< lambda_0 of bounded-gain forgetting [1/s]
+  double gain_bound = 1e4;                  ///< k_0: |Gamma|_F stays below it
+  double dead_zone = 0.0;                   ///< no tracking-driven adaptation while |Z_q| <= dead_zone [rad/s]
+  adaptation::Leakage leakage = adaptation::Leakage::none;  ///< sigma- or e-modification towards P_hat0
+  double leakage_gain = 0.0;                ///< sigma [1/s] or e-modification gain [s/rad]
+  JointTerms Gamma_joint = JointTerms::Zero();  ///< gains of the joint terms (0 = not estimated)
+  JointTerms joint_max = JointTerms::Constant(10.0);  ///< with projection: |b| <= max, 0 <= F_v, F_c <= max
+  double coulomb_velocity = 0.05;           ///< F_c column uses tanh(qd / coulomb_velocity) [rad/s]
   bool torque_limit = false;                 ///< clip tau to [-tau_max, tau_max]
   Vec2 tau_max = Vec2(1e3, 1e3);             ///< [N m]
   bool freeze_adaptation_when_saturated = false;  ///< skip the P_hat update on saturated samples
@@ -129,6 +157,30 @@ struct ControllerConfig {
       need(llt.info() == Eigen::Success, "Gamma", "must be positive definite");
     }
     need(all_finite(P_hat0), "P_hat0", "must be finite");
+    const int es = static_cast<int>(estimator);
+    need(es == 0 || es == 1, "estimator", "must be gradient or composite");
+    need(std::isfinite(prediction_bandwidth) && prediction_bandwidth > 0.0 && prediction_bandwidth * dt < 1.0,
+         "prediction_bandwidth", "must be finite, > 0 and < 1 / dt");
+    need(std::isfinite(prediction_gain) && prediction_gain >= 0.0, "prediction_gain", "must be finite and >= 0");
+    need(std::isfinite(prediction_normalisation) && prediction_normalisation >= 0.0, "prediction_normalisation",
+         "must be finite and >= 0");
+    const int gu = static_cast<int>(gain_update);
+    need(gu == 0 || gu == 1, "gain_update", "must be constant or bounded_forgetting");
+    need(std::isfinite(forgetting) && forgetting >= 0.0, "forgetting", "must be finite and >= 0");
+    need(std::isfinite(gain_bound) && gain_bound > 0.0, "gain_bound", "must be finite and > 0");
+    need(std::isfinite(dead_zone) && dead_zone >= 0.0, "dead_zone", "must be finite and >= 0");
+    const int lk = static_cast<int>(leakage);
+    need(lk >= 0 && lk <= 2, "leakage", "must be none, sigma or e_modification");
+    need(std::isfinite(leakage_gain) && leakage_gain >= 0.0, "leakage_gain", "must be finite and >= 0");
+    need(all_finite(Gamma_joint) && (Gamma_joint.array() >= 0.0).all(), "Gamma_joint", "must be finite and >= 0");
+    need(all_finite(joint_max) && (joint_max.array() >= 0.0).all(), "joint_max", "must be finite and >= 0");
+    need(std::isfinite(coulomb_velocity) && coulomb_velocity > 0.0, "coulomb_velocity", "must be finite and > 0");
+    if (adapts() && (estimator == Estimator::composite || (Gamma_joint.array() != 0.0).any()))
+      need(regressor == RegressorForm::slotine_li, "estimator",
+           "composite adaptation and joint terms need regressor = slotine_li");
+    if (adapts() && gain_update == adaptation::GainUpdate::bounded_forgetting)
+      need(std::sqrt(Gamma.squaredNorm() + Gamma_joint.squaredNorm()) <= gain_bound, "gain_bound",
+           "must be >= |Gamma|_F (the initial gain, joint terms included)");
     need(all_finite(P_min) && all_finite(P_max) && (P_min.array() <= P_max.array()).all(), "P_min/P_max",
          "must be finite with P_min <= P_max");
     if (projection)
@@ -190,12 +242,16 @@ class Controller {
     Gamma_inv_diag_ = Gamma_inv_.diagonal();
     const double tf = cfg_.qdd_filter_time_constant;
     qdd_beta_ = tf > 0.0 ? cfg_.dt / (tf + cfg_.dt) : 1.0;
+    configure_adaptation();
     reset();
   }
 
   /// Restore the initial state (P_hat = P_hat0, filters cleared). No allocation.
   void reset() noexcept {
     P_hat_ = cfg_.P_hat0;
+    d_hat_.setZero();
+    filt_.reset();
+    law_.reset();
     qd_prev_.setZero();
     qdd_hat_.setZero();
     have_prev_ = false;
@@ -276,7 +332,8 @@ class Controller {
       if (cfg_.adapts()) {
         if (cfg_.regressor == RegressorForm::slotine_li) {
           o.u_a = Ysl * P_hat_;
-          P_dot = gamma_times(Ysl.transpose() * o.Z_q);
+          if (extended_) adapt_prepare(tr, m.qd, Ysl, o);  // joint terms, filtered torque model
+          else P_dot = gamma_times(Ysl.transpose() * o.Z_q);
         } else {
           // Printed eq. (26): qdd from a backward difference of qd, optionally low-passed.
           const Vec2 raw = have_prev_ ? Vec2((m.qd - qd_prev_) / cfg_.dt) : Vec2::Zero();
@@ -315,7 +372,13 @@ class Controller {
     }
 
     Vec5 P_next = P_hat_;
-    if (cfg_.adapts() && !(o.saturated && cfg_.freeze_adaptation_when_saturated)) {
+    JointTerms d_next = d_hat_;
+    if (cfg_.adapts() && extended_) {
+      if (adapt_update(o, o.saturated && cfg_.freeze_adaptation_when_saturated, P_next, d_next)) {
+        o.projected = true;
+        st |= status::kProjected;
+      }
+    } else if (cfg_.adapts() && !(o.saturated && cfg_.freeze_adaptation_when_saturated)) {
       P_next += cfg_.dt * P_dot;
       if (cfg_.projection) {
         const Vec5 c = P_next.cwiseMax(cfg_.P_min).cwiseMin(cfg_.P_max);
@@ -337,6 +400,7 @@ class Controller {
     o.tau = tau;
     o.status = st;
     P_hat_ = P_next;
+    d_hat_ = d_next;
     if (cfg_.regressor == RegressorForm::acceleration) {
       qdd_hat_ = qdd_next_;
       qd_prev_ = m.qd;
@@ -363,6 +427,15 @@ class Controller {
   /// Overwrite the estimate (e.g. warm start); the caller keeps it finite.
   void set_P_hat(const Vec5& P) noexcept { P_hat_ = P; }
   const Vec5& theta_known() const noexcept { return theta_k_; }
+  /// Estimated joint terms [b_1, b_2, F_v,1, F_v,2, F_c,1, F_c,2] (zero unless Gamma_joint > 0).
+  const JointTerms& joint_terms() const noexcept { return d_hat_; }
+  /// The adaptive law of the extended parameter vector [P_hat; joint terms] (gain, Gram
+  /// matrix of the filtered regressor, last prediction error); in use when
+  /// uses_adaptive_law() (composite, joint terms, dead zone or leakage configured).
+  const adaptation::CompositeLaw<2, 11>& adaptive_law() const noexcept { return law_; }
+  bool uses_adaptive_law() const noexcept { return extended_; }
+  /// Filtered regressor W_f and filtered torque of the composite law (2 x 11, [N m]).
+  const adaptation::FilteredRegressor<2, 11>& filtered_model() const noexcept { return filt_; }
   const ControllerConfig& config() const noexcept { return cfg_; }
 
  private:
@@ -386,6 +459,80 @@ class Controller {
     Ainv << A(1, 1), -A(0, 1), -A(1, 0), A(0, 0);
     Jinv = J.transpose() * (Ainv * inv_det_A);
     return true;
+  }
+
+  // ---- adaptive law beyond the paper's gradient (rac/adaptation/) ----
+  using Mat2P = Eigen::Matrix<double, 2, 11>;
+  using VecP = Eigen::Matrix<double, 11, 1>;
+
+  void configure_adaptation() noexcept {
+    const bool joint = (cfg_.Gamma_joint.array() != 0.0).any();
+    composite_ = cfg_.estimator == Estimator::composite;
+    extended_ = cfg_.adapts() && cfg_.regressor == RegressorForm::slotine_li &&
+                (composite_ || joint || cfg_.dead_zone > 0.0 || cfg_.leakage != adaptation::Leakage::none);
+    joint_terms_ = joint;
+    adaptation::CompositeLaw<2, 11>::Config c;
+    c.Gamma.setZero();
+    c.Gamma.topLeftCorner<5, 5>() = cfg_.Gamma;
+    c.Gamma.bottomRightCorner<6, 6>().diagonal() = cfg_.Gamma_joint;
+    c.prediction_gain = composite_ ? cfg_.prediction_gain : 0.0;
+    c.normalisation = cfg_.prediction_normalisation;
+    c.gain_update = cfg_.gain_update;
+    c.forgetting = cfg_.forgetting;
+    c.gain_bound = cfg_.gain_bound;
+    c.modification.dead_zone = cfg_.dead_zone;
+    c.modification.leakage = cfg_.leakage;
+    c.modification.leakage_gain = cfg_.leakage_gain;
+    c.box.enabled = cfg_.projection;
+    c.box.lo << cfg_.P_min, -cfg_.joint_max.head<2>(), 0.0, 0.0, 0.0, 0.0;
+    c.box.hi << cfg_.P_max, cfg_.joint_max;
+    c.center << cfg_.P_hat0, JointTerms::Zero();
+    law_.configure(c);
+    filt_.configure(cfg_.prediction_bandwidth, cfg_.dt);
+    Wext_.setZero();
+    y_f_.setZero();
+  }
+
+  // [b, F_v v, F_c tanh(v / v_c)] columns of the joint terms at velocity v.
+  Eigen::Matrix<double, 2, 6> joint_columns(const Vec2& v) const noexcept {
+    Eigen::Matrix<double, 2, 6> Y = Eigen::Matrix<double, 2, 6>::Zero();
+    const double vc = cfg_.coulomb_velocity;
+    Y(0, 0) = 1.0;
+    Y(1, 1) = 1.0;
+    Y(0, 2) = v[0];
+    Y(1, 3) = v[1];
+    Y(0, 4) = std::tanh(v[0] / vc);
+    Y(1, 5) = std::tanh(v[1] / vc);
+    return Y;
+  }
+
+  // Tracking regressor [Ysl, joint columns at qd_p] (u_a gains the joint terms) and, for
+  // the composite law, one sample of the filtered torque model with the torque applied
+  // over the last period (out_.tau still holds it here).
+  void adapt_prepare(const Trig& tr, const Vec2& qd, const Mat25& Ysl, ControlOutput& o) noexcept {
+    Wext_.leftCols<5>() = Ysl;
+    if (joint_terms_) {
+      Wext_.rightCols<6>() = joint_columns(o.q_dot_p);
+      o.u_a += Wext_.rightCols<6>() * d_hat_;
+    }
+    if (composite_) {
+      Mat2P YM = Mat2P::Zero(), Y2 = Mat2P::Zero();
+      YM.leftCols<5>() = adaptation::two_link_momentum_regressor(tr, qd);
+      Y2.leftCols<5>() = adaptation::two_link_lagrange_regressor(tr, qd);
+      if (joint_terms_) Y2.rightCols<6>() = joint_columns(qd);
+      filt_.update(YM, Y2, o.tau);
+      y_f_ = filt_.tau_f() - filt_.W_f().leftCols<5>() * theta_k_;
+    }
+  }
+
+  // One update of [P_hat; joint terms]; returns true when the box acted.
+  bool adapt_update(const ControlOutput& o, bool freeze, Vec5& P_next, JointTerms& d_next) noexcept {
+    VecP x;
+    x << P_hat_, d_hat_;
+    const adaptation::UpdateInfo info = law_.update(x, Wext_, o.Z_q, filt_.W_f(), y_f_, cfg_.dt, freeze);
+    P_next = x.head<5>();
+    d_next = x.tail<6>();
+    return info.projected;
   }
 
   Vec5 gamma_times(const Vec5& v) const noexcept {
@@ -420,6 +567,12 @@ class Controller {
   Vec2 q_safe_;
   bool have_safe_ = false;
   ControlOutput out_;
+  bool extended_ = false, composite_ = false, joint_terms_ = false;
+  adaptation::CompositeLaw<2, 11> law_;
+  adaptation::FilteredRegressor<2, 11> filt_;
+  Mat2P Wext_ = Mat2P::Zero();
+  Vec2 y_f_ = Vec2::Zero();
+  JointTerms d_hat_ = JointTerms::Zero();
 };
 
 }  // namespace rac

@@ -17,13 +17,17 @@ struct Reference {
   Vec2 Xd_ddot = Vec2::Zero();
 };
 
-enum class PathKind : int { circle = 0, lissajous = 1, point_to_point = 2 };
+enum class PathKind : int { circle = 0, lissajous = 1, point_to_point = 2, circle_multisine = 3 };
 
 /// One path description; `kind` selects which fields apply.
 ///  - circle:         Xd = centre + radius [cos(w t + phase), sin(w t + phase)], w = omega
 ///  - lissajous:      Xd_i = centre_i + amplitude_i sin(frequency_i t + phase_i)
 ///  - point_to_point: quintic (zero velocity and acceleration at both ends) from
 ///                    start to goal over `duration`, then holds the goal.
+///  - circle_multisine: the circle plus a multi-sine that excites the parameters
+///                    (identification, docs/adaptation.md):
+///                    Xd += sum_j [ms_amplitude_x_j sin(w_j t), ms_amplitude_y_j cos(w_j t)],
+///                    w_j = ms_frequency_j [rad/s], j = 0..3 (amplitude 0 drops a term)
 struct Path {
   PathKind kind = PathKind::circle;
   Vec2 centre = Vec2(1.0, 1.0);
@@ -36,6 +40,9 @@ struct Path {
   Vec2 start = Vec2(1.2, 1.0);
   Vec2 goal = Vec2(1.0, 1.2);
   double duration = 2.0;
+  Eigen::Vector4d ms_frequency = Eigen::Vector4d(1.7, 2.9, 4.3, 6.1);  ///< circle_multisine [rad/s]
+  Eigen::Vector4d ms_amplitude_x = Eigen::Vector4d::Zero();           ///< circle_multisine [m]
+  Eigen::Vector4d ms_amplitude_y = Eigen::Vector4d::Zero();           ///< circle_multisine [m]
 
   static Path circle(const Vec2& centre, double radius, double omega, double phase = 0.0) {
     Path p;
@@ -56,6 +63,25 @@ struct Path {
     p.phases = phases;
     return p;
   }
+  /// The circle plus a multi-sine (kind circle_multisine).
+  static Path circle_multisine(const Vec2& centre, double radius, double omega, const Eigen::Vector4d& frequency,
+                               const Eigen::Vector4d& amplitude_x, const Eigen::Vector4d& amplitude_y) {
+    Path p = circle(centre, radius, omega);
+    p.kind = PathKind::circle_multisine;
+    p.ms_frequency = frequency;
+    p.ms_amplitude_x = amplitude_x;
+    p.ms_amplitude_y = amplitude_y;
+    return p;
+  }
+  /// rac's exciting path: the paper's circle (centre (1, 1) m, radius 0.2 m, 1 rad/s)
+  /// plus four sines at 1.7, 2.9, 4.3, 6.1 rad/s (incommensurate with the circle and
+  /// each other) of 80, 60, 40, 25 mm in x and y: elbow angle, joint speeds and
+  /// accelerations all vary, so every base parameter and joint term is excited;
+  /// |X| stays within [1.0, 1.85] m (inside the reach, away from the q2 = 0 singularity).
+  static Path exciting() {
+    return circle_multisine(Vec2(1.0, 1.0), 0.2, 1.0, Eigen::Vector4d(1.7, 2.9, 4.3, 6.1),
+                            Eigen::Vector4d(0.08, 0.06, 0.04, 0.025), Eigen::Vector4d(0.08, 0.06, 0.04, 0.025));
+  }
   static Path point_to_point(const Vec2& start, const Vec2& goal, double duration) {
     Path p;
     p.kind = PathKind::point_to_point;
@@ -69,8 +95,12 @@ struct Path {
     auto need = [&](bool ok, const char* name, const char* rule) {
       if (!ok) throw std::invalid_argument(where + "." + name + " " + rule);
     };
-    need(kind == PathKind::circle || kind == PathKind::lissajous || kind == PathKind::point_to_point, "kind",
-         "must be circle, lissajous or point_to_point");
+    need(kind == PathKind::circle || kind == PathKind::lissajous || kind == PathKind::point_to_point ||
+             kind == PathKind::circle_multisine,
+         "kind", "must be circle, lissajous, point_to_point or circle_multisine");
+    need(ms_frequency.allFinite(), "ms_frequency", "must be finite");
+    need(ms_amplitude_x.allFinite(), "ms_amplitude_x", "must be finite");
+    need(ms_amplitude_y.allFinite(), "ms_amplitude_y", "must be finite");
     need(all_finite(centre), "centre", "must be finite");
     need(std::isfinite(radius) && radius >= 0.0, "radius", "must be finite and >= 0");
     need(std::isfinite(omega), "omega", "must be finite");
@@ -87,11 +117,22 @@ struct Path {
   Reference operator()(double t) const noexcept {
     Reference r;
     switch (kind) {
-      case PathKind::circle: {
+      case PathKind::circle:
+      case PathKind::circle_multisine: {
         const double a = omega * t + phase, c = std::cos(a), s = std::sin(a);
         r.Xd = centre + radius * Vec2(c, s);
         r.Xd_dot = radius * omega * Vec2(-s, c);
         r.Xd_ddot = -radius * omega * omega * Vec2(c, s);
+        if (kind == PathKind::circle_multisine) {
+          for (int j = 0; j < 4; ++j) {
+            const double w = ms_frequency[j], ax = ms_amplitude_x[j], ay = ms_amplitude_y[j];
+            if (ax == 0.0 && ay == 0.0) continue;
+            const double sj = std::sin(w * t), cj = std::cos(w * t);
+            r.Xd += Vec2(ax * sj, ay * cj);
+            r.Xd_dot += w * Vec2(ax * cj, -ay * sj);
+            r.Xd_ddot -= w * w * Vec2(ax * sj, ay * cj);
+          }
+        }
         break;
       }
       case PathKind::lissajous: {
