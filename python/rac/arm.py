@@ -34,7 +34,7 @@ import numpy as np
 from . import _core
 from .urdf import ChainDescription, load_urdf
 
-__all__ = ["Arm", "ROBOTS_DIR", "payload_parameters"]
+__all__ = ["Arm", "BaseParameterMap", "ROBOTS_DIR", "payload_parameters"]
 
 #: Directory of the shipped URDFs (panda.urdf, ur5.urdf, two_link.urdf and their LICENSE).
 ROBOTS_DIR = Path(__file__).resolve().parent / "data" / "robots"
@@ -76,6 +76,42 @@ def payload_parameters(mass: float, com: Sequence[float] = (0.0, 0.0, 0.0),
     I = Ic + m * S.T @ S
     h = m * c
     return np.array([m, h[0], h[1], h[2], I[0, 0], I[0, 1], I[1, 1], I[0, 2], I[1, 2], I[2, 2]])
+
+
+class BaseParameterMap:
+    """Identifiable parameters of an arm (from :meth:`Arm.base_parameters`).
+
+    rank: r; independent, dependent: column indices into the 10N parameters;
+    map: the (r, 10N) matrix P with theta_b = P theta; residual: how exactly the
+    stacked regressor satisfies the map. ``to_base(theta)`` = P theta;
+    ``regressor(Y)`` = Y[:, independent], so that regressor(Y) @ to_base(theta) == Y @ theta.
+    """
+
+    def __init__(self, d: dict):
+        self.rank = int(d["rank"])
+        self.independent = np.asarray(d["independent"], dtype=int)
+        self.dependent = np.asarray(d["dependent"], dtype=int)
+        self.map = np.asarray(d["map"])
+        self.residual = float(d["residual"])
+        for a in (self.independent, self.dependent, self.map):
+            a.flags.writeable = False
+
+    def to_base(self, theta) -> np.ndarray:
+        """theta_b = P theta, (r,)."""
+        theta = np.asarray(theta, dtype=float)
+        if theta.shape != (self.map.shape[1],):
+            raise ValueError(f"theta must have shape ({self.map.shape[1]},) (got {theta.shape})")
+        return self.map @ theta
+
+    def regressor(self, Y) -> np.ndarray:
+        """Y_b = Y[:, independent], (N, r)."""
+        Y = np.asarray(Y, dtype=float)
+        if Y.ndim != 2 or Y.shape[1] != self.map.shape[1]:
+            raise ValueError(f"Y must have shape (N, {self.map.shape[1]}) (got {Y.shape})")
+        return Y[:, self.independent]
+
+    def __repr__(self) -> str:
+        return f"BaseParameterMap(rank={self.rank} of {self.map.shape[1]})"
 
 
 class Arm:
@@ -314,6 +350,38 @@ class Arm:
                 out.append(f"joint '{self.joint_names[i]}': {arg} = {x[i]:.6g} outside its {what} limits "
                            f"[{lo[i]:.6g}, {hi[i]:.6g}]")
         return out
+
+    def status(self, q, qd, tau=None) -> int:
+        """The real-time status word of (q, qd[, tau]) (rac/chain/limits.hpp): bit
+        ``rac.status.FAULT_NONFINITE`` for a NaN/inf entry (no ValueError here: this is
+        the check a loop runs), and the informational bits ``rac._core.CHAIN_POSITION_LIMIT``,
+        ``CHAIN_VELOCITY_LIMIT``, ``CHAIN_EFFORT_LIMIT``. 0 = all within limits."""
+        s = self._chain.check_state(q, qd)
+        if tau is not None:
+            s |= self._chain.check_effort(tau)
+        return int(s)
+
+    # --- identifiable parameters and simulation -------------------------------------------
+
+    def base_parameters(self, samples: int = 50, seed: int = 1, tol: float = 1e-9) -> "BaseParameterMap":
+        """The identifiable (base) parameters: numeric column-pivoted QR of Y_sl stacked on
+        `samples` seeded random states (rac/chain/base_parameters.hpp; computed once per
+        argument set and cached). Panda: 43 of 70, UR5: 36 of 60."""
+        key = (int(samples), int(seed), float(tol))
+        cache = self.__dict__.setdefault("_base_cache", {})
+        if key not in cache:
+            cache[key] = BaseParameterMap(self._chain.base_parameters(*key))
+        return cache[key]
+
+    def plant(self, dt: float = 1e-3, substeps: int = 1, coulomb_eps: float = 1e-2, friction: bool = True,
+              method: str = "aba"):
+        """A simulated copy of this arm, ``rac._core.ChainPlantN`` (rac/chain/plant.hpp): RK4
+        with `substeps` per step dt [s], the URDF joint friction (Coulomb term smoothed as
+        tanh(qd / coulomb_eps), coulomb_eps [rad/s]; friction=False drops it), forward
+        dynamics by 'aba' or 'crba'. ``reset(q, qd)``, ``step(tau, tau_ext=None)`` -> status
+        word (limits reported, never clamped), ``attach_payload(payload_parameters(...),
+        t_attach)``, ``q``, ``qd``, ``qdd``, ``t``."""
+        return self._chain.plant(dt, substeps, coulomb_eps, friction, method)
 
     # --- copies with other parameters -----------------------------------------------------
 

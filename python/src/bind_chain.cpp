@@ -326,7 +326,73 @@ void bind_n(py::module_& m) {
       .def("payload_in_last_frame", [](const C& c, py::handle p) {
              return out(c.model.payload_in_last_frame(read_vec<10>(p, "payload")));
            }, py::arg("payload"))
-      .def("scaled", [](const C& c, double s) { return std::make_unique<C>(c.model.scaled(s)); }, py::arg("s"));
+      .def("scaled", [](const C& c, double s) { return std::make_unique<C>(c.model.scaled(s)); }, py::arg("s"))
+      .def("check_state", [](const C& c, py::handle q, py::handle qd) {
+             return check_state(c.model, read_vec<N>(q, "q", false), read_vec<N>(qd, "qd", false));
+           }, py::arg("q"), py::arg("qd"),
+           "Status word of (q, qd) (rac/chain/limits.hpp): non-finite fault, position/velocity limit bits.")
+      .def("check_effort", [](const C& c, py::handle tau) {
+             return check_effort(c.model, read_vec<N>(tau, "tau", false));
+           }, py::arg("tau"), "Status word of tau: non-finite fault, effort limit bit.")
+      .def("base_parameters", [](const C& c, int samples, unsigned seed, double tol) {
+             const BaseParameters<N> bp(c.model, samples, seed, tol);
+             py::dict d;
+             d["rank"] = bp.rank();
+             d["independent"] = bp.independent();
+             d["dependent"] = bp.dependent();
+             const Eigen::MatrixXd P = bp.map();
+             d["map"] = out_mat(P);
+             d["residual"] = bp.residual();
+             return d;
+           }, py::arg("samples") = 50, py::arg("seed") = 1u, py::arg("tol") = 1e-9,
+           "Identifiable parameters (rac/chain/base_parameters.hpp): rank, independent and dependent "
+           "columns, the (rank, 10N) map P with theta_b = P theta, and the fit residual.")
+      .def("plant", [](const C& c, double dt, int substeps, double coulomb_eps, bool friction, const std::string& method) {
+             ChainPlantConfig cfg;
+             cfg.dt = dt;
+             cfg.substeps = substeps;
+             cfg.coulomb_eps = coulomb_eps;
+             cfg.friction = friction;
+             if (method == "aba") {
+               cfg.method = ForwardDynamicsMethod::aba;
+             } else if (method == "crba") {
+               cfg.method = ForwardDynamicsMethod::crba_cholesky;
+             } else {
+               throw py::value_error("method must be 'aba' or 'crba' (got '" + method + "')");
+             }
+             return std::make_unique<ChainPlant<N>>(c.model, cfg);
+           }, py::arg("dt") = 1e-3, py::arg("substeps") = 1, py::arg("coulomb_eps") = 1e-2, py::arg("friction") = true,
+           py::arg("method") = "aba", "A ChainPlantN simulating this arm (rac/chain/plant.hpp).");
+
+  using P = ChainPlant<N>;
+  const std::string pcls = "ChainPlant" + std::to_string(N);
+  py::class_<P>(m, pcls.c_str(),
+                "The simulated arm (rac/chain/plant.hpp): RK4 with substeps, joint friction, a payload switched "
+                "in at a given time, limits reported in the status word (never clamped). Made by Arm.plant().")
+      .def("reset", [](P& p, py::handle q, py::handle qd, double t) {
+             p.reset(read_vec<N>(q, "q"), read_vec<N>(qd, "qd"), t);
+           }, py::arg("q"), py::arg("qd"), py::arg("t") = 0.0, "Set the state q [rad or m], qd, time t [s].")
+      .def("step", [](P& p, py::handle tau, py::handle tau_ext) {
+             const V u = read_vec<N>(tau, "tau", false);
+             return tau_ext.is_none() ? p.step(u) : p.step(u, read_vec<N>(tau_ext, "tau_ext", false));
+           }, py::arg("tau"), py::arg("tau_ext") = py::none(),
+           "One step of dt under the drive torque tau (+ an external joint torque); returns the status word "
+           "(a non-finite torque: kFaultNonFinite, state untouched).")
+      .def("acceleration", [](P& p, py::handle q, py::handle qd, py::handle u) {
+             return out(p.acceleration(read_vec<N>(q, "q"), read_vec<N>(qd, "qd"), read_vec<N>(u, "tau")));
+           }, py::arg("q"), py::arg("qd"), py::arg("tau"), "qdd under tau with friction, current parameter set.")
+      .def("attach_payload", [](P& p, py::handle payload, double t_attach) {
+             p.attach_payload(read_vec<10>(payload, "payload"), t_attach);
+           }, py::arg("payload"), py::arg("t_attach") = 0.0,
+           "Attach 10 payload parameters (tip frame, about its origin) from time t_attach [s] on.")
+      .def("detach_payload", &P::detach_payload)
+      .def_property_readonly("q", [](const P& p) { return out(p.q()); })
+      .def_property_readonly("qd", [](const P& p) { return out(p.qd()); })
+      .def_property_readonly("qdd", [](const P& p) { return out(p.qdd()); })
+      .def_property_readonly("t", &P::t)
+      .def_property_readonly("dt", [](const P& p) { return p.config().dt; })
+      .def_property_readonly("payload_attached", &P::payload_attached)
+      .def("parameters", [](const P& p) { return out(p.parameters()); }, "The 10N parameters in use now.");
 }
 
 template <int N>
@@ -361,6 +427,9 @@ void bind_chain(py::module_& m) {
   bind_n<6>(m);
   bind_n<7>(m);
   m.attr("CHAIN_MAX_DOF") = 7;
+  m.attr("CHAIN_POSITION_LIMIT") = chain_status::kPositionLimit;
+  m.attr("CHAIN_VELOCITY_LIMIT") = chain_status::kVelocityLimit;
+  m.attr("CHAIN_EFFORT_LIMIT") = chain_status::kEffortLimit;
   m.def("serial_chain", &serial_chain, py::arg("description"),
         "A SerialChainN from a description dict (rac.urdf.ChainDescription.to_dict()); ValueError naming the "
         "field on bad input.");

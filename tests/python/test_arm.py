@@ -220,3 +220,75 @@ def test_every_compiled_size(n):
     q, qd, qdd = rng.normal(size=(3, n))
     np.testing.assert_allclose(arm.regressor_slotine_li(q, qd, qd, qdd) @ arm.parameters(),
                                arm.inverse_dynamics(q, qd, qdd), rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("make, rank", [(rac.Arm.panda, 43), (rac.Arm.ur5, 36), (rac.Arm.two_link, 6)])
+def test_base_parameters(make, rank):
+    arm = make()
+    b = arm.base_parameters()
+    assert b.rank == rank and b.map.shape == (rank, 10 * arm.dof) and b.residual < 1e-12
+    assert arm.base_parameters() is b  # computed once
+    assert sorted(list(b.independent) + list(b.dependent)) == list(range(10 * arm.dof))
+    theta = arm.parameters()
+    rng = np.random.default_rng(9)
+    for _ in range(20):  # fresh states, not the ones the map was fitted on
+        q, qd, v, a = rng.uniform(-2, 2, (4, arm.dof))
+        Y = arm.regressor_slotine_li(q, qd, v, a)
+        np.testing.assert_allclose(b.regressor(Y) @ b.to_base(theta), Y @ theta, rtol=0,
+                                   atol=1e-11 * max(1.0, np.abs(Y @ theta).max()))
+    with pytest.raises(ValueError, match="theta must have shape"):
+        b.to_base(np.ones(3))
+
+
+def test_status_word(panda):
+    mid = 0.5 * (panda.lower + panda.upper)
+    z = np.zeros(7)
+    assert panda.status(mid, z) == 0
+    assert panda.status(np.full(7, np.nan), z) & int(rac.status.FAULT_NONFINITE)
+    assert panda.status(z, z) & rac._core.CHAIN_POSITION_LIMIT  # joint 4 cannot be at 0
+    assert panda.status(mid, np.full(7, 10.0)) == rac._core.CHAIN_VELOCITY_LIMIT
+    assert panda.status(mid, z, tau=np.full(7, 100.0)) == rac._core.CHAIN_EFFORT_LIMIT
+    assert panda.status(mid, z, tau=np.full(7, np.inf)) & int(rac.status.FAULT_NONFINITE)
+
+
+def test_plant_is_rk4_of_forward_dynamics_with_friction(panda):
+    dt = 2e-3
+    plant = panda.plant(dt=dt, coulomb_eps=0.0)
+    q0 = 0.5 * (panda.lower + panda.upper)
+    qd0 = np.linspace(-0.5, 0.5, 7)
+    tau = np.linspace(1.0, -1.0, 7)
+    plant.reset(q0, qd0)
+    f = lambda q, qd: panda.forward_dynamics(q, qd, tau + panda.friction_torque(qd))  # noqa: E731
+    k1v, k1a = qd0, f(q0, qd0)
+    k2v, k2a = qd0 + dt / 2 * k1a, f(q0 + dt / 2 * k1v, qd0 + dt / 2 * k1a)
+    k3v, k3a = qd0 + dt / 2 * k2a, f(q0 + dt / 2 * k2v, qd0 + dt / 2 * k2a)
+    k4v, k4a = qd0 + dt * k3a, f(q0 + dt * k3v, qd0 + dt * k3a)
+    assert plant.step(tau) == 0
+    np.testing.assert_allclose(plant.q, q0 + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(plant.qd, qd0 + dt / 6 * (k1a + 2 * k2a + 2 * k3a + k4a), rtol=0, atol=1e-12)
+    assert plant.t == pytest.approx(dt)
+    # a non-finite torque: fault status, state untouched
+    q_before = plant.q
+    assert plant.step(np.full(7, np.nan)) & int(rac.status.FAULT_NONFINITE)
+    np.testing.assert_array_equal(plant.q, q_before)
+    with pytest.raises(ValueError, match=r"tau must have shape \(7,\)"):
+        plant.step(np.zeros(6))
+    with pytest.raises(ValueError, match="method"):
+        panda.plant(method="euler")
+    with pytest.raises(ValueError, match="dt"):
+        panda.plant(dt=0.0)
+
+
+def test_plant_payload_switches_at_its_time(panda):
+    p10 = payload_parameters(1.0, (0, 0, 0.05))
+    plant = panda.plant(dt=1e-3)
+    plant.reset(0.5 * (panda.lower + panda.upper), np.zeros(7))
+    plant.attach_payload(p10, 0.0025)
+    for _ in range(2):
+        plant.step(np.zeros(7))
+        assert not plant.payload_attached
+        np.testing.assert_array_equal(plant.parameters(), panda.parameters())
+    plant.step(np.zeros(7))
+    plant.step(np.zeros(7))  # starts at t = 0.003 >= 0.0025
+    assert plant.payload_attached
+    np.testing.assert_allclose(plant.parameters(), panda.with_payload(parameters=p10).parameters(), rtol=1e-15)
