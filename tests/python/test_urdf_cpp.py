@@ -128,3 +128,45 @@ def test_cpp_loader_rejects_what_python_rejects(urdf_to_json, tmp_path):
             by_urdfdom += 1
     print(f"C++ loader: {same} rejections with the Python loader's message, {by_urdfdom} by urdfdom's parser")
     assert same >= 15
+
+
+CONSUMER_CMAKE = """cmake_minimum_required(VERSION 3.18)
+project(consumer LANGUAGES CXX)
+find_package(rac REQUIRED COMPONENTS urdf)
+add_executable(consumer consumer.cpp)
+target_link_libraries(consumer PRIVATE rac::urdf)
+"""
+CONSUMER_CPP = """#include <rac/chain/chain.hpp>
+#include <rac/chain/urdf_loader.hpp>
+#include <cstdio>
+int main(int, char** argv) {
+  const rac::SerialChain<6> ur5(rac::chain_from_urdf_file(argv[1], "base_link", "tool0"));
+  rac::ChainData<6> data;
+  rac::JointVec<6> q;
+  q << 0.1, -0.2, 0.3, -0.4, 0.5, -0.6;
+  const rac::JointVec<6> g = rac::gravity_torque(ur5, data, q);
+  for (int i = 0; i < 6; ++i) std::printf("%.17g\\n", g[i]);
+}
+"""
+
+
+def test_component_from_the_installed_package(urdf_to_json, tmp_path):
+    """find_package(rac COMPONENTS urdf) from the pip-installed package, as a C++ user would;
+    the program's g(q) equals rac.Arm.ur5().gravity(q)."""
+    import rac
+
+    (tmp_path / "CMakeLists.txt").write_text(CONSUMER_CMAKE)
+    (tmp_path / "consumer.cpp").write_text(CONSUMER_CPP)
+    gen = ["-G", "Ninja"] if shutil.which("ninja") else []
+    p = subprocess.run([shutil.which("cmake"), "-S", tmp_path, "-B", tmp_path / "b", *gen, f"-Drac_DIR={rac.cmake_dir()}",
+                        f"-DPython_EXECUTABLE={sys.executable}", "-DCMAKE_BUILD_TYPE=Release"],
+                       capture_output=True, text=True)
+    if p.returncode != 0 and "urdf_loader" not in str(list(Path(rac.include_dir()).rglob("urdf_loader.hpp"))):
+        pytest.skip("the installed package predates the urdf component")
+    assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
+    p = subprocess.run([shutil.which("cmake"), "--build", tmp_path / "b"], capture_output=True, text=True, timeout=900)
+    assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
+    out = subprocess.run([tmp_path / "b" / "consumer", ROBOTS / "ur5.urdf"], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    g = np.array([float(x) for x in out.stdout.split()])
+    np.testing.assert_allclose(g, rac.Arm.ur5().gravity([0.1, -0.2, 0.3, -0.4, 0.5, -0.6]), rtol=0, atol=1e-12)
