@@ -181,6 +181,32 @@ def _install() -> None:
 _install()
 
 
+def _scenario_default_start() -> None:
+    """``rac.Scenario()`` starts where the paper's scenario does: at rest, with the task
+    error e(0) = (45, 26) mm on its (default) path, elbow up (docs/errata.md, A7 and C10).
+    The C++ default, q = 0, is a singular configuration (q2 = 0) from which the default
+    gains diverge within 0.1 s. An explicit ``q0=`` keyword wins."""
+    cls = _core.Scenario
+    if getattr(cls, "_rac_default_start", False):
+        return
+    original = cls.__init__
+
+    def __init__(self, *args, **kwargs):
+        original(self, *args, **kwargs)
+        if "q0" not in kwargs and not args:
+            try:
+                self.q0 = _core.initial_state_for_error(self.arm, self.path)
+            except ValueError:  # a path out of reach: keep the C++ default
+                pass
+
+    __init__.__doc__ = (original.__doc__ or "") + "\n\n" + (_scenario_default_start.__doc__ or "")
+    cls.__init__ = __init__
+    cls._rac_default_start = True
+
+
+_scenario_default_start()
+
+
 # ---- TOML -----------------------------------------------------------------------------------
 
 def _toml_key(k: str) -> str:

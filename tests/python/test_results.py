@@ -155,9 +155,13 @@ def test_every_axis_has_units():
 def test_estimate_legend_names_true_values_and_bounds():
     import matplotlib.pyplot as plt
 
-    fig = rac.plots.parameter_estimates(rac.simulate("tuned", duration=0.5), [3, 4])
+    sc = rac.scenario("tuned")
+    sc.controller.projection = True
+    sc.controller.P_min, sc.controller.P_max = [0.0] * 5, [2.0, 2.0, 3.0, 20.0, 25.0]
+    fig = rac.plots.parameter_estimates(rac.simulate(sc, duration=0.5), [3, 4])
     labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
     assert any("true 5.75" in s and "bounds [0, 20]" in s for s in labels), labels
+    assert any("true 8.26" in s and "bounds [0, 25]" in s for s in labels), labels
     plt.close(fig)
 
 
