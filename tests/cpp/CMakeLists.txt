@@ -62,17 +62,3 @@ if(TARGET rac::urdf)
   add_test(NAME test_urdf_loader COMMAND test_urdf_loader)
   set_tests_properties(test_urdf_loader PROPERTIES TIMEOUT 300)
 endif()
-
-# The C++ URDF loader (component rac::urdf, rac/chain/urdf_loader.hpp): built only where
-# urdfdom was found (tests/python/test_urdf_cpp.py also compares it with the Python loader).
-if(TARGET rac::urdf)
-  add_executable(test_urdf_loader test_urdf_loader.cpp)
-  target_link_libraries(test_urdf_loader PRIVATE rac::urdf)
-  target_include_directories(test_urdf_loader PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_compile_definitions(test_urdf_loader PRIVATE RAC_ROBOTS_DIR="${rac_SOURCE_DIR}/python/rac/data/robots")
-  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-    target_compile_options(test_urdf_loader PRIVATE -Wall -Wextra)
-  endif()
-  add_test(NAME test_urdf_loader COMMAND test_urdf_loader)
-  set_tests_properties(test_urdf_loader PROPERTIES TIMEOUT 300)
-endif()
