@@ -17,6 +17,8 @@
 //   frame_pose(data, link, T) -> Transform                    kinematics.hpp
 //   tip_jacobian(model, data, q, J)                           jacobian.hpp
 //   tip_bias_acceleration(model, data, q, qd) -> Vec6         jacobian.hpp
+//   frame_jacobian(model, data, q, link, T, J)                jacobian.hpp (frame T on link `link`)
+//   frame_bias_acceleration(model, data, q, qd, link, T) -> Vec6   jacobian.hpp
 //   rnea(model, data, [theta,] q, qd, qdd) -> JointVec<N>     rnea.hpp
 //   rnea_slotine_li(model, data, [theta,] q, qd, v, a) -> JointVec<N>     rnea_slotine_li.hpp
 //   regressor_slotine_li(model, data, q, qd, v, a, Y)         regressor.hpp
