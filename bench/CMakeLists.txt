@@ -70,5 +70,34 @@ if(RAC_BENCH_PINOCCHIO)
   endif()
 endif()
 
+# rac_bench_chain: the serial-chain core (rac/chain/) against Pinocchio on the Panda and
+# the UR5 (example-robot-data's URDFs, loaded by Pinocchio's URDF parser: links the pin
+# wheel's libpinocchio_parsers). Needs `pip install pin example-robot-data`.
+if(RAC_BENCH_PINOCCHIO AND RAC_PINOCCHIO_INCLUDE AND RAC_BOOST_INCLUDE)
+  set(_rac_erd ${_rac_cmeel}/share/example-robot-data/robots)
+  find_file(RAC_PANDA_URDF panda.urdf HINTS ${_rac_erd}/panda_description/urdf NO_DEFAULT_PATH)
+  find_file(RAC_UR5_URDF ur5_robot.urdf HINTS ${_rac_erd}/ur_description/urdf NO_DEFAULT_PATH)
+  find_path(RAC_URDFDOM_HEADERS urdf_model/model.h HINTS ${_rac_cmeel}/include/urdfdom_headers)
+  find_library(RAC_PINOCCHIO_PARSERS pinocchio_parsers HINTS ${_rac_cmeel}/lib)
+  find_library(RAC_PINOCCHIO_DEFAULT pinocchio_default HINTS ${_rac_cmeel}/lib)
+  find_library(RAC_URDFDOM_MODEL urdfdom_model HINTS ${_rac_cmeel}/lib)
+  if(RAC_PANDA_URDF AND RAC_UR5_URDF AND RAC_URDFDOM_HEADERS AND RAC_PINOCCHIO_PARSERS AND RAC_PINOCCHIO_DEFAULT
+     AND RAC_URDFDOM_MODEL)
+    message(STATUS "rac bench: building rac_bench_chain (Panda, UR5 from ${_rac_erd})")
+    rac_bench_target(rac_bench_chain bench_chain.cpp "default" "")
+    target_include_directories(rac_bench_chain SYSTEM PRIVATE ${RAC_PINOCCHIO_INCLUDE} ${RAC_BOOST_INCLUDE}
+                               ${RAC_URDFDOM_HEADERS})
+    target_compile_definitions(rac_bench_chain PRIVATE BOOST_MPL_LIMIT_LIST_SIZE=30 BOOST_MPL_LIMIT_VECTOR_SIZE=30
+                               BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS BOOST_FUSION_INVOKE_MAX_ARITY=12
+                               RAC_PANDA_URDF="${RAC_PANDA_URDF}" RAC_UR5_URDF="${RAC_UR5_URDF}")
+    target_link_libraries(rac_bench_chain PRIVATE ${RAC_PINOCCHIO_PARSERS} ${RAC_PINOCCHIO_DEFAULT} ${RAC_URDFDOM_MODEL})
+    get_filename_component(_rac_pin_libdir ${RAC_PINOCCHIO_PARSERS} DIRECTORY)
+    set_target_properties(rac_bench_chain PROPERTIES BUILD_RPATH ${_rac_pin_libdir})
+    list(APPEND _rac_run COMMAND rac_bench_chain --out ${_rac_results}/cpp_chain.json)
+  else()
+    message(STATUS "rac bench: rac_bench_chain skipped (needs pin and example-robot-data)")
+  endif()
+endif()
+
 add_custom_target(rac_bench_run ${_rac_run} WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
                   COMMENT "Running the C++ benchmarks (JSON to bench/results/)" USES_TERMINAL)
