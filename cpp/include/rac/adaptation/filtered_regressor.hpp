@@ -17,7 +17,7 @@
 //     eps = h * tau - W_f theta_hat = W_f (theta - theta_hat) + h * (what is not modelled)
 // is what composite adaptation feeds back besides the tracking error.
 //
-// For the two-link arm in the base parameters of eq. (45) (ERRATA point 5):
+// For the two-link arm in the base parameters of eq. (45) (docs/errata.md, A5):
 //     Y_M = [[qd1 + qd2, c2 (2 qd1 + qd2), qd1, 0, 0],
 //            [qd1 + qd2, c2 qd1,           0,   0, 0]]
 //     Y_2 = [[0, 0,                    0, c12, c1],

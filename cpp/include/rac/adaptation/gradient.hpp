@@ -1,5 +1,5 @@
 // rac/adaptation/gradient.hpp: the paper's gradient adaptive law (eq. 36 with a gain
-// matrix, ERRATA 4), for any regressor size N x P, with the robust modifications and
+// matrix, docs/errata.md C4), for any regressor size N x P, with the robust modifications and
 // the box of rac/adaptation/modifications.hpp:
 //
 //   P_hat' = Gamma (d(|s|) W^T s - l(|s|) (P_hat - P_0)),   then  P_hat <- clip(P_hat, lo, hi)
