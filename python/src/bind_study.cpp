@@ -2,7 +2,6 @@
 // bindings.cpp through bind_study(m), after Scenario and SensorModel exist.
 //   XFilterKind, XFilterConfig, SensorModel.x_filter   (rac/filters.hpp)
 //   study_run_metrics(scenarios, threads, ...)        (rac/study.hpp)
-#include <pybind11/functional.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -17,26 +16,13 @@
 
 #include "rac/filters.hpp"
 #include "rac/study.hpp"
+#include "support.hpp"
 
 namespace py = pybind11;
 using namespace rac;
 
 namespace {
 
-Vec2 vec2(const py::handle& obj, const char* name) {
-  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
-  if (!a) throw py::value_error(std::string(name) + " must be a float array of shape (2,) or a scalar");
-  if (a.ndim() == 0) return Vec2::Constant(*a.data());
-  if (a.ndim() != 1 || a.shape(0) != 2) throw py::value_error(std::string(name) + " must have shape (2,) or be a scalar");
-  return Vec2(a.data()[0], a.data()[1]);
-}
-
-py::array ro2(const Vec2& v) {
-  py::array_t<double> a(2);
-  std::memcpy(a.mutable_data(), v.data(), 2 * sizeof(double));
-  a.attr("flags").attr("writeable") = false;
-  return a;
-}
 
 template <typename T>
 py::array column(const std::vector<RunMetrics>& r, T (*get)(const RunMetrics&)) {
@@ -72,72 +58,42 @@ void bind_study(py::module_& m) {
        return r;
      }),
      "XFilterConfig(**fields): kind, time_constant [s], alpha, beta, lengths [m], pass_x_dot.")
-      .def_property(
-          "kind", [](const XFilterConfig& c) { return c.kind; },
-          [](XFilterConfig& c, py::object v) {
-            if (py::isinstance<py::str>(v)) {
-              const std::string s = v.cast<std::string>();
-              if (s == "none") c.kind = XFilterKind::none;
-              else if (s == "low_pass") c.kind = XFilterKind::low_pass;
-              else if (s == "alpha_beta") c.kind = XFilterKind::alpha_beta;
-              else if (s == "complementary") c.kind = XFilterKind::complementary;
-              else if (s == "complementary_ab") c.kind = XFilterKind::complementary_ab;
-              else
-                throw py::value_error("XFilterConfig.kind must be one of none, low_pass, alpha_beta, complementary, complementary_ab (got '" +
-                                      s + "')");
-            } else {
-              c.kind = v.cast<XFilterKind>();
-            }
-          })
-      .def_readwrite("time_constant", &XFilterConfig::time_constant, "[s]")
-      .def_readwrite("alpha", &XFilterConfig::alpha)
-      .def_readwrite("beta", &XFilterConfig::beta)
-      .def_readwrite("pass_x_dot", &XFilterConfig::pass_x_dot)
-      .def_property(
-          "lengths", [](const XFilterConfig& c) { return ro2(c.lengths); },
-          [](XFilterConfig& c, py::object v) { c.lengths = vec2(v, "XFilterConfig.lengths"); }, "[m]")
+      .def_property("kind", RAC_FIELD(XFilterConfig, kind), "none, low_pass, alpha_beta, complementary, complementary_ab")
+      .def_property("time_constant", RAC_FIELD(XFilterConfig, time_constant), "[s]")
+      .def_property("alpha", RAC_FIELD(XFilterConfig, alpha))
+      .def_property("beta", RAC_FIELD(XFilterConfig, beta))
+      .def_property("pass_x_dot", RAC_FIELD(XFilterConfig, pass_x_dot))
+      .def_property("lengths", RAC_FIELD(XFilterConfig, lengths), "[m]")
       .def("validate", [](const XFilterConfig& c) { c.validate(); })
       .def("copy", [](const XFilterConfig& c) { return c; });
 
   // SensorModel is registered by bindings.cpp; add the field that lives in filters.hpp.
   auto sm = py::reinterpret_borrow<py::class_<SensorModel>>(m.attr("SensorModel"));
-  sm.def_readwrite("x_filter", &SensorModel::x_filter, "filter stage on X (XFilterConfig)");
+  sm.def_property("x_filter", RAC_FIELD(SensorModel, x_filter), "filter stage on X (XFilterConfig)");
 
   m.def(
       "study_run_metrics",
-      [](const std::vector<Scenario>& scs, int threads, double threshold_mm, double after_s, double chatter_from_s,
-         std::function<void(std::size_t)> progress) {
-        for (const auto& s : scs) s.validate();  // ValueError before any work
-        MetricsOptions o{threshold_mm, after_s, chatter_from_s};
-        std::vector<RunMetrics> out;
-        {
-          py::gil_scoped_release release;
-          std::atomic<std::size_t> done{0};
-          std::exception_ptr err;
-          std::thread runner([&] {
-            try {
-              run_metrics_batch(scs, o, threads, out, &done);
-            } catch (...) {
-              err = std::current_exception();
-            }
-            done.store(scs.size() + 1);  // sentinel: finished
-          });
-          std::size_t reported = 0;
-          while (progress) {
-            const std::size_t d = done.load();
-            const bool finished = d > scs.size();
-            const std::size_t now = finished ? scs.size() : d;
-            if (now != reported) {
-              py::gil_scoped_acquire acquire;
-              progress(now - reported);
-              reported = now;
-            }
-            if (finished) break;
-            std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      [](const py::handle& scenarios, const py::handle& threads_, const py::handle& threshold_mm,
+         const py::handle& after_s, const py::handle& chatter_from_s, const py::object& progress) {
+        const std::vector<Scenario> scs = racpy::to_objects<Scenario>(scenarios, "scenarios");
+        const int threads = static_cast<int>(racpy::to_integer(threads_, "threads", 1, 4096));
+        const MetricsOptions o{racpy::to_real(threshold_mm, "threshold_mm"), racpy::to_real(after_s, "after_s"),
+                               racpy::to_real(chatter_from_s, "chatter_from_s")};
+        if (!progress.is_none() && !PyCallable_Check(progress.ptr()))
+          racpy::raise(PyExc_TypeError, "progress must be callable or None; got " + racpy::describe(progress));
+        const std::size_t n = scs.size();
+        for (std::size_t i = 0; i < n; ++i) {  // ValueError before any work, naming the run
+          try {
+            scs[i].validate();
+          } catch (const std::invalid_argument& e) {
+            throw py::value_error("study_run_metrics: run " + std::to_string(i) + " of " + std::to_string(n) + ": " +
+                                  e.what());
           }
-          runner.join();
-          if (err) std::rethrow_exception(err);
         }
+        std::vector<RunMetrics> out;
+        racpy::watch([&](std::atomic<bool>& stop,
+                         std::atomic<std::size_t>& done) { run_metrics_batch(scs, o, threads, out, &done, &stop); },
+                     n, progress, "study_run_metrics:");
         py::dict d;
         d["success"] = column<bool>(out, [](const RunMetrics& r) { return r.success; });
         d["settle_time_s"] = column<double>(out, [](const RunMetrics& r) { return r.settle_time_s; });
@@ -157,7 +113,7 @@ void bind_study(py::module_& m) {
         return d;
       },
       py::arg("scenarios"), py::arg("threads") = 2, py::arg("threshold_mm") = 1.0, py::arg("after_s") = 1.0,
-      py::arg("chatter_from_s") = 0.1, py::arg("progress") = nullptr,
+      py::arg("chatter_from_s") = 0.1, py::arg("progress") = py::none(),
       "Run scenarios on a std::thread pool (GIL released) keeping only their metrics (rac/study.hpp); "
       "returns a dict of numpy columns, one entry per scenario. progress(n) is called with the number of "
       "newly finished runs.");

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -16,28 +17,20 @@
 #include <vector>
 
 #include "rac/rac.hpp"
+#include "support.hpp"
 
 namespace py = pybind11;
 using namespace rac;
+using racpy::f64_array;
+using racpy::ro_copy;
+using racpy::to_enum;
+using racpy::to_real;
+using racpy::to_vec;
 
 void bind_study(py::module_& m);  // bind_study.cpp
 void bind_chain(py::module_& m);  // bind_chain.cpp
 
 namespace {
-
-// A 1-D float64 numpy array of length N (any stride; writable if asked), else nullptr.
-// Checked on numpy's struct directly: PyArray_FromAny costs more than the controller step.
-template <int N>
-inline const py::detail::PyArray_Proxy* f64_array(const py::handle& obj, bool writable = false) {
-  const auto& api = py::detail::npy_api::get();
-  if (!api.PyArray_Check_(obj.ptr())) return nullptr;
-  const auto* p = py::detail::array_proxy(obj.ptr());
-  static PyObject* const f64 = py::dtype::of<double>().release().ptr();  // kept for the process
-  if (p->nd != 1 || p->dimensions[0] != N || (writable && !(p->flags & py::detail::npy_api::NPY_ARRAY_WRITEABLE_)) ||
-      !api.PyArray_EquivTypes_(p->descr, f64))
-    return nullptr;
-  return p;
-}
 
 // New numpy arrays from small Eigen objects (row-major), cheaper than the Eigen caster's
 // capsule-owned copy.
@@ -56,37 +49,8 @@ inline py::array_t<double> out_mat(const Eigen::Matrix<double, R, C>& m) {
   return a;
 }
 
-// numpy float64 array-like -> fixed-size Eigen, with a ValueError naming the field.
-// A scalar is broadcast to every entry when `allow_scalar`. float64 arrays of shape (N,)
-// are read in place (the fast path); anything else goes through numpy's conversion.
-template <int N>
-Eigen::Matrix<double, N, 1> to_vec(const py::handle& obj, const char* name, bool allow_scalar = true) {
-  if (const auto* p = f64_array<N>(obj)) {
-    Eigen::Matrix<double, N, 1> v;
-    for (int i = 0; i < N; ++i) std::memcpy(&v[i], p->data + i * p->strides[0], sizeof(double));
-    return v;
-  }
-  py::array_t<double, py::array::c_style | py::array::forcecast> a;
-  try {
-    a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
-  } catch (...) {
-  }
-  if (!a) throw py::value_error(std::string(name) + " must be a float array of shape (" + std::to_string(N) + ",)");
-  Eigen::Matrix<double, N, 1> v;
-  if (a.ndim() == 0 && allow_scalar) {
-    v.setConstant(*a.data());
-  } else if (a.ndim() == 1 && a.shape(0) == N) {
-    std::memcpy(v.data(), a.data(), sizeof(double) * N);
-  } else {
-    throw py::value_error(std::string(name) + " must have shape (" + std::to_string(N) + ",)" +
-                          (allow_scalar ? " or be a scalar" : ""));
-  }
-  return v;
-}
-
 Mat5 to_gamma(const py::handle& obj) {
-  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
-  if (!a) throw py::value_error("ControllerConfig.Gamma must be a float array");
+  const auto a = racpy::real_array(obj, "ControllerConfig.Gamma", "a scalar, a (5,) diagonal or a (5, 5) matrix");
   Mat5 G = Mat5::Zero();
   if (a.ndim() == 0) {
     G.diagonal().setConstant(*a.data());
@@ -101,43 +65,6 @@ Mat5 to_gamma(const py::handle& obj) {
   return G;
 }
 
-// Read-only numpy copy of a small Eigen object (so `cfg.K[0] = 1` fails loudly
-// instead of silently editing a temporary).
-template <typename M>
-py::array ro_copy(const M& m) {
-  py::array a;
-  if constexpr (M::ColsAtCompileTime == 1) {
-    a = py::array_t<double>(M::RowsAtCompileTime);
-    std::memcpy(a.mutable_data(), m.data(), sizeof(double) * M::RowsAtCompileTime);
-  } else {
-    Eigen::Matrix<double, M::RowsAtCompileTime, M::ColsAtCompileTime, Eigen::RowMajor> r = m;
-    a = py::array_t<double>({M::RowsAtCompileTime, M::ColsAtCompileTime});
-    std::memcpy(a.mutable_data(), r.data(), sizeof(double) * r.size());
-  }
-  a.attr("flags").attr("writeable") = false;
-  return a;
-}
-
-// Enum from an enum value or its name (case-insensitive string).
-template <typename E>
-E to_enum(const py::handle& obj, const char* name) {
-  if (py::isinstance<py::str>(obj)) {
-    std::string s = obj.cast<std::string>();
-    py::dict members = py::type::of(py::cast(static_cast<E>(0))).attr("__members__");
-    for (auto kv : members)
-      if (py::cast<std::string>(kv.first) == s) return py::cast<E>(kv.second);
-    std::string names;
-    for (auto kv : members) names += (names.empty() ? "" : ", ") + py::cast<std::string>(kv.first);
-    throw py::value_error(std::string(name) + " must be one of " + names + " (got '" + s + "')");
-  }
-  try {
-    return py::cast<E>(obj);
-  } catch (const py::cast_error&) {
-    throw py::value_error(std::string(name) + " must be a " + py::cast<std::string>(py::type::of(py::cast(static_cast<E>(0))).attr("__name__")) +
-                          " or its name");
-  }
-}
-
 // Apply keyword arguments as attribute assignments; unknown names are a ValueError.
 void apply_kwargs(py::object self, const py::kwargs& kw, const char* cls) {
   for (auto item : kw) {
@@ -148,10 +75,8 @@ void apply_kwargs(py::object self, const py::kwargs& kw, const char* cls) {
   }
 }
 
-#define RAC_VEC_PROP(cls, Struct, N, field, doc)                                                            \
-  cls.def_property(                                                                                         \
-      #field, [](const Struct& s) { return ro_copy(s.field); },                                             \
-      [](Struct& s, py::object v) { s.field = to_vec<N>(v, #Struct "." #field); }, doc)
+// A vector field of N entries (N is the field's own size; kept for the reader).
+#define RAC_VEC_PROP(cls, Struct, N, field, doc) cls.def_property(#field, RAC_FIELD(Struct, field), doc)
 
 // step()'s arguments: six (2,) arrays and an optional measured X_dot (None if absent).
 void read_step_args(Measurement& mm, Reference& r, py::handle q, py::handle qd, py::handle X, py::handle Xd,
@@ -305,6 +230,14 @@ PYBIND11_MODULE(_core, m) {
   st.attr("FAULT_RANGE") = status::kFaultRange;
   st.attr("FAULT_NUMERICAL") = status::kFaultNumerical;
   st.attr("FAULT_MASK") = status::kFaultMask;
+  st.attr("SAFE_GRAVITY") = status::kSafeGravity;
+  st.attr("SAFE_HOLD") = status::kSafeHold;
+  st.attr("SAFE_DAMPED") = status::kSafeDamped;
+  st.attr("SAFE_ZERO") = status::kSafeZero;
+  py::enum_<FaultPolicy>(m, "FaultPolicy", "Safe torque of a faulted step (rac/fault_policy.hpp, docs/faults.md).")
+      .value("nominal_gravity", FaultPolicy::nominal_gravity, "G(theta_k, q): the nominal model only")
+      .value("gravity", FaultPolicy::gravity, "G(theta_k + P_hat, q) - D qd (default)")
+      .value("hold", FaultPolicy::hold, "the last good torque for fault_hold_time, then as gravity");
 
   // ---- arm parameters ---------------------------------------------------------------
   py::class_<ArmParameters> arm(m, "ArmParameters",
@@ -316,11 +249,11 @@ PYBIND11_MODULE(_core, m) {
             return o.cast<ArmParameters>();
           }),
           "ArmParameters(**fields): defaults are Table 1 (1, 1, 1, 1, 9.8); validated.")
-      .def_readwrite("l1", &ArmParameters::l1)
-      .def_readwrite("l2", &ArmParameters::l2)
-      .def_readwrite("m1", &ArmParameters::m1)
-      .def_readwrite("m2", &ArmParameters::m2)
-      .def_readwrite("g", &ArmParameters::g)
+      .def_property("l1", RAC_FIELD(ArmParameters, l1))
+      .def_property("l2", RAC_FIELD(ArmParameters, l2))
+      .def_property("m1", RAC_FIELD(ArmParameters, m1))
+      .def_property("m2", RAC_FIELD(ArmParameters, m2))
+      .def_property("g", RAC_FIELD(ArmParameters, g))
       .def("validate", [](const ArmParameters& a) { a.validate(); }, "Raise ValueError naming a bad field.")
       .def("theta", [](const ArmParameters& a) { return ro_copy(theta(a)); }, "Base parameters of eq. (45), shape (5,).")
       .def("__repr__", [](const ArmParameters& a) {
@@ -329,7 +262,7 @@ PYBIND11_MODULE(_core, m) {
       });
   m.def("table1_arm", &table1_arm, "Table 1: the simulated arm.");
   m.def("table2_known_arm", &table2_known_arm, "Table 2: the controller's nominal model.");
-  m.def("theta", [](const ArmParameters& a) { return ro_copy(theta(a)); }, py::arg("arm"),
+  m.def("theta", [](const py::handle& a) { return ro_copy(theta(racpy::to_object<ArmParameters>(a, "arm"))); }, py::arg("arm"),
         "eq. (45): theta = [l2^2 m2, l1 l2 m2, l1^2 (m1+m2), m2 l2 g, (m1+m2) l1 g].");
 
   // ---- model functions (numpy in, numpy out) -------------------------------------------
@@ -354,19 +287,24 @@ PYBIND11_MODULE(_core, m) {
           return out_mat(Mat25(regressor_slotine_li(trig(v2(q, "q")), v2(qd, "qd"), v2(v, "v"), v2(a, "a"))));
         },
         py::arg("q"), py::arg("qd"), py::arg("v"), py::arg("a"), "Ysl theta = M a + C(q, qd) v + G; shape (2, 5).");
-  m.def("forward_kinematics", [=](double l1, double l2, py::object q) { return out_vec(Vec2(forward_kinematics(l1, l2, v2(q, "q")))); },
+  m.def("forward_kinematics", [=](py::handle l1, py::handle l2, py::object q) {
+          return out_vec(Vec2(forward_kinematics(to_real(l1, "l1"), to_real(l2, "l2"), v2(q, "q"))));
+        },
         py::arg("l1"), py::arg("l2"), py::arg("q"), "eq. (47): X(q); shape (2,) [m].");
-  m.def("jacobian", [=](double l1, double l2, py::object q) { return out_mat(Mat2(jacobian(l1, l2, v2(q, "q")))); },
+  m.def("jacobian", [=](py::handle l1, py::handle l2, py::object q) {
+          return out_mat(Mat2(jacobian(to_real(l1, "l1"), to_real(l2, "l2"), v2(q, "q"))));
+        },
         py::arg("l1"), py::arg("l2"), py::arg("q"), "eq. (46): J(q); shape (2, 2).");
   m.def("jacobian_dot",
-        [=](double l1, double l2, py::object q, py::object qd) {
-          return out_mat(Mat2(jacobian_dot(l1, l2, trig(v2(q, "q")), v2(qd, "qd"))));
+        [=](py::handle l1, py::handle l2, py::object q, py::object qd) {
+          return out_mat(Mat2(jacobian_dot(to_real(l1, "l1"), to_real(l2, "l2"), trig(v2(q, "q")), v2(qd, "qd"))));
         },
         py::arg("l1"), py::arg("l2"), py::arg("q"), py::arg("qd"), "dJ/dt along qd; shape (2, 2).");
   m.def("inverse_kinematics",
-        [=](double l1, double l2, py::object X, bool elbow_up) -> py::object {
+        [=](py::handle l1, py::handle l2, py::object X, py::handle elbow_up) -> py::object {
           Vec2 q;
-          if (!inverse_kinematics(l1, l2, v2(X, "X"), q, elbow_up)) return py::none();
+          if (!inverse_kinematics(to_real(l1, "l1"), to_real(l2, "l2"), v2(X, "X"), q, racpy::to_bool(elbow_up, "elbow_up")))
+            return py::none();
           return py::cast(q);
         },
         py::arg("l1"), py::arg("l2"), py::arg("X"), py::arg("elbow_up") = true,
@@ -383,10 +321,10 @@ PYBIND11_MODULE(_core, m) {
   RAC_VEC_PROP(dist, Disturbance, 2, constant, "constant torque per joint [N m]");
   RAC_VEC_PROP(dist, Disturbance, 2, step_amplitude, "step added at step_time [N m]");
   RAC_VEC_PROP(dist, Disturbance, 2, sin_amplitude, "sinusoid amplitude [N m]");
-  dist.def_readwrite("step_time", &Disturbance::step_time)
-      .def_readwrite("sin_omega", &Disturbance::sin_omega)
-      .def_readwrite("sin_phase", &Disturbance::sin_phase)
-      .def("__call__", [](const Disturbance& d, double t) { return Vec2(d(t)); }, py::arg("t"));
+  dist.def_property("step_time", RAC_FIELD(Disturbance, step_time))
+      .def_property("sin_omega", RAC_FIELD(Disturbance, sin_omega))
+      .def_property("sin_phase", RAC_FIELD(Disturbance, sin_phase))
+      .def("__call__", [](const Disturbance& d, py::handle t) { return Vec2(d(to_real(t, "t"))); }, py::arg("t"));
 
   py::class_<UnstructuredTerms> ut(m, "UnstructuredTerms",
                                    "Friction and disturbance dA = F_d qd + F_s(qd) + T_d(t) (eqs. 1, 23); defaults Table 1.");
@@ -401,10 +339,10 @@ PYBIND11_MODULE(_core, m) {
   RAC_VEC_PROP(ut, UnstructuredTerms, 2, F_s, "Coulomb level per joint [N m]");
   ut.def_property("coulomb", [](const UnstructuredTerms& u) { return u.coulomb; },
                   [](UnstructuredTerms& u, py::object v) { u.coulomb = to_enum<CoulombModel>(v, "UnstructuredTerms.coulomb"); })
-      .def_readwrite("coulomb_eps", &UnstructuredTerms::coulomb_eps)
-      .def_readwrite("T_d", &UnstructuredTerms::T_d)
+      .def_property("coulomb_eps", RAC_FIELD(UnstructuredTerms, coulomb_eps))
+      .def_property("T_d", RAC_FIELD(UnstructuredTerms, T_d))
       .def("validate", [](const UnstructuredTerms& u) { u.validate(); })
-      .def("__call__", [](const UnstructuredTerms& u, double t, py::object qd) { return Vec2(u(t, to_vec<2>(qd, "qd", false))); },
+      .def("__call__", [](const UnstructuredTerms& u, py::handle t, py::object qd) { return Vec2(u(to_real(t, "t"), to_vec<2>(qd, "qd", false))); },
            py::arg("t"), py::arg("qd"), "dA(t, qd) [N m].");
 
   // ---- path -------------------------------------------------------------------------------
@@ -415,24 +353,38 @@ PYBIND11_MODULE(_core, m) {
         o.cast<Path&>().validate();
         return o.cast<Path>();
       }))
-      .def_static("circle", &Path::circle, py::arg("centre"), py::arg("radius"), py::arg("omega"), py::arg("phase") = 0.0,
+      .def_static("circle",
+                  [](py::handle c, py::handle r, py::handle w, py::handle ph) {
+                    return Path::circle(to_vec<2>(c, "centre", false), to_real(r, "radius"), to_real(w, "omega"),
+                                        to_real(ph, "phase"));
+                  },
+                  py::arg("centre"), py::arg("radius"), py::arg("omega"), py::arg("phase") = 0.0,
                   "Circle: Xd = centre + radius [cos(omega t + phase), sin(omega t + phase)].")
-      .def_static("lissajous", &Path::lissajous, py::arg("centre"), py::arg("amplitude"), py::arg("frequency"),
-                  py::arg("phases") = Vec2::Zero().eval(), "Xd_i = centre_i + amplitude_i sin(frequency_i t + phases_i).")
-      .def_static("point_to_point", &Path::point_to_point, py::arg("start"), py::arg("goal"), py::arg("duration"),
+      .def_static("lissajous",
+                  [](py::handle c, py::handle a, py::handle f, py::handle ph) {
+                    return Path::lissajous(to_vec<2>(c, "centre", false), to_vec<2>(a, "amplitude", false),
+                                           to_vec<2>(f, "frequency", false), to_vec<2>(ph, "phases", false));
+                  },
+                  py::arg("centre"), py::arg("amplitude"), py::arg("frequency"), py::arg("phases") = out_vec(Vec2(Vec2::Zero())), "Xd_i = centre_i + amplitude_i sin(frequency_i t + phases_i).")
+      .def_static("point_to_point",
+                  [](py::handle a, py::handle b, py::handle T) {
+                    return Path::point_to_point(to_vec<2>(a, "start", false), to_vec<2>(b, "goal", false),
+                                                to_real(T, "duration"));
+                  },
+                  py::arg("start"), py::arg("goal"), py::arg("duration"),
                   "Quintic move from start to goal over duration, then hold.")
       .def_static("exciting", &Path::exciting,
                   "rac's exciting path: the paper's circle plus sines at 1.7, 2.9, 4.3, 6.1 rad/s (docs/adaptation.md).")
       .def_property("kind", [](const Path& p) { return p.kind; },
                     [](Path& p, py::object v) { p.kind = to_enum<PathKind>(v, "Path.kind"); })
-      .def_readwrite("radius", &Path::radius)
-      .def_readwrite("omega", &Path::omega)
-      .def_readwrite("phase", &Path::phase)
-      .def_readwrite("duration", &Path::duration)
+      .def_property("radius", RAC_FIELD(Path, radius))
+      .def_property("omega", RAC_FIELD(Path, omega))
+      .def_property("phase", RAC_FIELD(Path, phase))
+      .def_property("duration", RAC_FIELD(Path, duration))
       .def("validate", [](const Path& p) { p.validate(); })
       .def("__call__",
-           [](const Path& p, double t) {
-             const Reference r = p(t);
+           [](const Path& p, py::handle t) {
+             const Reference r = p(to_real(t, "t"));
              return py::make_tuple(Vec2(r.Xd), Vec2(r.Xd_dot), Vec2(r.Xd_ddot));
            },
            py::arg("t"), "(Xd, Xd_dot, Xd_ddot) at time t, each shape (2,).");
@@ -460,57 +412,55 @@ PYBIND11_MODULE(_core, m) {
       .def("copy", [](const ControllerConfig& c) { return c; })
       .def_property("law", [](const ControllerConfig& c) { return c.law; },
                     [](ControllerConfig& c, py::object v) { c.law = to_enum<Law>(v, "ControllerConfig.law"); })
-      .def_readwrite("known", &ControllerConfig::known, "nominal model (Table 2)")
-      .def_readwrite("alpha", &ControllerConfig::alpha, "eq. (11) [1/s]")
+      .def_property("known", RAC_FIELD(ControllerConfig, known), "nominal model (Table 2)")
+      .def_property("alpha", RAC_FIELD(ControllerConfig, alpha), "eq. (11) [1/s]")
       .def_property("rho_mode", [](const ControllerConfig& c) { return c.rho_mode; },
                     [](ControllerConfig& c, py::object v) { c.rho_mode = to_enum<RhoMode>(v, "ControllerConfig.rho_mode"); })
-      .def_readwrite("rho", &ControllerConfig::rho, "[N m]")
-      .def_readwrite("xi_f0", &ControllerConfig::xi_f0)
-      .def_readwrite("xi_f1", &ControllerConfig::xi_f1)
-      .def_readwrite("xi_t", &ControllerConfig::xi_t)
+      .def_property("rho", RAC_FIELD(ControllerConfig, rho), "[N m]")
+      .def_property("xi_f0", RAC_FIELD(ControllerConfig, xi_f0))
+      .def_property("xi_f1", RAC_FIELD(ControllerConfig, xi_f1))
+      .def_property("xi_t", RAC_FIELD(ControllerConfig, xi_t))
       .def_property("robust_mode", [](const ControllerConfig& c) { return c.robust_mode; },
                     [](ControllerConfig& c, py::object v) {
                       c.robust_mode = to_enum<RobustMode>(v, "ControllerConfig.robust_mode");
                     })
-      .def_readwrite("boundary_layer", &ControllerConfig::boundary_layer, "[rad/s]")
+      .def_property("boundary_layer", RAC_FIELD(ControllerConfig, boundary_layer), "[rad/s]")
       .def_property("Gamma", [](const ControllerConfig& c) { return ro_copy(c.Gamma); },
                     [](ControllerConfig& c, py::object v) { c.Gamma = to_gamma(v); },
                     "adaptation gain (5, 5); set from a scalar, a diagonal (5,) or a matrix")
-      .def_readwrite("projection", &ControllerConfig::projection)
-      .def_readwrite("torque_limit", &ControllerConfig::torque_limit)
-      .def_readwrite("freeze_adaptation_when_saturated", &ControllerConfig::freeze_adaptation_when_saturated)
+      .def_property("projection", RAC_FIELD(ControllerConfig, projection))
+      .def_property("torque_limit", RAC_FIELD(ControllerConfig, torque_limit))
+      .def_property("freeze_adaptation_when_saturated", RAC_FIELD(ControllerConfig, freeze_adaptation_when_saturated))
       .def_property("regressor", [](const ControllerConfig& c) { return c.regressor; },
                     [](ControllerConfig& c, py::object v) {
                       c.regressor = to_enum<RegressorForm>(v, "ControllerConfig.regressor");
                     })
-      .def_readwrite("qdd_filter_time_constant", &ControllerConfig::qdd_filter_time_constant, "[s]")
-      .def_readwrite("dt", &ControllerConfig::dt, "controller period [s]")
-      .def_readwrite("singular_det", &ControllerConfig::singular_det, "[m^2]")
-      .def_readwrite("damping", &ControllerConfig::damping, "[m]")
-      .def_readwrite("input_limit", &ControllerConfig::input_limit)
-      .def_readwrite("has_true_parameters", &ControllerConfig::has_true_parameters)
-      .def_property("estimator", [](const ControllerConfig& c) { return c.estimator; },
-                    [](ControllerConfig& c, py::object v) { c.estimator = to_enum<Estimator>(v, "ControllerConfig.estimator"); },
-                    "gradient (paper) or composite (docs/adaptation.md)")
-      .def_readwrite("prediction_bandwidth", &ControllerConfig::prediction_bandwidth,
-                     "composite: lambda of the filtered torque model [rad/s]")
-      .def_readwrite("prediction_gain", &ControllerConfig::prediction_gain, "composite: kappa")
-      .def_readwrite("prediction_normalisation", &ControllerConfig::prediction_normalisation,
-                     "composite: nu of m^2 = 1 + nu |W_f|^2")
-      .def_property("gain_update", [](const ControllerConfig& c) { return c.gain_update; },
-                    [](ControllerConfig& c, py::object v) {
-                      c.gain_update = to_enum<adaptation::GainUpdate>(v, "ControllerConfig.gain_update");
-                    }, "composite: constant or bounded_forgetting")
-      .def_readwrite("forgetting", &ControllerConfig::forgetting, "lambda_0 of bounded-gain forgetting [1/s]")
-      .def_readwrite("gain_bound", &ControllerConfig::gain_bound, "k_0: bound on |Gamma|_F")
-      .def_readwrite("dead_zone", &ControllerConfig::dead_zone, "no adaptation while |Z_q| <= dead_zone [rad/s]")
-      .def_property("leakage", [](const ControllerConfig& c) { return c.leakage; },
-                    [](ControllerConfig& c, py::object v) {
-                      c.leakage = to_enum<adaptation::Leakage>(v, "ControllerConfig.leakage");
-                    }, "none, sigma or e_modification")
-      .def_readwrite("leakage_gain", &ControllerConfig::leakage_gain, "sigma of the leakage")
-      .def_readwrite("coulomb_velocity", &ControllerConfig::coulomb_velocity,
-                     "joint Coulomb column tanh(qd / coulomb_velocity) [rad/s]");
+      .def_property("qdd_filter_time_constant", RAC_FIELD(ControllerConfig, qdd_filter_time_constant), "[s]")
+      .def_property("dt", RAC_FIELD(ControllerConfig, dt), "controller period [s]")
+      .def_property("singular_det", RAC_FIELD(ControllerConfig, singular_det), "[m^2]")
+      .def_property("damping", RAC_FIELD(ControllerConfig, damping), "[m]")
+      .def_property("input_limit", RAC_FIELD(ControllerConfig, input_limit))
+      .def_property("has_true_parameters", RAC_FIELD(ControllerConfig, has_true_parameters))
+      .def_property("fault_policy", RAC_FIELD(ControllerConfig, fault_policy),
+                    "safe torque of a faulted step: nominal_gravity, gravity or hold (docs/faults.md)")
+      .def_property("fault_damping", RAC_FIELD(ControllerConfig, fault_damping),
+                    "D of -D qd in the gravity and hold policies [N m s/rad] (scalar broadcasts)")
+      .def_property("fault_hold_time", RAC_FIELD(ControllerConfig, fault_hold_time),
+                    "hold: how long the last good torque is held [s]")
+      .def_property("estimator", RAC_FIELD(ControllerConfig, estimator), "gradient (paper) or composite (docs/adaptation.md)")
+      .def_property("prediction_bandwidth", RAC_FIELD(ControllerConfig, prediction_bandwidth),
+                    "composite: lambda of the filtered torque model [rad/s]")
+      .def_property("prediction_gain", RAC_FIELD(ControllerConfig, prediction_gain), "composite: kappa")
+      .def_property("prediction_normalisation", RAC_FIELD(ControllerConfig, prediction_normalisation),
+                    "composite: nu of m^2 = 1 + nu |W_f|^2")
+      .def_property("gain_update", RAC_FIELD(ControllerConfig, gain_update), "composite: constant or bounded_forgetting")
+      .def_property("forgetting", RAC_FIELD(ControllerConfig, forgetting), "lambda_0 of bounded-gain forgetting [1/s]")
+      .def_property("gain_bound", RAC_FIELD(ControllerConfig, gain_bound), "k_0: bound on |Gamma|_F")
+      .def_property("dead_zone", RAC_FIELD(ControllerConfig, dead_zone), "no adaptation while |Z_q| <= dead_zone [rad/s]")
+      .def_property("leakage", RAC_FIELD(ControllerConfig, leakage), "none, sigma or e_modification")
+      .def_property("leakage_gain", RAC_FIELD(ControllerConfig, leakage_gain), "sigma of the leakage")
+      .def_property("coulomb_velocity", RAC_FIELD(ControllerConfig, coulomb_velocity),
+                    "joint Coulomb column tanh(qd / coulomb_velocity) [rad/s]");
   RAC_VEC_PROP(cc, ControllerConfig, 6, Gamma_joint,
                "gains of the joint terms [b1, b2, Fv1, Fv2, Fc1, Fc2] (0 = not estimated)");
   RAC_VEC_PROP(cc, ControllerConfig, 6, joint_max, "projection bounds of the joint terms (|b| <= max, 0 <= F <= max)");
@@ -542,7 +492,10 @@ PYBIND11_MODULE(_core, m) {
 
   py::class_<Controller>(m, "Controller",
                          "Robust adaptive task-space controller, eq. (38), and its baselines (ControllerConfig.law).")
-      .def(py::init<const ControllerConfig&>(), py::arg_v("config", ControllerConfig{}, "ControllerConfig()"),
+      .def(py::init([](py::handle c) {
+             return c.is_none() ? Controller() : Controller(racpy::to_object<ControllerConfig>(c, "config"));
+           }),
+           py::arg("config") = py::none(),
            "Validate config (ValueError naming a bad field) and build the controller.")
       .def(
           "step",
@@ -606,13 +559,18 @@ PYBIND11_MODULE(_core, m) {
 
   // ---- plant ------------------------------------------------------------------------------
   py::class_<Plant>(m, "Plant", "The true arm plus friction and disturbance, integrated by RK4 under zero-order-hold torque.")
-      .def(py::init<const ArmParameters&, const UnstructuredTerms&, int>(), py::arg_v("arm", table1_arm(), "table1_arm()"),
-           py::arg_v("terms", UnstructuredTerms{}, "UnstructuredTerms()"), py::arg("substeps") = 1)
-      .def("step", [](Plant& p, py::handle tau, double dt) { p.step(to_vec<2>(tau, "tau", false), dt); },
+      .def(py::init([](py::handle arm, py::handle terms, py::handle substeps) {
+             return Plant(arm.is_none() ? table1_arm() : racpy::to_object<ArmParameters>(arm, "arm"),
+                          terms.is_none() ? UnstructuredTerms{} : racpy::to_object<UnstructuredTerms>(terms, "terms"),
+                          static_cast<int>(racpy::to_integer(substeps, "substeps", 1, 1000000)));
+           }),
+           py::arg("arm") = py::none(), py::arg("terms") = py::none(), py::arg("substeps") = 1,
+           "Plant(arm=table1_arm(), terms=UnstructuredTerms(), substeps=1); validated.")
+      .def("step", [](Plant& p, py::handle tau, py::handle dt) { p.step(to_vec<2>(tau, "tau", false), to_real(dt, "dt")); },
            py::arg("tau"), py::arg("dt"), "Advance dt [s] under tau [N m] (shape (2,)).")
       .def("acceleration",
-           [](const Plant& p, double t, py::handle q, py::handle qd, py::handle tau) {
-             return out_vec(Vec2(p.acceleration(t, to_vec<2>(q, "q", false), to_vec<2>(qd, "qd", false),
+           [](const Plant& p, py::handle t, py::handle q, py::handle qd, py::handle tau) {
+             return out_vec(Vec2(p.acceleration(to_real(t, "t"), to_vec<2>(q, "q", false), to_vec<2>(qd, "qd", false),
                                                 to_vec<2>(tau, "tau", false))));
            },
            py::arg("t"), py::arg("q"), py::arg("qd"), py::arg("tau"), "Forward dynamics qdd [rad/s^2].")
@@ -628,12 +586,13 @@ PYBIND11_MODULE(_core, m) {
                       s.qd = to_vec<2>(v, "qd", false);
                       p.set_state(s);
                     })
-      .def_property("t", &Plant::time, &Plant::set_time, "plant time [s]")
+      .def_property("t", &Plant::time, [](Plant& p, py::handle t) { p.set_time(to_real(t, "Plant.t")); }, "plant time [s]")
       .def_property_readonly("X", [](const Plant& p) { return ro_copy(p.X()); }, "true X [m]")
       .def_property_readonly("X_dot", [](const Plant& p) { return ro_copy(p.X_dot()); }, "true J qd [m/s]")
       .def_property_readonly("arm", &Plant::arm)
       .def_property_readonly("theta_true", [](const Plant& p) { return ro_copy(p.theta_true()); })
-      .def("set_masses", [](Plant& p, double m1, double m2) {
+      .def("set_masses", [](Plant& p, py::handle m1_, py::handle m2_) {
+             const double m1 = to_real(m1_, "m1"), m2 = to_real(m2_, "m2");
              ArmParameters a = p.arm();
              a.m1 = m1;
              a.m2 = m2;
@@ -648,21 +607,26 @@ PYBIND11_MODULE(_core, m) {
       apply_kwargs(o, kw, "SensorModel");
       return o.cast<SensorModel>();
     }))
-      .def_readwrite("delay_samples", &SensorModel::delay_samples)
-      .def_readwrite("x_noise_std", &SensorModel::x_noise_std, "[m]")
-      .def_readwrite("encoder_resolution", &SensorModel::encoder_resolution, "[rad]")
-      .def_readwrite("seed", &SensorModel::seed)
-      .def_readwrite("measure_x_dot", &SensorModel::measure_x_dot);
+      .def_property("delay_samples", RAC_FIELD(SensorModel, delay_samples))
+      .def_property("x_noise_std", RAC_FIELD(SensorModel, x_noise_std), "[m]")
+      .def_property("encoder_resolution", RAC_FIELD(SensorModel, encoder_resolution), "[rad]")
+      .def_property("seed", RAC_FIELD(SensorModel, seed))
+      .def_property("measure_x_dot", RAC_FIELD(SensorModel, measure_x_dot))
+      .def_property("dropout_start", RAC_FIELD(SensorModel, dropout_start), "sensor dropout from this time [s]")
+      .def_property("dropout_duration", RAC_FIELD(SensorModel, dropout_duration),
+                    "sensor dropout length [s] (NaN measurements; 0 = none)")
+      .def_property("dropout_joints", RAC_FIELD(SensorModel, dropout_joints),
+                    "the dropout takes q and qd too (else only X, X_dot)");
   py::class_<PayloadEvent> pe(m, "PayloadEvent", "m1, m2 scaled at time (a payload).");
   pe.def(py::init([](py::kwargs kw) {
       auto o = py::cast(PayloadEvent{});
       apply_kwargs(o, kw, "PayloadEvent");
       return o.cast<PayloadEvent>();
     }))
-      .def_readwrite("enabled", &PayloadEvent::enabled)
-      .def_readwrite("time", &PayloadEvent::time)
-      .def_readwrite("m1_scale", &PayloadEvent::m1_scale)
-      .def_readwrite("m2_scale", &PayloadEvent::m2_scale);
+      .def_property("enabled", RAC_FIELD(PayloadEvent, enabled))
+      .def_property("time", RAC_FIELD(PayloadEvent, time))
+      .def_property("m1_scale", RAC_FIELD(PayloadEvent, m1_scale))
+      .def_property("m2_scale", RAC_FIELD(PayloadEvent, m2_scale));
 
   py::class_<Scenario> sc(m, "Scenario", "Everything one closed-loop run needs (sub-objects are edited in place).");
   sc.def(py::init([](py::kwargs kw) {
@@ -678,16 +642,18 @@ PYBIND11_MODULE(_core, m) {
       .def("copy", [](const Scenario& s) { return s; })
       .def("__copy__", [](const Scenario& s) { return s; })
       .def("__deepcopy__", [](const Scenario& s, py::dict) { return s; })
-      .def_readwrite("arm", &Scenario::arm)
-      .def_readwrite("terms", &Scenario::terms)
-      .def_readwrite("controller", &Scenario::controller)
-      .def_readwrite("path", &Scenario::path)
-      .def_readwrite("substeps", &Scenario::substeps)
-      .def_readwrite("sensor", &Scenario::sensor)
-      .def_readwrite("payload", &Scenario::payload)
-      .def_readwrite("duration", &Scenario::duration, "[s]")
-      .def_readwrite("log_every", &Scenario::log_every)
-      .def_readwrite("max_joint_speed", &Scenario::max_joint_speed, "[rad/s]")
+      .def_property("arm", RAC_FIELD(Scenario, arm))
+      .def_property("terms", RAC_FIELD(Scenario, terms))
+      .def_property("controller", RAC_FIELD(Scenario, controller))
+      .def_property("path", RAC_FIELD(Scenario, path))
+      .def_property("substeps", RAC_FIELD(Scenario, substeps))
+      .def_property("sensor", RAC_FIELD(Scenario, sensor))
+      .def_property("payload", RAC_FIELD(Scenario, payload))
+      .def_property("duration", RAC_FIELD(Scenario, duration), "[s]")
+      .def_property("log_every", RAC_FIELD(Scenario, log_every))
+      .def_property("max_joint_speed", RAC_FIELD(Scenario, max_joint_speed), "[rad/s]")
+      .def_property("max_log_bytes", RAC_FIELD(Scenario, max_log_bytes),
+                    "memory budget of the run's log [bytes] (default 4 GiB); validate() refuses more")
       .def_property("q0", [](const Scenario& s) { return ro_copy(s.initial.q); },
                     [](Scenario& s, py::object v) { s.initial.q = to_vec<2>(v, "Scenario.q0", false); }, "q(0) [rad]")
       .def_property("qd0", [](const Scenario& s) { return ro_copy(s.initial.qd); },
@@ -699,54 +665,87 @@ PYBIND11_MODULE(_core, m) {
   m.def("identify_scenario", &identify_scenario, "tuned on the exciting path, viscous friction estimated too.");
   m.def("tuned_noise_scenario", &tuned_noise_scenario, "tuned with 0.05 mm X noise and the complementary X filter.");
   m.def("initial_state_for_error",
-        [](const ArmParameters& arm, const Path& p, py::object e0) {
-          PlantState s = initial_state_for_error(arm, p, to_vec<2>(e0, "e0", false));
+        [](py::handle arm, py::handle path, py::object e0) {
+          PlantState s = initial_state_for_error(racpy::to_object<ArmParameters>(arm, "arm"),
+                                                 racpy::to_object<Path>(path, "path"), to_vec<2>(e0, "e0", false));
           return Vec2(s.q);
         },
-        py::arg("arm"), py::arg("path"), py::arg("e0") = Vec2(0.045, 0.026),
+        py::arg("arm"), py::arg("path"), py::arg("e0") = out_vec(Vec2(0.045, 0.026)),
         "q(0) (elbow up) with Xd(0) - X(0) = e0 [m], at rest.");
 
   m.def("simulate",
-        [](const Scenario& s) {
-          SimulationLog L;
-          {
-            s.validate();  // ValueError before log_rows() is asked of it
-            Simulation sim(s, LogPool::get().take(s.log_rows()));  // GIL held while it allocates
-            py::gil_scoped_release release;
-            sim.run();
-            L = std::move(sim.log());
+        [](const py::handle& scenario) {
+          const Scenario& s = racpy::to_object<Scenario>(scenario, "scenario");
+          s.validate();  // ValueError before log_rows() is asked of it
+          std::optional<Simulation> sim;
+          try {
+            sim.emplace(s, LogPool::get().take(s.log_rows()));  // GIL held while it allocates
+          } catch (const std::bad_alloc&) {
+            racpy::raise(PyExc_MemoryError, "simulate: the log of " + std::to_string(s.log_rows()) + " rows (" +
+                                                std::to_string(s.log_rows() * kLogBytesPerRow) +
+                                                " bytes) cannot be allocated");
           }
-          return log_to_dict(std::move(L));
-        },
-        py::arg("scenario"), "Run the closed loop in C++ (GIL released); returns a dict of numpy arrays.");
-  m.def("simulate_batch",
-        [](const std::vector<Scenario>& scs, int threads) {
-          for (const auto& s : scs) s.validate();  // ValueError before any work
-          std::vector<SimulationLog> logs(scs.size()), storage;
-          storage.reserve(scs.size());
-          for (const auto& s : scs) storage.push_back(LogPool::get().take(s.log_rows()));
+          // Ctrl-C: the run asks every kPollPeriods periods; every 20 ms of wall time it
+          // takes the GIL for PyErr_CheckSignals (main thread only; a no-op elsewhere).
+          std::optional<py::error_already_set> pyerr;
           {
             py::gil_scoped_release release;
-            std::atomic<std::size_t> next{0};
-            auto work = [&] {
-              for (std::size_t i; (i = next.fetch_add(1)) < scs.size();) {
-                Simulation sim(scs[i], std::move(storage[i]));
-                sim.run();
-                logs[i] = std::move(sim.log());
+            auto last = std::chrono::steady_clock::now();
+            sim->run([&]() noexcept {
+              const auto now = std::chrono::steady_clock::now();
+              if (now - last < std::chrono::milliseconds(20)) return false;
+              last = now;
+              py::gil_scoped_acquire acquire;
+              if (PyErr_CheckSignals() == 0) return false;
+              try {
+                pyerr.emplace();
+              } catch (...) {
               }
-            };
-            const int nt = std::max(1, std::min<int>(threads, static_cast<int>(scs.size())));
-            std::vector<std::thread> pool;
-            for (int k = 1; k < nt; ++k) pool.emplace_back(work);
-            work();
-            for (auto& th : pool) th.join();
+              return true;
+            });
           }
+          if (pyerr) throw std::move(*pyerr);
+          return log_to_dict(std::move(sim->log()));
+        },
+        py::arg("scenario"),
+        "Run the closed loop in C++ (GIL released; Ctrl-C stops it within about 20 ms); returns a dict of numpy "
+        "arrays.");
+  m.def("simulate_batch",
+        [](const py::handle& scenarios, const py::handle& threads_, const py::object& progress) {
+          const std::vector<Scenario> scs = racpy::to_objects<Scenario>(scenarios, "scenarios");
+          const int threads = static_cast<int>(racpy::to_integer(threads_, "threads", 1, 4096));
+          const std::size_t n = scs.size();
+          for (std::size_t i = 0; i < n; ++i) {  // ValueError before any work, naming the run
+            try {
+              scs[i].validate();
+            } catch (const std::invalid_argument& e) {
+              throw py::value_error("simulate_batch: run " + std::to_string(i) + " of " + std::to_string(n) + ": " +
+                                    e.what());
+            }
+          }
+          std::vector<SimulationLog> logs(n), storage;
+          storage.reserve(n);
+          for (const auto& s : scs) storage.push_back(LogPool::get().take(s.log_rows()));
+          racpy::watch(
+              [&](std::atomic<bool>& stop, std::atomic<std::size_t>& done) {
+                run_batch(
+                    n, threads, stop,
+                    [&](std::size_t i) {
+                      Simulation sim(scs[i], std::move(storage[i]));
+                      sim.run([&stop]() noexcept { return stop.load(std::memory_order_relaxed); });
+                      logs[i] = std::move(sim.log());
+                    },
+                    &done);
+              },
+              n, progress, "simulate_batch:");
           py::list out;
           for (auto& L : logs) out.append(log_to_dict(std::move(L)));
           return out;
         },
-        py::arg("scenarios"), py::arg("threads") = 2,
-        "Run independent scenarios on a C++ thread pool (GIL released); returns a list of dicts.");
+        py::arg("scenarios"), py::arg("threads") = 2, py::arg("progress") = py::none(),
+        "Run independent scenarios on a C++ thread pool (GIL released); returns a list of dicts. progress(n), when "
+        "given, is called with the number of newly finished runs. A run that fails stops the batch: ValueError or "
+        "MemoryError naming it; Ctrl-C or an exception of progress stops it too, and is re-raised.");
 
   m.def("_log_pool",
         [] {

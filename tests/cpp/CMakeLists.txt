@@ -1,5 +1,14 @@
 # C++ tests: one executable per area (each Eigen TU is slow to compile), no framework;
 # tests/cpp/check.hpp provides the CHECK macros. Each test returns nonzero on failure.
+
+# Sanitizers (docs/faults.md): -DRAC_SANITIZE=address,undefined builds every test with
+# -fsanitize=<list> (gcc or clang); UBSan reports abort the test. Tests that interpose
+# malloc (test_no_alloc) skip themselves under ASan (exit code 77, CTest "skipped").
+set(RAC_SANITIZE "" CACHE STRING "Sanitizers for the C++ tests, e.g. address,undefined (empty: none)")
+if(RAC_SANITIZE)
+  add_compile_options(-fsanitize=${RAC_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all -g)
+  add_link_options(-fsanitize=${RAC_SANITIZE})
+endif()
 set(RAC_CPP_TESTS test_model test_plant test_controller test_simulation test_no_alloc)
 # The serial-chain core (rac/chain/): identities, base parameters and plant, allocations.
 list(APPEND RAC_CPP_TESTS test_chain test_chain_plant test_chain_alloc)
@@ -36,6 +45,28 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(test_chain_alloc PRIVATE -fno-builtin-malloc -fno-builtin-calloc -fno-builtin-realloc
                                                   -fno-builtin-free)
 endif()
+
+# Faults and bad input (issue 13, docs/faults.md): the fault policies and bounds, and a
+# seeded random driver over configurations and inputs (a short pass here; the long run
+# is `fuzz_controller --configs 10000 --steps 1000`). fuzz_controller counts allocations
+# with alloc_count.hpp except under ASan.
+add_executable(test_faults test_faults.cpp)
+add_executable(fuzz_controller fuzz_controller.cpp)
+foreach(name test_faults fuzz_controller)
+  target_link_libraries(${name} PRIVATE rac::rac)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(${name} PRIVATE -Wall -Wextra)
+  endif()
+endforeach()
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(fuzz_controller PRIVATE -fno-builtin-malloc -fno-builtin-calloc -fno-builtin-realloc
+                                                 -fno-builtin-free)
+endif()
+add_test(NAME test_faults COMMAND test_faults)
+add_test(NAME fuzz_controller_short COMMAND fuzz_controller --configs 400 --steps 1500 --seed 20101)
+set_tests_properties(test_faults fuzz_controller_short PROPERTIES TIMEOUT 300)
+set_tests_properties(test_no_alloc PROPERTIES SKIP_RETURN_CODE 77)
 
 # Estimators of rac/adaptation/ (issue 11, docs/adaptation.md); counts allocations with
 # alloc_count.hpp.

@@ -190,6 +190,7 @@ void test_faults() {
     ControllerConfig cfg;
     cfg.regressor = form;
     cfg.qdd_filter_time_constant = form == RegressorForm::acceleration ? 0.01 : 0.0;
+    cfg.fault_policy = FaultPolicy::nominal_gravity;  // pins G_k; tests/cpp/test_faults.cpp covers the others
     for (int field = 0; field < 7; ++field) {
       for (int comp = 0; comp < 2; ++comp) {
         for (const Bad& b : bads) {

@@ -2,6 +2,25 @@
 // limit_malloc). alloc_count.hpp interposes the allocator in this executable and
 // counts calls while a window is open. Eigen and operator new both end in malloc.
 // A positive control proves the counter sees a std::vector allocation.
+//
+// Under AddressSanitizer (RAC_SANITIZE=address) the test skips itself (exit 77, CTest
+// "skipped"): ASan replaces malloc with its own, so the interposition below can
+// neither link nor count; the allocation contract is checked by the normal build.
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define RAC_ASAN 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__)
+#define RAC_ASAN 1
+#endif
+#ifdef RAC_ASAN
+#include <cstdio>
+int main() {
+  std::printf("test_no_alloc: SKIPPED under AddressSanitizer (it interposes malloc, which ASan owns)\n");
+  return 77;
+}
+#else
 #include <atomic>
 #include <cmath>
 #include <cstddef>
@@ -226,3 +245,4 @@ int main() {
   test_simulation_run();
   return rac_test::finish("test_no_alloc");
 }
+#endif  // RAC_ASAN

@@ -35,6 +35,7 @@
 #include "rac/adaptation/filtered_regressor.hpp"
 #include "rac/arm_parameters.hpp"
 #include "rac/dynamics.hpp"
+#include "rac/fault_policy.hpp"
 #include "rac/kinematics.hpp"
 #include "rac/path.hpp"
 #include "rac/regressor.hpp"
@@ -119,6 +120,10 @@ struct ControllerConfig {
   double singular_det = 0.05;                ///< |det J| [m^2] below which the damped inverse is used
   double damping = 0.05;                     ///< damping lambda at det J = 0 [m]
   double input_limit = 1e6;                  ///< any |input| above this is a range fault
+  // ---- fault response (rac/fault_policy.hpp, docs/faults.md) ----
+  FaultPolicy fault_policy = FaultPolicy::gravity;  ///< safe torque of a faulted step
+  Vec2 fault_damping = Vec2(2.0, 2.0);       ///< D of -D qd in the gravity and hold policies [N m s/rad]
+  double fault_hold_time = 0.05;             ///< hold: the last good torque is held this long [s]
   Vec2 Kp = Vec2(400.0, 400.0);              ///< pd_gravity: task-space stiffness [N/m]
   Vec2 Kd = Vec2(40.0, 40.0);                ///< pd_gravity: task-space damping [N s/m]
   bool has_true_parameters = false;          ///< theta_true known (simulation): V of eq. (28) is reported
@@ -193,6 +198,7 @@ struct ControllerConfig {
     need(std::isfinite(singular_det) && singular_det > 0.0, "singular_det", "must be finite and > 0");
     need(std::isfinite(damping) && damping > 0.0, "damping", "must be finite and > 0");
     need(std::isfinite(input_limit) && input_limit > 0.0, "input_limit", "must be finite and > 0");
+    validate_fault_policy(fault_policy, fault_damping, fault_hold_time, "ControllerConfig");
     need(all_finite(Kp) && (Kp.array() >= 0.0).all(), "Kp", "must be finite and >= 0");
     need(all_finite(Kd) && (Kd.array() >= 0.0).all(), "Kd", "must be finite and >= 0");
     need(all_finite(theta_true), "theta_true", "must be finite");
@@ -243,6 +249,7 @@ class Controller {
     const double tf = cfg_.qdd_filter_time_constant;
     qdd_beta_ = tf > 0.0 ? cfg_.dt / (tf + cfg_.dt) : 1.0;
     configure_adaptation();
+    check_derived();
     reset();
   }
 
@@ -257,6 +264,7 @@ class Controller {
     have_prev_ = false;
     q_safe_.setZero();
     have_safe_ = false;
+    fault_.reset();
     out_ = ControlOutput{};
   }
 
@@ -362,6 +370,8 @@ class Controller {
       }
     }
 
+    // Check first, then clip: the torque limit never hides a non-finite torque.
+    if (!all_finite(tau)) return fault(m, status::kFaultNumerical);
     if (cfg_.torque_limit) {
       const Vec2 clipped = tau.cwiseMax(-cfg_.tau_max).cwiseMin(cfg_.tau_max);
       if (clipped != tau) {
@@ -408,6 +418,7 @@ class Controller {
     }
     q_safe_ = m.q;
     have_safe_ = true;
+    fault_.good(tau);
     return o;
   }
 
@@ -424,8 +435,17 @@ class Controller {
 
   const ControlOutput& output() const noexcept { return out_; }
   const Vec5& P_hat() const noexcept { return P_hat_; }
-  /// Overwrite the estimate (e.g. warm start); the caller keeps it finite.
-  void set_P_hat(const Vec5& P) noexcept { P_hat_ = P; }
+  /// Overwrite the estimate (e.g. a warm start), validated as P_hat0 is by the
+  /// constructor: finite, inside [P_min, P_max] with projection, and giving a finite
+  /// gravity model theta_k + P. Throws std::invalid_argument (the estimate is kept).
+  void set_P_hat(const Vec5& P) {
+    if (!all_finite(P)) throw std::invalid_argument("Controller.set_P_hat: P_hat must be finite");
+    if (cfg_.projection && !((P.array() >= cfg_.P_min.array()).all() && (P.array() <= cfg_.P_max.array()).all()))
+      throw std::invalid_argument("Controller.set_P_hat: P_hat must lie inside [P_min, P_max] when projection is on");
+    if (!all_finite(Vec5(theta_k_ + P)))
+      throw std::invalid_argument("Controller.set_P_hat: theta_k + P_hat must be finite");
+    P_hat_ = P;
+  }
   const Vec5& theta_known() const noexcept { return theta_k_; }
   /// Estimated joint terms [b_1, b_2, F_v,1, F_v,2, F_c,1, F_c,2] (zero unless Gamma_joint > 0).
   const JointTerms& joint_terms() const noexcept { return d_hat_; }
@@ -540,19 +560,50 @@ class Controller {
     return cfg_.Gamma * v;
   }
 
+  // The safe torque of a faulted step (rac/fault_policy.hpp): P_hat and the filters
+  // are left untouched; the status carries the fault bit and the policy's kSafe* bits.
   const ControlOutput& fault(const Measurement& m, std::uint32_t bit) noexcept {
     ControlOutput& o = out_;
-    // Safe torque: nominal gravity compensation G_k at the measured q when it is
-    // usable, else at the last valid q, else zero; clipped to the torque limit.
-    const bool q_ok = all_finite(m.q) && m.q.cwiseAbs().maxCoeff() <= cfg_.input_limit;
-    Vec2 tau = Vec2::Zero();
-    if (q_ok) tau = gravity(theta_k_, trig(m.q));
-    else if (have_safe_) tau = gravity(theta_k_, trig(q_safe_));
-    if (cfg_.torque_limit) tau = tau.cwiseMax(-cfg_.tau_max).cwiseMin(cfg_.tau_max);
+    const double L = cfg_.input_limit;
+    const bool q_ok = all_finite(m.q) && m.q.cwiseAbs().maxCoeff() <= L;
+    const bool qd_ok = all_finite(m.qd) && m.qd.cwiseAbs().maxCoeff() <= L;
+    const bool have_q = q_ok || have_safe_;
+    const Vec2& q = q_ok ? m.q : q_safe_;
+    auto gravity_of = [&](bool estimated, Vec2& g) noexcept {
+      if (!have_q) return false;
+      g = estimated ? gravity(Vec5(theta_k_ + P_hat_), trig(q)) : gravity(theta_k_, trig(q));
+      return true;
+    };
+    Vec2 tau;
+    const std::uint32_t bits = fault_.safe_torque(cfg_.fault_policy, cfg_.fault_damping, cfg_.fault_hold_time,
+                                                  cfg_.dt, qd_ok ? &m.qd : nullptr, cfg_.torque_limit,
+                                                  cfg_.tau_max, gravity_of, tau);
     o = ControlOutput{};
     o.tau = tau;
-    o.status = bit;
+    o.status = bit | bits;
+    o.saturated = (bits & status::kSaturated) != 0;
     return o;
+  }
+
+  // Quantities derived from a valid config must be finite too (a nominal arm of
+  // lengths and masses 1e200 passes validate() but gives theta_k = Inf).
+  void check_derived() const {
+    auto need = [](bool ok, const char* what) {
+      if (!ok) throw std::invalid_argument(std::string("ControllerConfig.") + what);
+    };
+    need(all_finite(theta_k_), "known gives a non-finite theta_k (eq. 45): lengths and masses too large");
+    // M_k at cos q2 = +-1 and |G_k| <= th4 + th5: the model terms of every step.
+    need(std::isfinite(theta_k_[0] + theta_k_[2] + 2.0 * std::abs(theta_k_[1])) &&
+             std::isfinite(std::abs(theta_k_[3]) + std::abs(theta_k_[4])),
+         "known gives a non-finite nominal M_k or G_k: lengths and masses too large");
+    need(all_finite(Gamma_inv_), "Gamma gives a non-finite Gamma^-1 (ill-conditioned)");
+    need(std::isfinite(qdd_beta_), "qdd_filter_time_constant gives a non-finite filter gain");
+    need(all_finite(Vec5(theta_k_ + cfg_.P_hat0)), "P_hat0 gives a non-finite theta_k + P_hat0");
+    if (cfg_.projection)
+      need(all_finite(Vec5(theta_k_ + cfg_.P_min)) && all_finite(Vec5(theta_k_ + cfg_.P_max)),
+           "P_min/P_max give a non-finite theta_k + P");
+    if (cfg_.has_true_parameters)
+      need(all_finite(Vec5(cfg_.theta_true - theta_k_)), "theta_true - theta_k is not finite");
   }
 
   ControllerConfig cfg_;
@@ -566,6 +617,7 @@ class Controller {
   bool have_prev_ = false;
   Vec2 q_safe_;
   bool have_safe_ = false;
+  FaultResponse<2> fault_;
   ControlOutput out_;
   bool extended_ = false, composite_ = false, joint_terms_ = false;
   adaptation::CompositeLaw<2, 11> law_;

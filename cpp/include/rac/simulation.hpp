@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <stdexcept>
@@ -27,6 +28,16 @@ struct SensorModel {
   std::uint64_t seed = 1;            ///< seed of the noise (runs are reproducible)
   bool measure_x_dot = false;        ///< pass X_dot measured (true J qd) instead of J qd from the controller
   XFilterConfig x_filter;            ///< filter stage between sensor (after the delay) and controller (rac/filters.hpp)
+  // A sensor dropout (docs/faults.md): for t in [dropout_start, dropout_start +
+  // dropout_duration) the task-space sensor returns NaN for X (and X_dot), and with
+  // dropout_joints the encoders return NaN for q and qd too. 0 s = no dropout.
+  double dropout_start = 0.0;        ///< [s]
+  double dropout_duration = 0.0;     ///< [s]
+  bool dropout_joints = false;       ///< the joint measurements drop out as well
+
+  bool dropout_at(double t) const noexcept {
+    return dropout_duration > 0.0 && t >= dropout_start && t < dropout_start + dropout_duration;
+  }
 };
 
 /// A change of the plant during the run: m1, m2 scaled at `time` (a payload).
@@ -36,6 +47,12 @@ struct PayloadEvent {
   double m1_scale = 1.0;
   double m2_scale = 1.5;
 };
+
+/// Bytes one row of a SimulationLog holds: t, q, qd, X, Xd, e, tau, P_hat, V (19
+/// doubles) and the status word.
+constexpr std::size_t kLogBytesPerRow = 19 * sizeof(double) + sizeof(std::uint32_t);
+/// Controller periods one run may ask for (1e10: 115 days at 1 kHz, hours of CPU).
+constexpr double kMaxSteps = 1e10;
 
 /// Everything one closed-loop run needs.
 struct Scenario {
@@ -50,6 +67,7 @@ struct Scenario {
   double duration = 10.0;            ///< [s]
   int log_every = 1;                 ///< keep every n-th sample (decimation for long runs)
   double max_joint_speed = 100.0;    ///< |qd| beyond this counts as divergence [rad/s]
+  double max_log_bytes = 4294967296.0;  ///< memory budget of the run's log [bytes] (4 GiB); validate() refuses more
 
   /// Controller periods of the run (a validated scenario).
   std::size_t steps() const noexcept {
@@ -79,6 +97,32 @@ struct Scenario {
     need(std::isfinite(duration) && duration > 0.0 && duration <= 1e6, "duration", "must be finite, > 0 and <= 1e6 s");
     need(log_every >= 1, "log_every", "must be >= 1");
     need(std::isfinite(max_joint_speed) && max_joint_speed > 0.0, "max_joint_speed", "must be finite and > 0");
+    need(std::isfinite(sensor.dropout_start) && sensor.dropout_start >= 0.0, "sensor.dropout_start",
+         "must be finite and >= 0");
+    need(std::isfinite(sensor.dropout_duration) && sensor.dropout_duration >= 0.0, "sensor.dropout_duration",
+         "must be finite and >= 0");
+    need(std::isfinite(max_log_bytes) && max_log_bytes > 0.0, "max_log_bytes", "must be finite and > 0");
+    // What the run asks for, counted in double before any integer conversion (steps()
+    // would overflow for dt = 1e-300).
+    const double steps_d = std::round(duration / controller.dt);
+    if (!(steps_d <= kMaxSteps))
+      throw std::invalid_argument("Scenario.duration / controller.dt = " + fmt_g(duration) + " s / " +
+                                  fmt_g(controller.dt) + " s = " + fmt_g(steps_d) +
+                                  " periods, above the 1e10 one run may take (raise controller.dt)");
+    const double rows = std::floor(steps_d / log_every) + 1.0;
+    const double bytes = rows * static_cast<double>(kLogBytesPerRow);
+    if (!(bytes <= max_log_bytes))
+      throw std::invalid_argument("Scenario.duration, controller.dt and log_every ask for a log of " + fmt_g(rows) +
+                                  " rows x " + std::to_string(kLogBytesPerRow) + " B = " + fmt_g(bytes) +
+                                  " bytes (" + fmt_g(bytes / 1073741824.0) + " GiB), above Scenario.max_log_bytes = " +
+                                  fmt_g(max_log_bytes) + " bytes (raise log_every or max_log_bytes)");
+  }
+
+ private:
+  static std::string fmt_g(double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.6g", v);
+    return b;
   }
 };
 
@@ -108,6 +152,7 @@ struct SimulationLog {
   std::vector<double> V;       ///< eq. (28)         (n)
   std::vector<std::uint32_t> status;  ///< bits of rac::status (n)
   bool diverged = false;
+  bool interrupted = false;        ///< run() was asked to stop (its `stop` returned true) before the end
   double divergence_time = std::numeric_limits<double>::quiet_NaN();
   Divergence reason = Divergence::none;
   std::uint32_t status_union = 0;  ///< OR of every sample's status, logged or not
@@ -209,6 +254,17 @@ class Simulation {
 
   /// Run the whole scenario from its initial state; returns the log.
   const SimulationLog& run() noexcept {
+    return run([]() noexcept { return false; });
+  }
+
+  /// Periods between two calls of run()'s `stop` (about 0.25 ms of a 1 kHz run).
+  static constexpr std::size_t kPollPeriods = 1024;
+
+  /// The same, asking `stop()` every kPollPeriods periods whether to end early (a
+  /// Ctrl-C, a failed sibling run of a batch): then log().interrupted is set and the
+  /// log holds the rows written so far. `stop` must be noexcept.
+  template <typename Stop>
+  const SimulationLog& run(Stop&& stop) noexcept {
     const double dt = sc_.controller.dt;
     ctrl_.reset();
     xf_.reset();
@@ -222,6 +278,7 @@ class Simulation {
     const std::size_t D = delay_.size();
     SimulationLog& L = log_;
     L.diverged = false;
+    L.interrupted = false;
     L.divergence_time = std::numeric_limits<double>::quiet_NaN();
     L.reason = Divergence::none;
     L.status_union = 0;
@@ -241,7 +298,20 @@ class Simulation {
       // Delay line: slot k mod D receives the current measurement; the controller
       // reads the one taken delay_samples periods ago (the initial one at first).
       // trig(m.q) travels with the measurement (the plant's own unless quantised).
-      const Measurement now = measure(p, sc_.sensor, noise);
+      if ((k & (kPollPeriods - 1)) == kPollPeriods - 1 && stop()) {
+        L.interrupted = true;
+        break;
+      }
+      Measurement now = measure(p, sc_.sensor, noise);
+      if (sc_.sensor.dropout_at(t)) {
+        constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+        now.X.setConstant(nan);
+        now.X_dot.setConstant(nan);
+        if (sc_.sensor.dropout_joints) {
+          now.q.setConstant(nan);
+          now.qd.setConstant(nan);
+        }
+      }
       const Trig now_trig = quantised ? trig(now.q) : p.state_trig();
       if (k == 0) {
         for (auto& slot : delay_) slot = now;

@@ -26,6 +26,12 @@ constexpr std::uint32_t kFaultNonFinite = 1u << 3;  ///< a measurement or refere
 constexpr std::uint32_t kFaultRange = 1u << 4;      ///< an input exceeded the configured magnitude limit
 constexpr std::uint32_t kFaultNumerical = 1u << 5;  ///< the computed torque or update was not finite
 constexpr std::uint32_t kFaultMask = kFaultNonFinite | kFaultRange | kFaultNumerical;
+// Which fault policy produced the safe torque (rac/fault_policy.hpp); set only together
+// with a fault bit. None of them: the nominal gravity G_k(q) (FaultPolicy::nominal_gravity).
+constexpr std::uint32_t kSafeGravity = 1u << 6;  ///< safe torque: gravity of theta_k + estimated P_hat (policy gravity, or hold after its time)
+constexpr std::uint32_t kSafeHold = 1u << 7;     ///< safe torque: the last good torque, held (policy hold, within hold_time)
+constexpr std::uint32_t kSafeDamped = 1u << 8;   ///< joint damping -D qd added to the safe torque (qd was valid)
+constexpr std::uint32_t kSafeZero = 1u << 9;     ///< no usable model or q: zero torque (before any valid sample, or a non-finite safe torque)
 
 /// True when any fault bit is set.
 constexpr bool is_fault(std::uint32_t s) noexcept { return (s & kFaultMask) != 0; }

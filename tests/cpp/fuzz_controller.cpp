@@ -1,0 +1,211 @@
+// tests/cpp/fuzz_controller.cpp: a seeded random driver over controller configurations
+// and inputs (issue 13). For every configuration the constructor accepts, every step
+// of a random input sequence must return a finite torque, within tau_max when the
+// limit is on, with no allocation (counted by alloc_count.hpp, except under ASan,
+// whose allocator the counter cannot interpose). Configurations the constructor
+// refuses must be refused with std::invalid_argument (anything else fails).
+//
+//   fuzz_controller [--configs N] [--steps S] [--seed K]
+//
+// CTest runs a short pass (a few seconds); docs/faults.md has the long run's command
+// and figures. The inputs mix the nominal circle, near-singular elbows, huge and tiny
+// magnitudes, values just inside and outside input_limit, NaN and +-Inf, and jumps.
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <stdexcept>
+
+#include "check.hpp"
+#include "rac/rac.hpp"
+
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define RAC_ASAN 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__)
+#define RAC_ASAN 1
+#endif
+#if !defined(RAC_ASAN) && defined(__GLIBC__)
+#include "alloc_count.hpp"
+#define RAC_FUZZ_COUNT 1
+#endif
+
+using namespace rac;
+
+namespace {
+
+// splitmix64: the same sequence on every platform.
+struct Rng {
+  std::uint64_t s;
+  std::uint64_t next() {
+    std::uint64_t z = (s += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  }
+  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
+  double range(double a, double b) { return a + (b - a) * uniform(); }
+  double log_range(double a, double b) { return std::exp(range(std::log(a), std::log(b))); }
+  int pick(int n) { return static_cast<int>(next() % static_cast<std::uint64_t>(n)); }
+  bool coin(double p = 0.5) { return uniform() < p; }
+};
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+ControllerConfig random_config(Rng& r) {
+  ControllerConfig c;
+  c.law = static_cast<Law>(r.pick(5));
+  const bool wild = r.coin(0.15);  // extreme but (mostly) valid magnitudes
+  const double lo = wild ? 1e-6 : 0.3, hi = wild ? 1e6 : 3.0;
+  c.known = ArmParameters{r.log_range(lo, hi), r.log_range(lo, hi), r.log_range(lo, hi), r.log_range(lo, hi),
+                          r.coin(0.1) ? 0.0 : r.range(0.0, 20.0)};
+  if (r.coin(0.02)) c.known.l1 = 1e200;  // refused at construction (theta_k = Inf)
+  c.jacobian_lengths = Vec2(r.log_range(lo, hi), r.log_range(lo, hi));
+  c.alpha = r.log_range(1e-3, wild ? 1e6 : 200.0);
+  c.K = Vec2(r.log_range(1e-3, wild ? 1e8 : 500.0), r.log_range(1e-3, wild ? 1e8 : 500.0));
+  c.rho_mode = static_cast<RhoMode>(r.pick(2));
+  c.rho = r.range(0.0, wild ? 1e6 : 50.0);
+  c.xi_f0 = r.range(0.0, 10.0);
+  c.xi_f1 = r.range(0.0, 10.0);
+  c.xi_t = r.range(0.0, 10.0);
+  c.robust_mode = static_cast<RobustMode>(r.pick(2));
+  c.boundary_layer = r.log_range(1e-6, 1.0);
+  c.Gamma = Mat5::Zero();
+  for (int i = 0; i < 5; ++i) c.Gamma(i, i) = r.log_range(1e-6, wild ? 1e12 : 1e5);
+  if (r.coin(0.2)) {  // a full SPD matrix
+    Mat5 A;
+    for (int i = 0; i < 25; ++i) A.data()[i] = r.range(-1.0, 1.0);
+    c.Gamma += A * A.transpose();
+  }
+  if (r.coin(0.02)) c.Gamma(0, 0) = -1.0;  // refused for the adaptive laws
+  c.projection = r.coin();
+  for (int i = 0; i < 5; ++i) {
+    c.P_min[i] = -r.log_range(1e-3, 1e3);
+    c.P_max[i] = r.log_range(1e-3, 1e3);
+    c.P_hat0[i] = r.range(c.P_min[i], c.P_max[i]);
+  }
+  c.torque_limit = r.coin(0.7);
+  c.tau_max = Vec2(r.log_range(1e-3, 1e4), r.log_range(1e-3, 1e4));
+  c.freeze_adaptation_when_saturated = r.coin();
+  c.regressor = static_cast<RegressorForm>(r.coin(0.2) ? 1 : 0);
+  c.qdd_filter_time_constant = r.coin() ? 0.0 : r.log_range(1e-4, 1.0);
+  c.dt = r.log_range(1e-5, 0.05);
+  c.singular_det = r.log_range(1e-4, 0.5);
+  c.damping = r.log_range(1e-4, 1.0);
+  c.input_limit = r.log_range(1.0, 1e12);
+  c.Kp = Vec2(r.range(0.0, 1e3), r.range(0.0, 1e3));
+  c.Kd = Vec2(r.range(0.0, 1e2), r.range(0.0, 1e2));
+  c.fault_policy = static_cast<FaultPolicy>(r.pick(3));
+  c.fault_damping = Vec2(r.range(0.0, 20.0), r.range(0.0, 20.0));
+  c.fault_hold_time = r.range(0.0, 0.5);
+  c.has_true_parameters = r.coin();
+  c.theta_true = theta(ArmParameters{r.log_range(0.3, 3), r.log_range(0.3, 3), r.log_range(0.3, 3),
+                                     r.log_range(0.3, 3), 9.8});
+  return c;
+}
+
+double wild_value(Rng& r, double L) {
+  switch (r.pick(9)) {
+    case 0: return kNaN;
+    case 1: return r.coin() ? kInf : -kInf;
+    case 2: return r.range(-1.0, 1.0) * L;               // anywhere within the limit
+    case 3: return (r.coin() ? 1 : -1) * L * (1 + 1e-12);  // just outside
+    case 4: return (r.coin() ? 1 : -1) * L;                // on the limit
+    case 5: return r.range(-1e-300, 1e-300);               // tiny
+    case 6: return (r.coin() ? 1 : -1) * r.log_range(1e3, 1e300);
+    case 7: return std::nextafter(0.0, 1.0);               // denormal
+    default: return r.range(-10.0, 10.0);
+  }
+}
+
+struct Counts {
+  long configs = 0, refused = 0, steps = 0, faults = 0, nonfinite = 0, over_limit = 0, allocs = 0;
+};
+
+void fuzz_one(Rng& r, const ControllerConfig& cfg, long steps, Counts& n) {
+  Controller c(cfg);
+  const Path path = Path::circle(Vec2(r.range(0.5, 1.5), r.range(0.5, 1.5)), r.range(0.0, 0.5), r.range(0.0, 5.0));
+  const double L = cfg.input_limit;
+  Measurement m;
+  Reference ref;
+  Vec2 q(r.range(-3, 3), r.range(-3, 3));
+  long allocs = 0;
+#ifdef RAC_FUZZ_COUNT
+  rac_alloc_count::start();
+#endif
+  for (long k = 0; k < steps; ++k) {
+    ref = path(static_cast<double>(k) * cfg.dt);
+    const int mode = r.pick(10);
+    if (mode < 5) {  // near the path, small random motion
+      q += Vec2(r.range(-0.01, 0.01), r.range(-0.01, 0.01));
+      m.q = q;
+      m.qd = Vec2(r.range(-2, 2), r.range(-2, 2));
+      m.X = forward_kinematics(cfg.jacobian_lengths[0], cfg.jacobian_lengths[1], m.q);
+    } else if (mode == 5) {  // near-singular elbow
+      m.q = Vec2(r.range(-3, 3), r.coin() ? r.range(-1e-9, 1e-9) : 3.141592653589793 + r.range(-1e-9, 1e-9));
+      m.qd = Vec2(r.range(-50, 50), r.range(-50, 50));
+    } else {  // any field, any value
+      Vec2* f[7] = {&m.q, &m.qd, &m.X, &m.X_dot, &ref.Xd, &ref.Xd_dot, &ref.Xd_ddot};
+      const int hits = 1 + r.pick(3);
+      for (int h = 0; h < hits; ++h) (*f[r.pick(7)])[r.pick(2)] = wild_value(r, L);
+    }
+    m.has_X_dot = r.coin(0.2);
+    const ControlOutput& o = c.step(m, ref);
+    ++n.steps;
+    if (status::is_fault(o.status)) ++n.faults;
+    if (!all_finite(o.tau)) ++n.nonfinite;
+    if (cfg.torque_limit && (std::abs(o.tau[0]) > cfg.tau_max[0] || std::abs(o.tau[1]) > cfg.tau_max[1])) ++n.over_limit;
+    if (r.coin(0.001)) c.reset();
+    if (!all_finite(m.q) || m.q.cwiseAbs().maxCoeff() > 1e3) q = Vec2(r.range(-3, 3), r.range(-3, 3));
+  }
+#ifdef RAC_FUZZ_COUNT
+  allocs = rac_alloc_count::stop();
+#endif
+  n.allocs += allocs;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  long configs = 400, steps = 1500;
+  std::uint64_t seed = 20101;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    if (!std::strcmp(argv[i], "--configs")) configs = std::atol(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--steps")) steps = std::atol(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--seed")) seed = std::strtoull(argv[i + 1], nullptr, 10);
+  }
+  Rng r{seed};
+  Counts n;
+  for (long i = 0; i < configs; ++i) {
+    const ControllerConfig cfg = random_config(r);
+    ++n.configs;
+    try {
+      Controller probe(cfg);
+    } catch (const std::invalid_argument&) {
+      ++n.refused;
+      continue;
+    }
+    fuzz_one(r, cfg, steps, n);
+  }
+  std::printf("fuzz_controller seed %llu: %ld configurations (%ld refused by validation), %ld steps, %ld fault "
+              "steps; non-finite torques %ld, torques over the limit %ld, allocations %s%ld\n",
+              static_cast<unsigned long long>(seed), n.configs, n.refused, n.steps, n.faults, n.nonfinite,
+              n.over_limit,
+#ifdef RAC_FUZZ_COUNT
+              "",
+#else
+              "(not counted) ",
+#endif
+              n.allocs);
+  CHECK(n.nonfinite == 0);
+  CHECK(n.over_limit == 0);
+  CHECK(n.allocs == 0);
+  CHECK(n.refused < n.configs);
+  CHECK(n.faults > 0);  // the fault path was exercised
+  return rac_test::finish("fuzz_controller");
+}
