@@ -71,8 +71,17 @@ def on_config(config, **kwargs):
 # ---- C++ API from the headers ------------------------------------------------------------------
 
 def _esc(text: str) -> str:
-    return (text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
-            .replace("*", r"\*").replace("_", r"\_").replace("|", r"\|").replace("[", r"\[").replace("]", r"\]"))
+    """Header prose as Markdown text: code spans (`...`) kept, everything else literal."""
+    def lit(t: str) -> str:
+        return (t.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;").replace("*", r"\*")
+                .replace("_", r"\_").replace("[", r"\[").replace("]", r"\]").replace("`", r"\`"))
+
+    parts = text.split("`")
+    if len(parts) % 2 == 0:  # an unpaired backtick: no code spans at all
+        return lit(text).replace("|", r"\|")
+    for k in range(0, len(parts), 2):  # outside code spans
+        parts[k] = lit(parts[k])
+    return "`".join(parts).replace("|", r"\|")
 
 
 _DECL_NAME = re.compile(r"(?:struct|class|enum class|enum|using|namespace)\s+(\w+)|(\w+)\s*(?:\(|=|;|\{|$)")
