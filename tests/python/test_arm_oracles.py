@@ -77,10 +77,10 @@ class Err:
     def __init__(self):
         self.e = {}
 
-    def add(self, key, got, want):
+    def add(self, key, got, want, floor=1e-300):
         got, want = np.asarray(got), np.asarray(want)
         assert got.shape == want.shape, key
-        scale = max(np.abs(want).max(), 1e-300)
+        scale = max(np.abs(want).max(), floor)
         self.e[key] = max(self.e.get(key, 0.0), float(np.abs(got - want).max() / scale))
 
     def check(self, tol):
@@ -221,3 +221,46 @@ def test_against_mujoco(name):
         err.add("inverse", arm.inverse_dynamics(q, qd, a) + arm.damping * qd, data.qfrc_inverse[:n])
     print(name, {k: f"{e:.1e}" for k, e in err.e.items()})
     err.check(1e-9)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_random_chains_against_pinocchio(tmp_path, seed):
+    """Chains with prismatic joints, unaligned axes, fixed and locked joints, side branches
+    and bodies below the tip (test_urdf.random_tree), 1..7 joints: the same quantities
+    against Pinocchio's model of the same file (locked joints by buildReducedModel)."""
+    from test_urdf import pin_model, random_tree
+
+    rng = np.random.default_rng(900 + seed)
+    n = 1 + seed % 7
+    xml, tip, locked = random_tree(rng, n)
+    path = tmp_path / "random.urdf"
+    path.write_text(xml)
+    arm = rac.Arm.from_urdf(path, "root", tip, locked)
+    p = PinArm.__new__(PinArm)
+    model = pin_model(path, locked)
+    p.model, p.data, p.fid = model, model.createData(), model.getFrameId(tip)
+    p.continuous = [model.joints[i].nq == 2 for i in range(1, model.njoints)]
+    data = p.data
+    err = Err()
+    theta = arm.parameters()
+    for q, qd, v, a in zip(*states(arm, rng, 100)):
+        pq = p.q(q)
+        M = p.M(q)
+        C = pin.computeCoriolisMatrix(model, data, pq, qd).copy()
+        g = pin.computeGeneralizedGravity(model, data, pq).copy()
+        err.add("M", arm.mass_matrix(q), M)
+        # C of one joint is 0 (round-off on either side): scale by |M| |qd|, the size of C's terms
+        err.add("C", arm.coriolis_matrix(q, qd), C, floor=np.abs(M).max() * np.abs(qd).max())
+        err.add("g", arm.gravity(q), g)
+        err.add("rnea", arm.inverse_dynamics(q, qd, a), pin.rnea(model, data, pq, qd, a))
+        err.add("Ysl theta", arm.regressor_slotine_li(q, qd, v, a) @ theta, M @ a + C @ v + g)
+        pin.framesForwardKinematics(model, data, pq)
+        err.add("FK", arm.forward_kinematics(q), data.oMf[p.fid].homogeneous)
+        J = pin.computeFrameJacobian(model, data, pq, p.fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        err.add("J", arm.jacobian(q), np.reshape(J, (6, arm.dof)))  # eigenpy gives (6,) for one joint
+        pin.forwardKinematics(model, data, pq, qd, np.zeros(arm.dof))
+        acc = pin.getFrameClassicalAcceleration(model, data, p.fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        err.add("Jdot qd", arm.bias_acceleration(q, qd), acc.vector)
+        err.add("aba", arm.forward_dynamics(q, qd, v), pin.aba(model, data, pq, qd, v))
+    print(n, {k: f"{e:.1e}" for k, e in err.e.items()})
+    err.check(TOL)
