@@ -22,6 +22,8 @@ from ._optional import install_hint
 from ._version import __version__
 
 PAPER_CLAIM = "errors < 1 mm within 1 s"
+#: The runs of the paper reproduction: the default figures of `rac report` show these.
+MAIN_SCENARIOS = ("paper", "paper_literal", "tuned")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -165,19 +167,37 @@ def _claim_table(summaries) -> str:
     return "\n".join(out) + "\n"
 
 
+def _task_scenarios():
+    """(is_task_scenario, report_task_scenarios, names) of the N-joint task scenarios
+    (rac.task_scenarios), or None where that module is absent."""
+    try:
+        from .task_scenarios import TASK_SCENARIOS, is_task_scenario, report_task_scenarios
+    except ImportError:
+        return None
+    return is_task_scenario, report_task_scenarios, list(TASK_SCENARIOS)
+
+
 def cmd_report(args) -> int:
     from .scenarios import scenario, scenario_names
 
-    names = args.scenarios or scenario_names()
+    task = _task_scenarios()
+    asked = list(args.scenarios or [])
+    task_names = [n for n in asked if task and task[0](n)]
+    names = [n for n in asked if n not in task_names] if asked else scenario_names()
     unknown = [n for n in names if n not in scenario_names()]
     if unknown:
-        return _fail("rac report", f"unknown scenario '{unknown[0]}'; choose from {', '.join(scenario_names())}")
+        known = scenario_names() + (task[2] if task else [])
+        return _fail("rac report", f"unknown scenario '{unknown[0]}'; choose from {', '.join(known)}")
     for n in names:  # every run is checked before the first one starts
         sc = scenario(n)
         sc.duration = args.duration
         problem = A.check_run_size(sc)
         if problem:
             return _fail("rac report", problem)
+    if task_names:  # N-joint task scenarios (rac.task_scenarios): their own files and figures
+        task[1](task_names, Path(args.out), args.duration)
+        if not names:
+            return 0
 
     from tqdm.auto import tqdm
 
@@ -194,8 +214,12 @@ def cmd_report(args) -> int:
         summaries.append(info["summary"])
     n_fig = 0
     if figures != "none":
-        jobs = [("paper", (r, out / "figures", f"{r.name}_", figures)) for r in results]
-        main = [r for r in results if r.name in ("paper", "paper_literal", "tuned")]
+        main = [r for r in results if r.name in MAIN_SCENARIOS]
+        # summary: one overview page per run of the paper reproduction (paper, paper_literal,
+        # tuned); every run is in paths_xy.png and has its .npz and summary.
+        # all: every run's overview page, its Figs 1-8 and X-Y path one per file.
+        paged = results if figures == "all" else (main or results)
+        jobs = [("paper", (r, out / "figures", f"{r.name}_", figures)) for r in paged]
         if main:
             jobs.insert(0, ("comparison", (main, out / "figures" / "comparison.png")))
         jobs.insert(0, ("paths", (results, out / "figures" / "paths_xy.png")))
@@ -283,8 +307,8 @@ def build_parser() -> _Parser:
     r.add_argument("--duration", type=A.duration, default=10.0, help="seconds per run (default 10)")
     r.add_argument("--scenarios", nargs="+", metavar="NAME", help="subset of scenarios (default: all)")
     r.add_argument("--figures", choices=("summary", "all"), default="summary",
-                   help="summary: per scenario the overview page, plus comparison.png and paths_xy.png "
-                        "(default); all: also the paper's Figs 1-8 and the X-Y path one per file")
+                   help="summary: comparison.png, paths_xy.png (every run) and the overview page of paper, "
+                        "paper_literal and tuned (default); all: every run's overview, Figs 1-8 and X-Y path")
     r.add_argument("--all-figures", action="store_true", help="same as --figures all")
     r.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     r.add_argument("--jobs", type=A.positive_int, default=None, help="processes drawing figures (default: CPUs)")
