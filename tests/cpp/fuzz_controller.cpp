@@ -16,10 +16,12 @@
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 
 #include "check.hpp"
 #include "rac/rac.hpp"
+#include "rac/task/two_link_controller.hpp"
 
 #if defined(__has_feature)
 #if __has_feature(address_sanitizer)
@@ -125,10 +127,23 @@ double wild_value(Rng& r, double L) {
 
 struct Counts {
   long configs = 0, refused = 0, steps = 0, faults = 0, nonfinite = 0, over_limit = 0, allocs = 0;
+  long task_configs = 0, task_refused = 0, task_steps = 0, task_faults = 0, task_nonfinite = 0, task_over_limit = 0;
 };
 
 void fuzz_one(Rng& r, const ControllerConfig& cfg, long steps, Counts& n) {
   Controller c(cfg);
+  // The generic N-joint controller (rac/task/) on the same arm and configuration, fed
+  // the same inputs (slotine_li only: the printed regressor stays in rac::Controller).
+  std::optional<TwoLinkTaskController> tc;
+  if (cfg.regressor == RegressorForm::slotine_li) {
+    ++n.task_configs;
+    try {
+      tc.emplace(make_two_link_task_controller(cfg));
+    } catch (const std::invalid_argument&) {
+      ++n.task_refused;
+    }
+  }
+  ArmMeasurement<2> tm;
   const Path path = Path::circle(Vec2(r.range(0.5, 1.5), r.range(0.5, 1.5)), r.range(0.0, 0.5), r.range(0.0, 5.0));
   const double L = cfg.input_limit;
   Measurement m;
@@ -155,12 +170,27 @@ void fuzz_one(Rng& r, const ControllerConfig& cfg, long steps, Counts& n) {
       for (int h = 0; h < hits; ++h) (*f[r.pick(7)])[r.pick(2)] = wild_value(r, L);
     }
     m.has_X_dot = r.coin(0.2);
+    if (tc) {
+      tm.q = m.q;
+      tm.qd = m.qd;
+      tm.has_position = true;
+      tm.position.head<2>() = m.X;
+      const auto& to = tc->step(tm, task_reference(ref));
+      ++n.task_steps;
+      if (status::is_fault(to.status)) ++n.task_faults;
+      if (!all_finite(to.tau)) ++n.task_nonfinite;
+      if (cfg.torque_limit && (std::abs(to.tau[0]) > cfg.tau_max[0] || std::abs(to.tau[1]) > cfg.tau_max[1]))
+        ++n.task_over_limit;
+    }
     const ControlOutput& o = c.step(m, ref);
     ++n.steps;
     if (status::is_fault(o.status)) ++n.faults;
     if (!all_finite(o.tau)) ++n.nonfinite;
     if (cfg.torque_limit && (std::abs(o.tau[0]) > cfg.tau_max[0] || std::abs(o.tau[1]) > cfg.tau_max[1])) ++n.over_limit;
-    if (r.coin(0.001)) c.reset();
+    if (r.coin(0.001)) {
+      c.reset();
+      if (tc) tc->reset();
+    }
     if (!all_finite(m.q) || m.q.cwiseAbs().maxCoeff() > 1e3) q = Vec2(r.range(-3, 3), r.range(-3, 3));
   }
 #ifdef RAC_FUZZ_COUNT
@@ -202,8 +232,14 @@ int main(int argc, char** argv) {
               "(not counted) ",
 #endif
               n.allocs);
+  std::printf("  TaskController<TwoLinkModel, PlanarPosition>: %ld configurations (%ld refused), %ld steps, %ld fault "
+              "steps; non-finite torques %ld, torques over the limit %ld (allocations counted with the above)\n",
+              n.task_configs, n.task_refused, n.task_steps, n.task_faults, n.task_nonfinite, n.task_over_limit);
   CHECK(n.nonfinite == 0);
   CHECK(n.over_limit == 0);
+  CHECK(n.task_nonfinite == 0);
+  CHECK(n.task_over_limit == 0);
+  CHECK(n.task_steps > 0);
   CHECK(n.allocs == 0);
   CHECK(n.refused < n.configs);
   CHECK(n.faults > 0);  // the fault path was exercised

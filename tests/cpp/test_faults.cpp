@@ -88,7 +88,7 @@ void test_policies() {
       } else if (pol == FaultPolicy::nominal_gravity) {
         want = gravity(thk, tr);
       } else {
-        want = gravity(Vec5(thk + P), tr) - cfg.fault_damping.cwiseProduct(in.m.qd);
+        want = gravity(Vec5(thk + P), tr) + c.joint_terms().head<2>() - cfg.fault_damping.cwiseProduct(in.m.qd);
         bits = status::kSafeGravity | status::kSafeDamped;
       }
       want = want.cwiseMax(-cfg.tau_max).cwiseMin(cfg.tau_max);
@@ -105,7 +105,8 @@ void test_policies() {
     all.m.qd = Vec2(kNaN, kNaN);
     const ControlOutput& o = c.step(all.m, all.r);
     if (pol == FaultPolicy::gravity) {
-      CHECK(same_bits(o.tau, Vec2(gravity(Vec5(thk + c.P_hat()), trig(ok.m.q)).cwiseMax(-cfg.tau_max).cwiseMin(cfg.tau_max))));
+      const Vec2 g = gravity(Vec5(thk + c.P_hat()), trig(ok.m.q)) + c.joint_terms().head<2>();
+      CHECK(same_bits(o.tau, Vec2(g.cwiseMax(-cfg.tau_max).cwiseMin(cfg.tau_max))));
       CHECK((o.status & status::kSafeGravity) && !(o.status & status::kSafeDamped));
     }
     if (pol == FaultPolicy::hold) CHECK(o.status & status::kSafeHold);

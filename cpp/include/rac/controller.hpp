@@ -571,7 +571,9 @@ class Controller {
     const Vec2& q = q_ok ? m.q : q_safe_;
     auto gravity_of = [&](bool estimated, Vec2& g) noexcept {
       if (!have_q) return false;
-      g = estimated ? gravity(Vec5(theta_k_ + P_hat_), trig(q)) : gravity(theta_k_, trig(q));
+      // The best static model: G of theta_k + P_hat plus the estimated constant joint
+      // torques b (joint_terms()[0:2]; zero unless Gamma_joint estimates them).
+      g = estimated ? Vec2(gravity(Vec5(theta_k_ + P_hat_), trig(q)) + d_hat_.head<2>()) : gravity(theta_k_, trig(q));
       return true;
     };
     Vec2 tau;

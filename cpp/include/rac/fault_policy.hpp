@@ -3,15 +3,17 @@
 // the state that policy needs. docs/faults.md has the measured dropout figures.
 //
 //   nominal_gravity  tau = G(theta_k, q)                                   (rac <= 0.1)
-//   gravity          tau = G(theta_k + P_hat, q) - D qd                     (default)
+//   gravity          tau = G(theta_k + P_hat, q) + b_hat - D qd             (default)
 //   hold             tau = tau_last (the last good torque) while the fault run is
 //                    shorter than hold_time, then as `gravity`
 //
 // q is the measured q when it is usable (finite, within the input limit), else the
 // last valid q; with neither (no valid sample yet) the torque is zero (kSafeZero).
-// -D qd is added only when the measured qd is usable. G(theta_k + P_hat, q) is the
-// best gravity model the controller has: the nominal parameters plus the estimated
-// ones (for the two-link theta of eq. 45 only theta[3], theta[4] enter G).
+// -D qd is added only when the measured qd is usable. G(theta_k + P_hat, q) + b_hat is
+// the best static model the controller has: the nominal parameters plus the estimated
+// ones (for the two-link theta of eq. 45 only theta[3], theta[4] enter G), plus the
+// estimated constant joint torques b_hat when the adaptive law estimates them (they
+// absorb a constant disturbance; zero otherwise).
 // Each candidate is checked finite before the torque limit clips it (the limit never
 // hides a non-finite torque); a non-finite one falls back to the next:
 // estimated gravity -> nominal gravity -> zero.
@@ -32,7 +34,7 @@ namespace rac {
 /// What the safe torque of a faulted step is (ControllerConfig::fault_policy).
 enum class FaultPolicy : int {
   nominal_gravity = 0,  ///< G(theta_k, q): the nominal model only (the arm sags by its model error)
-  gravity = 1,          ///< G(theta_k + P_hat, q) - D qd
+  gravity = 1,          ///< G(theta_k + P_hat, q) + b_hat - D qd
   hold = 2,             ///< the last good torque for hold_time, then as gravity
 };
 
