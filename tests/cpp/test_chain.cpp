@@ -94,6 +94,31 @@ void test_random_chains(int chains, int states) {
       tip_jacobian(model, data, JointVec<N>(s.q - h * s.qd), Jm);
       const Vec6 bfd = (Jp - Jm) * s.qd / (2 * h);
       w.jdot = std::max(w.jdot, rel_err(b, bfd));
+      // a frame fixed to an intermediate link: J (later columns zero) and Jdot qd by differences
+      {
+        const int link = (N - 1) / 2;
+        Transform Tf;
+        Tf.R = model.tip().R.transpose();
+        Tf.p = Eigen::Vector3d(0.1, -0.2, 0.05);
+        ChainJacobian<N> Jf, Jfp, Jfm, Jffd = ChainJacobian<N>::Zero();
+        frame_jacobian(model, data, s.q, link, Tf, Jf);
+        const Transform F0 = frame_pose(data, link, Tf);
+        for (int j = 0; j < N; ++j) {
+          JointVec<N> dq = JointVec<N>::Zero();
+          dq[j] = h;
+          forward_kinematics(model, data, JointVec<N>(s.q + dq));
+          const Transform Fp = frame_pose(data, link, Tf);
+          forward_kinematics(model, data, JointVec<N>(s.q - dq));
+          const Transform Fm = frame_pose(data, link, Tf);
+          Jffd.template block<3, 1>(0, j) = (Fp.p - Fm.p) / (2 * h);
+          Jffd.template block<3, 1>(3, j) = vee((Fp.R - Fm.R) * F0.R.transpose()) / (2 * h);
+        }
+        w.jac = std::max(w.jac, (Jf - Jffd).norm() / std::max(1.0, Jf.norm()));
+        const Vec6 bf = frame_bias_acceleration(model, data, s.q, s.qd, link, Tf);
+        frame_jacobian(model, data, JointVec<N>(s.q + h * s.qd), link, Tf, Jfp);
+        frame_jacobian(model, data, JointVec<N>(s.q - h * s.qd), link, Tf, Jfm);
+        w.jdot = std::max(w.jdot, rel_err(bf, Vec6((Jfp - Jfm) * s.qd / (2 * h))));
+      }
       // forward dynamics: ABA == CRBA + Cholesky == M^-1 (tau - h); rnea(aba(tau)) == tau
       const JointVec<N> tau = ref;
       const JointVec<N> x1 = aba(model, data, s.q, s.qd, tau);
