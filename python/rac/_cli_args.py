@@ -34,7 +34,7 @@ def positive_float(text: str) -> float:
 
 
 def duration(text: str) -> float:
-    """A run length in seconds: finite, > 0 and at most :data:`MAX_DURATION_S`."""
+    """A run length in seconds: finite, > 0 and at most `MAX_DURATION_S`."""
     v = positive_float(text)
     if v > MAX_DURATION_S:
         raise argparse.ArgumentTypeError(f"must be at most {MAX_DURATION_S:g} s, got {text}")
@@ -136,7 +136,7 @@ def log_bytes(rows: int, joints: int = 2, task: int = 2, params: int = 5) -> int
 
 
 def check_run_size(sc, option: str = "--duration") -> str | None:
-    """None if the scenario's run fits :data:`LOG_BUDGET_BYTES`, else one line saying why not."""
+    """None if the scenario's run fits `LOG_BUDGET_BYTES`, else one line saying why not."""
     try:
         rows = sc.log_rows()
     except (ValueError, OverflowError) as exc:

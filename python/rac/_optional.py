@@ -27,7 +27,7 @@ class MissingDependency(ImportError):
 
 
 def require(module: str, extra: str, what: str):
-    """Import ``module`` or raise :class:`MissingDependency` naming ``extra``.
+    """Import ``module`` or raise `MissingDependency` naming ``extra``.
 
     ``what`` says what needed it, e.g. ``"SimulationResult.to_dataframe()"``.
     """

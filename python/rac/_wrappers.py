@@ -1,4 +1,4 @@
-"""Python-side conveniences over ``rac._core``: the status word as an :class:`enum.IntFlag`
+"""Python-side conveniences over ``rac._core``: the status word as an `enum.IntFlag`
 and model functions that accept batches of states.
 
 Model functions: a single state (``q`` of shape (2,)) goes straight to the C++ call; a

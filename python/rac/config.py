@@ -1,6 +1,6 @@
 """Configuration objects as plain data: dicts, TOML files, readable reprs and pickling.
 
-The configuration classes of :mod:`rac._core` (``Scenario``, ``ControllerConfig``,
+The configuration classes of `rac._core` (``Scenario``, ``ControllerConfig``,
 ``Path``, ``SensorModel``, ``ArmParameters``, ``UnstructuredTerms``, ``Disturbance``,
 ``PayloadEvent`` and whatever else exposes read-write fields) are C++ structs. This
 module reads and writes them through their fields, so that
@@ -30,7 +30,7 @@ import numpy as np
 
 from . import _core
 
-#: Version of the TOML/dict layout written by :func:`save_scenario`.
+#: Version of the TOML/dict layout written by `save_scenario`.
 FORMAT_VERSION = 1
 
 
@@ -94,7 +94,7 @@ def _assign(obj, d: dict, where: str) -> None:
 
 
 def from_dict(cls, d: dict, where: str = ""):
-    """A ``cls()`` with the fields of ``d`` (as written by :func:`to_dict`) assigned."""
+    """A ``cls()`` with the fields of ``d`` (as written by `to_dict`) assigned."""
     obj = cls()
     _assign(obj, d, where)
     return obj
@@ -261,7 +261,7 @@ def scenario_to_dict(sc: "_core.Scenario", name: str = "") -> dict:
 
 
 def scenario_from_dict(d: dict, source: str = "scenario") -> tuple["_core.Scenario", str]:
-    """Inverse of :func:`scenario_to_dict`: (validated Scenario, name). ValueError names a bad key."""
+    """Inverse of `scenario_to_dict`: (validated Scenario, name). ValueError names a bad key."""
     if not isinstance(d, dict) or "scenario" not in d or not isinstance(d["scenario"], dict):
         raise ValueError(f"{source}: no [scenario] table (write one with `rac scenarios --toml NAME`)")
     extra = set(d) - {"format", "rac_version", "name", "scenario"}
@@ -282,7 +282,7 @@ def scenario_from_dict(d: dict, source: str = "scenario") -> tuple["_core.Scenar
 
 
 def save_scenario(sc: "_core.Scenario", path, name: str = "") -> _FsPath:
-    """Write ``sc`` as a TOML file that :func:`load_scenario` (and ``rac simulate --config``) reads back."""
+    """Write ``sc`` as a TOML file that `load_scenario` (and ``rac simulate --config``) reads back."""
     p = _FsPath(path)
     head = ("# rac scenario: every field of rac.Scenario. Run it with `rac simulate --config "
             f"{p.name}`;\n# units: SI (m, kg, s, rad, N m). Unknown keys are an error.\n")
@@ -291,7 +291,7 @@ def save_scenario(sc: "_core.Scenario", path, name: str = "") -> _FsPath:
 
 
 def load_scenario(path) -> "_core.Scenario":
-    """Read a scenario written by :func:`save_scenario` (or by hand); ValueError names a bad key."""
+    """Read a scenario written by `save_scenario` (or by hand); ValueError names a bad key."""
     return load_scenario_named(path)[0]
 
 

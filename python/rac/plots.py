@@ -1,6 +1,6 @@
 """Figures of a closed-loop result: the paper's Figs 1-8, an overview and overlays.
 
-All functions take :class:`rac.SimulationResult` objects and return matplotlib
+All functions take `rac.SimulationResult` objects and return matplotlib
 figures; ``save_paper_figures`` writes PNG files. Uses the Agg backend when no
 display is available.
 """
@@ -275,7 +275,7 @@ def _fig_ax(ax, figsize=(7, 3.6)):
     return ax.figure, ax
 
 
-#: Figure sets of :func:`save_paper_figures`: ``"summary"`` (the default of ``rac report``:
+#: Figure sets of `save_paper_figures`: ``"summary"`` (the default of ``rac report``:
 #: the overview page) or ``"all"`` (also each of the paper's Figs 1-8 and the X-Y path).
 FIGURE_SETS = ("summary", "all")
 
@@ -353,7 +353,7 @@ def save_many(jobs, workers: int | None = None) -> list[Path]:
 
 
 def save_comparison(results: Sequence[SimulationResult], path, dpi: int = 110) -> Path:
-    """Write the overlay of :func:`compare` to ``path``."""
+    """Write the overlay of `compare` to ``path``."""
     fig = compare(results)
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)

@@ -2,8 +2,8 @@
 
 A saved result (``.npz``) holds the arrays, the run's metadata, the full scenario that
 made it (arm, path, sensor, controller configuration and gains: ``rac.config`` layout)
-and the rac version; :meth:`SimulationResult.load` checks all of it and raises one
-:class:`ResultFileError` naming the file and what is wrong.
+and the rac version; `SimulationResult.load` checks all of it and raises one
+`ResultFileError` naming the file and what is wrong.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from . import _core
 
 _ARRAYS = ("t", "q", "qd", "X", "Xd", "e", "tau", "P_hat", "V", "status")
 
-#: Version of the .npz layout written by :meth:`SimulationResult.save` (files without one
+#: Version of the .npz layout written by `SimulationResult.save` (files without one
 #: are layout 0: the same arrays and metadata, no scenario or rac version).
 FILE_FORMAT = 1
 
@@ -98,7 +98,7 @@ class Summary:
 
     @property
     def meets_claim(self) -> bool:
-        """The paper's claim, read by rac: :attr:`tracking_met` and :attr:`torque_acceptable`."""
+        """The paper's claim, read by rac: `tracking_met` and `torque_acceptable`."""
         return self.tracking_met and self.torque_acceptable
 
     def to_dict(self) -> dict:
@@ -153,7 +153,7 @@ class SimulationResult:
     (n, 2) [m] (true end-effector and desired); ``e = Xd - X`` (n, 2) [m]; ``tau``
     (n, 2) [N m] applied over the following period; ``P_hat`` (n, 5) estimate used at
     the sample; ``V`` (n,) Lyapunov function of eq. (28); ``status`` (n,) bits of
-    :mod:`rac.status`. After a divergence the arrays stop at the last finite sample
+    `rac.status`. After a divergence the arrays stop at the last finite sample
     and ``diverged``, ``divergence_time``, ``divergence_reason`` say when and why.
     """
 
@@ -188,7 +188,7 @@ class SimulationResult:
 
     @property
     def scenario(self):
-        """The :class:`rac.Scenario` that made the run (rebuilt from :attr:`config`), or None."""
+        """The `rac.Scenario` that made the run (rebuilt from `config`), or None."""
         if self.config is None:
             return None
         from .config import scenario_from_dict
@@ -228,7 +228,7 @@ class SimulationResult:
         return 1e3 * self.e
 
     def summary(self, threshold_mm: float = 1.0, after: float = 1.0) -> Summary:
-        """Figures of merit; see :class:`Summary`."""
+        """Figures of merit; see `Summary`."""
         t, e_mm, tau = self.t, np.abs(self.e_mm), self.tau
         n = len(t)
         over = np.flatnonzero((e_mm >= threshold_mm).any(axis=1))
@@ -288,8 +288,8 @@ class SimulationResult:
 
     @classmethod
     def load(cls, path) -> "SimulationResult":
-        """Read a file written by :meth:`save`, checking it: keys, shapes, dtypes, metadata
-        types and the layout version. Anything wrong raises one :class:`ResultFileError`
+        """Read a file written by `save`, checking it: keys, shapes, dtypes, metadata
+        types and the layout version. Anything wrong raises one `ResultFileError`
         (a ``ValueError``) that names the file and the problem; a missing file raises
         ``FileNotFoundError``."""
         p = _FsPath(path)
@@ -433,7 +433,7 @@ def simulate(scenario="paper", duration: float | None = None, log_every: int | N
     Parameters
     ----------
     scenario : str or Scenario
-        A name from :func:`rac.scenario_names` or a :class:`rac.Scenario`.
+        A name from `rac.scenario_names` or a `rac.Scenario`.
     duration : float, optional
         Overrides ``scenario.duration`` [s].
     log_every : int, optional

@@ -82,7 +82,7 @@ SCENARIO_LABELS: dict[str, str] = {
 
 
 def scenario_names() -> list[str]:
-    """Names accepted by :func:`scenario` and :func:`rac.simulate`."""
+    """Names accepted by `scenario` and `rac.simulate`."""
     return list(SCENARIOS)
 
 
