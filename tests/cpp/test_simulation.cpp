@@ -167,9 +167,10 @@ void test_paper_literal() {
   CHECK_NEAR(L.t[L.n - 1] + L.dt, L.divergence_time, 1e-9);
 }
 
-// rac's tuned configuration (alpha 75, boundary layer, projection, |tau| <= 35 N m)
-// meets the paper's claim: measured max |e| on [1, 10] s = 0.27 mm (x), 0.04 mm (y),
-// chattering < 0.01 N m per sample. Asserted: < 1 mm after 1 s, < 0.5 N m per sample.
+// rac's tuned configuration (alpha 75, boundary layer, composite adaptation with bounds
+// from priors, |tau| <= 35 N m; re-derived in issue 11, docs/adaptation.md) meets the
+// paper's claim: measured max |e| on [1, 10] s = 0.13 mm, chattering 0.006 N m per
+// sample. Asserted: < 1 mm after 1 s, < 0.5 N m per sample.
 void test_tuned() {
   const SimulationLog L = simulate(tuned_scenario());
   const double e_after = max_err(L, 1.0, 10.0), e5 = max_err(L, 5.0, 10.0), taumax = max_abs(L.tau);

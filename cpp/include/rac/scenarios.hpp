@@ -54,7 +54,8 @@ inline Scenario paper_literal_scenario() {
 ///    torque within +-rho (the bound the robust term is sized for), Coulomb in [0, rho].
 ///  - Gamma_i = gamma (hi_i - lo_i)^2 with gamma = 0.02 1/s: each parameter crosses its
 ///    prior interval at the same normalised rate (units cancel), for P and joint terms.
-///  - composite adaptation (Slotine-Li 1989) with bounded-gain forgetting: the
+///  - composite adaptation (Slotine-Li 1989) with bounded-gain forgetting (lambda_0 =
+///    0.2 1/s, k_0 = 1e3, kappa = 100, filter 20 rad/s): the
 ///    filtered-torque prediction error identifies what the path excites; the adapted
 ///    model includes a constant torque and Coulomb friction per joint (the structure of
 ///    eq. 23), which is the integral action the old design got from winding the gravity
@@ -95,7 +96,7 @@ inline Scenario tuned_scenario() {
   c.prediction_bandwidth = 20.0;
   c.prediction_gain = 100.0;
   c.gain_update = adaptation::GainUpdate::bounded_forgetting;
-  c.forgetting = 0.5;
+  c.forgetting = 0.2;
   c.gain_bound = 1e3;
   c.torque_limit = true;
   c.tau_max = Vec2(35.0, 35.0);
@@ -113,6 +114,10 @@ inline Scenario identify_scenario() {
   ControllerConfig& c = sc.controller;
   const double viscous_range = c.rho;
   c.Gamma_joint[2] = c.Gamma_joint[3] = 0.02 * viscous_range * viscous_range;
+  // Faster forgetting for identification (no sudden change expected): 2.4 % instead of
+  // 8 % at 10 s. `tuned` keeps 0.2 1/s: with 0.5 the m2 x 1.5 payload at 5 s drives the
+  // poorly excited directions (joint-1 bias against P5 on the circle) into the box.
+  c.forgetting = 0.5;
   return sc;
 }
 
