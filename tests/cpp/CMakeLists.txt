@@ -24,7 +24,7 @@ foreach(name IN LISTS RAC_CPP_TESTS)
 endforeach()
 
 # Task-space controller on any arm (issue 10): each includes alloc_count.hpp.
-set(RAC_TASK_TESTS test_task_two_link)
+set(RAC_TASK_TESTS test_task_two_link test_task_chain test_task_scenarios)
 foreach(name IN LISTS RAC_TASK_TESTS)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE rac::rac)

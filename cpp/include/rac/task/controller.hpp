@@ -49,6 +49,7 @@
 #include <Eigen/Cholesky>
 
 #include "rac/controller.hpp"  // Law, RhoMode, RobustMode (shared with the two-link controller)
+#include "rac/fault_policy.hpp"
 #include "rac/task/damped_inverse.hpp"
 #include "rac/task/task_types.hpp"
 #include "rac/types.hpp"
@@ -63,12 +64,19 @@ struct TaskControllerConfig {
   static constexpr int N = Model::N;
   using VecN = Eigen::Matrix<double, N, 1>;
   using VecM = Eigen::Matrix<double, M, 1>;
+  using MatN = Eigen::Matrix<double, N, N>;
   using ParamVector = typename Model::ParamVector;
   using ParamMatrix = typename Model::ParamMatrix;
 
   Law law = Law::proposed;
   double alpha = 20.0;                     ///< eq. (11) [1/s]
   VecN K = VecN::Constant(10.0);           ///< gain on Z_q per joint [N m s/rad]
+  /// Use the full symmetric positive definite K_matrix instead of diag(K): on an arm
+  /// whose M(q) is far from diagonal (Panda, axes 1 and 3 nearly aligned) a diagonal K
+  /// sized for each joint over-drives the light coupled mode in the sampled loop;
+  /// K_matrix = kappa M_k(q0) scales every mode alike (V_dot keeps -Z_q^T K Z_q < 0).
+  bool K_full = false;
+  MatN K_matrix = MatN::Identity();
   RhoMode rho_mode = RhoMode::constant;
   double rho = 0.0;                        ///< constant robust gain [N m]
   double xi_f0 = 0.0, xi_f1 = 0.0, xi_t = 0.0;  ///< eq. (33) bounds
@@ -87,6 +95,9 @@ struct TaskControllerConfig {
   double input_limit = 1e6;                ///< any |input| above this is a range fault
   VecM Kp = VecM::Constant(400.0);         ///< pd_gravity: task stiffness
   VecM Kd = VecM::Constant(40.0);          ///< pd_gravity: task damping
+  FaultPolicy fault_policy = FaultPolicy::gravity;  ///< safe torque of a faulted step (rac/fault_policy.hpp)
+  VecN fault_damping = VecN::Constant(2.0);         ///< D of -D qd in the gravity and hold policies [N m s/rad]
+  double fault_hold_time = 0.05;                    ///< hold: the last good torque is held this long [s]
   double posture_gain = 0.0;               ///< k_0 of the null-space posture term [1/s] (N > M)
   VecN q_posture = VecN::Zero();           ///< posture the null space is pulled towards
 
@@ -114,6 +125,13 @@ struct TaskControllerConfig {
     need(lw >= 0 && lw <= 4, "law", "must be one of proposed, computed_torque, adaptive, robust, pd_gravity");
     need(std::isfinite(alpha) && alpha > 0.0, "alpha", "must be finite and > 0");
     need(all_finite(K) && (K.array() > 0.0).all(), "K", "must be finite and > 0 per joint");
+    if (K_full) {
+      need(all_finite(K_matrix) && (K_matrix - K_matrix.transpose()).cwiseAbs().maxCoeff() <=
+                                       1e-12 * (1.0 + K_matrix.cwiseAbs().maxCoeff()),
+           "K_matrix", "must be finite and symmetric");
+      Eigen::LLT<MatN> kl(K_matrix);
+      need(kl.info() == Eigen::Success, "K_matrix", "must be positive definite");
+    }
     const int rm = static_cast<int>(rho_mode), bm = static_cast<int>(robust_mode);
     need(rm == 0 || rm == 1, "rho_mode", "must be constant or bound");
     need(bm == 0 || bm == 1, "robust_mode", "must be discontinuous or boundary_layer");
@@ -147,6 +165,7 @@ struct TaskControllerConfig {
     need(std::isfinite(input_limit) && input_limit > 0.0, "input_limit", "must be finite and > 0");
     need(all_finite(Kp) && (Kp.array() >= 0.0).all(), "Kp", "must be finite and >= 0");
     need(all_finite(Kd) && (Kd.array() >= 0.0).all(), "Kd", "must be finite and >= 0");
+    validate_fault_policy(fault_policy, fault_damping, fault_hold_time, w.substr(0, w.size() - 1));
     need(std::isfinite(posture_gain) && posture_gain >= 0.0, "posture_gain", "must be finite and >= 0");
     need(all_finite(q_posture), "q_posture", "must be finite");
   }
@@ -208,6 +227,7 @@ class TaskController {
   /// Restore the initial state (P_hat = P_hat0). No allocation.
   void reset() noexcept {
     P_hat_ = cfg_.P_hat0;
+    fault_.reset();
     have_safe_ = false;
     q_safe_.setZero();
     out_ = Output{};
@@ -258,7 +278,8 @@ class TaskController {
 
       VecN tau_nominal;
       model_.dynamics(o.q_dot_p, o.q_ddot_p, tau_nominal, adapt ? &W_ : nullptr);
-      tau = tau_nominal + cfg_.K.cwiseProduct(o.Z_q) + tt_.J.transpose() * o.e;
+      if (cfg_.K_full) tau = tau_nominal + cfg_.K_matrix * o.Z_q + tt_.J.transpose() * o.e;
+      else tau = tau_nominal + cfg_.K.cwiseProduct(o.Z_q) + tt_.J.transpose() * o.e;
 
       if (adapt) {
         o.u_a = W_ * P_hat_;
@@ -310,6 +331,7 @@ class TaskController {
 
     o.tau = tau;
     o.status = st;
+    fault_.good(tau);
     P_hat_ = P_next_;
     q_safe_ = m.q;
     have_safe_ = true;
@@ -362,19 +384,35 @@ class TaskController {
     return cfg_.Gamma * v;
   }
 
-  // Safe torque: nominal gravity g_k at the measured q when usable, else at the last
-  // valid q, else zero; clipped to the torque limit. P_hat untouched.
+  // The safe torque of a faulted step (rac/fault_policy.hpp, shared with rac::Controller):
+  // G(theta_k + P_hat, q) - D qd by default (G of the estimate = g_k + W(q, 0, 0, 0) P_hat),
+  // at the measured q when usable, else the last valid q; P_hat untouched.
   const Output& fault(const Measurement& m, std::uint32_t bit) noexcept {
     Output& o = out_;
-    const bool q_ok = all_finite(m.q) && within(m.q, cfg_.input_limit);
-    VecN tau = VecN::Zero();
-    if (q_ok) tau = model_.gravity_nominal(m.q);
-    else if (have_safe_) tau = model_.gravity_nominal(q_safe_);
-    if (!all_finite(tau)) tau.setZero();
-    if (cfg_.torque_limit) tau = tau.cwiseMax(-cfg_.tau_max).cwiseMin(cfg_.tau_max);
+    const double L = cfg_.input_limit;
+    const bool q_ok = all_finite(m.q) && within(m.q, L);
+    const bool qd_ok = all_finite(m.qd) && within(m.qd, L);
+    const bool have_q = q_ok || have_safe_;
+    const VecN q = q_ok ? m.q : q_safe_;
+    auto gravity_of = [&](bool estimated, VecN& g) noexcept {
+      if (!have_q) return false;
+      if (!(estimated && np_ > 0)) {
+        g = model_.gravity_nominal(q);
+        return true;
+      }
+      model_.update(q, VecN::Zero());
+      model_.dynamics(VecN::Zero(), VecN::Zero(), g, &W_);
+      g += W_ * P_hat_;
+      return true;
+    };
+    VecN tau;
+    const std::uint32_t bits = fault_.safe_torque(cfg_.fault_policy, cfg_.fault_damping, cfg_.fault_hold_time, cfg_.dt,
+                                                  qd_ok ? &m.qd : nullptr, cfg_.torque_limit, cfg_.tau_max,
+                                                  gravity_of, tau);
     o = Output{};
     o.tau = tau;
-    o.status = bit;
+    o.status = bit | bits;
+    o.saturated = (bits & status::kSaturated) != 0;
     return o;
   }
 
@@ -389,6 +427,7 @@ class TaskController {
   Regressor W_;
   TaskTerms<M, N> tt_;
   DampedInverse<M, N> inv_;
+  FaultResponse<N> fault_;
   VecN q_safe_ = VecN::Zero();
   bool have_safe_ = false;
   Output out_;

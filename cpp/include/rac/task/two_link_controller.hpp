@@ -1,7 +1,9 @@
 // rac/task/two_link_controller.hpp: the generic controller on the paper's arm,
 // TaskController<TwoLinkModel, PlanarPosition>, configured from a rac::ControllerConfig.
 // It reproduces rac::Controller (tests/cpp/test_task_two_link.cpp: 1e-12 over the
-// closed loop of the `tuned` scenario) for the Slotine-Li regressor; the printed
+// closed loop of the `tuned` scenario with the gradient law) for the Slotine-Li
+// regressor and the gradient estimator (rac::Controller's composite estimator and
+// joint terms, rac/adaptation/, are not in the generic controller yet); the printed
 // acceleration regressor of eq. (26) (the `paper_literal` scenario, documented
 // unstable) stays in rac::Controller only. V of eq. (28) is on demand here
 // (lyapunov()), not computed every period.
@@ -26,6 +28,10 @@ inline TwoLinkTaskController::Config two_link_task_config(const ControllerConfig
     throw std::invalid_argument(
         "ControllerConfig.regressor: the generic controller implements slotine_li only (the printed acceleration "
         "form stays in rac::Controller)");
+  if (c.estimator != Estimator::gradient || (c.Gamma_joint.array() != 0.0).any())
+    throw std::invalid_argument(
+        "ControllerConfig.estimator: the generic controller implements the gradient law of eq. (36) without joint "
+        "terms (estimator = gradient, Gamma_joint = 0); composite adaptation stays in rac::Controller for now");
   TwoLinkTaskController::Config t;
   t.law = c.law;
   t.alpha = c.alpha;
@@ -51,6 +57,9 @@ inline TwoLinkTaskController::Config two_link_task_config(const ControllerConfig
   t.input_limit = c.input_limit;
   t.Kp = c.Kp;
   t.Kd = c.Kd;
+  t.fault_policy = c.fault_policy;
+  t.fault_damping = c.fault_damping;
+  t.fault_hold_time = c.fault_hold_time;
   return t;
 }
 

@@ -1,0 +1,148 @@
+// rac/task/chain_model.hpp: SerialChain<N> (rac/chain/, from a URDF) as an arm model
+// of the generic task-space controller (concept in rac/task/two_link_model.hpp).
+//
+// The nominal model is a SerialChain<N> (the URDF with the user's stated errors, e.g.
+// SerialChain::scaled). What is unknown, P = theta_true - theta_k, is one of:
+//  - Unknown::payload (P = 10): the 10 parameters of a body rigidly attached at the
+//    tip, in the tip frame about its origin, [m, m c, I] (spatial.hpp order). The
+//    payload adds to link N's parameters through the tip transform, a linear map
+//    T (10 x 10, model.payload_in_last_frame), so
+//        W = Y_sl(q, qd, v, a)[:, block N] T,      W P = M_P a + C_P v + g_P.
+//    Only the last block column of Y_sl is formed (one pass, N motion transforms).
+//  - Unknown::all_links (P = 10N): every link's parameters, W = Y_sl (N x 10N); the
+//    nominal torque is then Y_sl theta_k (one pass for both).
+// The nominal torque M_k a + C_k(q, qd) v + g_k is rnea_slotine_li (Christoffel C),
+// the same factorisation as the regressor, so the proof's identity holds.
+// Parameter vectors are bounded dynamic-size Eigen types (storage for 10N inline, no
+// heap): one instantiation per N serves both choices.
+#pragma once
+
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "rac/chain/chain.hpp"
+#include "rac/task/jacobian_dot.hpp"
+
+namespace rac {
+
+enum class Unknown : int {
+  payload = 0,    ///< the payload's 10 parameters at the tip
+  all_links = 1,  ///< all 10N link parameters
+};
+
+namespace task_detail {
+/// Link block `i` of Y_sl (N x 10) without the other blocks: row j = s_j in F_i
+/// (j <= i), the same row formula as rac/chain/regressor.hpp. Needs data.v, w, a of
+/// slotine_li_forward and data.oMi of forward_kinematics.
+template <int N>
+inline void regressor_block(const SerialChain<N>& model, const ChainData<N>& data, int i,
+                            Eigen::Matrix<double, N, 10>& Y) noexcept {
+  using namespace spatial;
+  const Transform& oMi = data.oMi[i];
+  const Motion& vi = data.v[i];
+  const Motion& wi = data.w[i];
+  const Motion& ai = data.a[i];
+  for (int j = 0; j < N; ++j) {
+    if (j > i) {
+      Y.row(j).setZero();
+      continue;
+    }
+    // S_j as a spatial motion in the base frame, then in F_i.
+    const Eigen::Vector3d aj = data.oMi[j].R * model.axis(j);
+    Motion s0;
+    if (model.is_revolute(j)) {
+      s0.w = aj;
+      s0.v = data.oMi[j].p.cross(aj);  // linear part at the base origin: p x a
+    } else {
+      s0.w.setZero();
+      s0.v = aj;
+    }
+    const Motion s = motion_to_child(oMi, s0);
+    Eigen::Matrix<double, 1, 10> row = Eigen::Matrix<double, 1, 10>::Zero();
+    chain_detail::add_inertia_row(row, 1.0, s, ai);
+    chain_detail::add_inertia_row(row, -0.5, cross(vi, s), wi);
+    chain_detail::add_inertia_row(row, -0.5, cross(wi, s), vi);
+    Y.row(j) = row;
+  }
+}
+}  // namespace task_detail
+
+template <int N_>
+class ChainModel {
+ public:
+  static constexpr int N = N_;
+  static constexpr int kMaxParameters = 10 * N;
+  using VecN = JointVec<N>;
+  using MatN = JointMat<N>;
+  using ParamVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 10 * N, 1>;
+  using ParamMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 10 * N, 10 * N>;
+  using Regressor = Eigen::Matrix<double, N, Eigen::Dynamic, 0, N, 10 * N>;
+
+  ChainModel(const SerialChain<N>& nominal, Unknown unknown) : model_(nominal), data_(), unknown_(unknown) {
+    const int u = static_cast<int>(unknown);
+    if (u != 0 && u != 1) throw std::invalid_argument("ChainModel.unknown must be payload or all_links");
+    for (int k = 0; k < 10; ++k) T_.col(k) = model_.payload_in_last_frame(Params10::Unit(k));
+    theta_k_ = model_.parameters();
+    rac::forward_kinematics(model_, data_, VecN(VecN::Zero()));
+  }
+
+  int num_parameters() const noexcept { return unknown_ == Unknown::payload ? 10 : 10 * N; }
+  Unknown unknown() const noexcept { return unknown_; }
+  const SerialChain<N>& chain() const noexcept { return model_; }
+  /// T: payload parameters (tip frame) -> link N parameters (F_N).
+  const Eigen::Matrix<double, 10, 10>& payload_map() const noexcept { return T_; }
+
+  void update(const VecN& q, const VecN& qd) noexcept {
+    q_ = q;
+    qd_ = qd;
+    rac::tip_jacobian(model_, data_, q, J_);  // runs forward_kinematics
+    rac::tip_jacobian_dot(model_, data_, qd, Jd_);
+  }
+
+  Eigen::Vector2d planar_position() const noexcept { return data_.oMtip.p.template head<2>(); }
+  Eigen::Matrix<double, 2, N> planar_jacobian() const noexcept { return J_.template topRows<2>(); }
+  Eigen::Matrix<double, 2, N> planar_jacobian_dot() const noexcept { return Jd_.template topRows<2>(); }
+  double planar_det() const noexcept {
+    if constexpr (N == 2) return J_(0, 0) * J_(1, 1) - J_(0, 1) * J_(1, 0);
+    return 0.0;
+  }
+  const Eigen::Vector3d& tip_position() const noexcept { return data_.oMtip.p; }
+  const Eigen::Matrix3d& tip_rotation() const noexcept { return data_.oMtip.R; }
+  const ChainJacobian<N>& tip_jacobian() const noexcept { return J_; }
+  const ChainJacobian<N>& tip_jacobian_dot() const noexcept { return Jd_; }
+
+  /// tau_nominal = M_k a + C_k(q, qd) v + g_k and, if W, the regressor of the unknown part.
+  void dynamics(const VecN& v, const VecN& a, VecN& tau_nominal, Regressor* W) noexcept {
+    if (unknown_ == Unknown::all_links && W) {
+      regressor_slotine_li(model_, data_, q_, qd_, v, a, Y_);
+      tau_nominal.noalias() = Y_ * theta_k_;
+      *W = Y_;
+      return;
+    }
+    tau_nominal = rnea_slotine_li(model_, data_, theta_k_, q_, qd_, v, a);  // leaves data.v, w, a
+    if (W) {
+      task_detail::regressor_block(model_, data_, N - 1, Yb_);
+      W->noalias() = Yb_ * T_;
+    }
+  }
+
+  /// g_k(q) (the safe torque on a fault). Overwrites the kinematics workspace.
+  VecN gravity_nominal(const VecN& q) noexcept { return gravity_torque(model_, data_, theta_k_, q); }
+  VecN effort_limit() const noexcept { return model_.effort_limit(); }
+
+  const ChainData<N>& data() const noexcept { return data_; }
+
+ private:
+  SerialChain<N> model_;
+  ChainData<N> data_;
+  Unknown unknown_;
+  Eigen::Matrix<double, 10, 10> T_;
+  ChainParams<N> theta_k_;
+  VecN q_ = VecN::Zero(), qd_ = VecN::Zero();
+  ChainJacobian<N> J_ = ChainJacobian<N>::Zero(), Jd_ = ChainJacobian<N>::Zero();
+  ChainRegressor<N> Y_ = ChainRegressor<N>::Zero();
+  Eigen::Matrix<double, N, 10> Yb_ = Eigen::Matrix<double, N, 10>::Zero();
+};
+
+}  // namespace rac

@@ -1,0 +1,288 @@
+// rac/task/chain_simulation.hpp: the closed loop of a task scenario on a chain
+// (the analogue of rac/simulation.hpp for N joints): the controller
+// TaskController<ChainModel<N>, Task> sampled at its period with zero-order hold,
+// the true arm integrated by RK4 between samples,
+//   M(q) qdd + C(q, qd) qd + g(q) = tau - D qd - F_c tanh(qd / eps)      (ABA)
+// with a payload (10 parameters in the tip frame) added to the last link at
+// `payload_time` without telling the controller; every signal logged into buffers
+// sized once for the run (the loop allocates nothing); divergence detected and
+// reported. Metrics of the claim (rac::task_metrics) at the end.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "rac/chain/chain.hpp"
+#include "rac/task/chain_model.hpp"
+#include "rac/task/controller.hpp"
+#include "rac/task/so3.hpp"
+#include "rac/task/task_path.hpp"
+
+namespace rac {
+
+/// The true arm's joint friction, added to what the URDF states (<dynamics>).
+template <int N>
+struct ChainFriction {
+  JointVec<N> viscous = JointVec<N>::Zero();  ///< [N m s/rad]
+  JointVec<N> coulomb = JointVec<N>::Zero();  ///< [N m]
+  double eps = 0.02;                          ///< tanh velocity scale [rad/s] (smooth: RK4 keeps its order)
+};
+
+/// Everything one closed-loop run of a chain task scenario needs.
+template <int N, template <class> class TaskT>
+struct ChainTaskScenario {
+  using Controller = TaskController<ChainModel<N>, TaskT>;
+  using Config = typename Controller::Config;
+
+  std::string name;
+  ChainDescription arm;                 ///< the true arm (URDF)
+  double nominal_scale = 0.8;           ///< nominal model = true masses and inertias x this (the stated error)
+  Unknown unknown = Unknown::payload;   ///< what the controller adapts
+  Config controller = Config(10);
+  TaskPath path;
+  JointVec<N> q0 = JointVec<N>::Zero(), qd0 = JointVec<N>::Zero();  ///< initial state
+  ChainFriction<N> friction;
+  bool payload_enabled = false;
+  double payload_time = 4.0;            ///< [s]
+  Params10 payload = Params10::Zero();  ///< tip frame, about the tip origin (spatial.hpp order)
+  double duration = 10.0;               ///< [s]
+  int substeps = 2;                     ///< RK4 steps per controller period
+  double max_joint_speed = 20.0;        ///< |qd| beyond this counts as divergence [rad/s]
+  bool orientation_logged = false;      ///< log log(R_d R^T) of the true tip (pose tasks)
+
+  std::size_t steps() const noexcept { return static_cast<std::size_t>(std::llround(duration / controller.dt)); }
+
+  void validate() const {
+    auto need = [&](bool ok, const std::string& field, const std::string& rule) {
+      if (!ok) throw std::invalid_argument("ChainTaskScenario." + field + " " + rule);
+    };
+    need(std::isfinite(nominal_scale) && nominal_scale > 0.0, "nominal_scale", "must be finite and > 0");
+    path.validate("ChainTaskScenario.path");
+    need(q0.allFinite() && qd0.allFinite(), "q0", "and qd0 must be finite");
+    need(friction.viscous.allFinite() && (friction.viscous.array() >= 0.0).all(), "friction.viscous",
+         "must be finite and >= 0");
+    need(friction.coulomb.allFinite() && (friction.coulomb.array() >= 0.0).all(), "friction.coulomb",
+         "must be finite and >= 0");
+    need(std::isfinite(friction.eps) && friction.eps > 0.0, "friction.eps", "must be finite and > 0");
+    need(std::isfinite(payload_time), "payload_time", "must be finite");
+    if (payload_enabled) {
+      try {
+        chain_detail::check_inertia(payload, "ChainTaskScenario.payload");
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument(std::string(e.what()) + " (a payload must be a physical rigid body)");
+      }
+    }
+    need(std::isfinite(duration) && duration > 0.0 && duration <= 1e5, "duration", "must be finite, > 0, <= 1e5 s");
+    need(substeps >= 1 && substeps <= 1000, "substeps", "must be in [1, 1000]");
+    need(std::isfinite(max_joint_speed) && max_joint_speed > 0.0, "max_joint_speed", "must be finite and > 0");
+  }
+};
+
+/// Logged signals of a chain run, row-major, one row per controller period.
+struct ChainTaskLog {
+  int dof = 0, num_parameters = 0;
+  std::size_t n = 0;
+  std::vector<double> t, q, qd, tau, p, p_d, e_p, e_o, P_hat;  ///< [s], N, N, N, 3, 3, 3, 3, P per row
+  std::vector<std::uint32_t> status;
+  bool diverged = false;
+  double divergence_time = std::numeric_limits<double>::quiet_NaN();
+  std::uint32_t status_union = 0;
+  double dt = 0.0;
+};
+
+/// The closed loop: construct (validates, allocates the log), then run().
+template <int N, template <class> class TaskT>
+class ChainTaskSimulation {
+ public:
+  using Scenario = ChainTaskScenario<N, TaskT>;
+  using Controller = typename Scenario::Controller;
+
+  explicit ChainTaskSimulation(const Scenario& sc)
+      : sc_((sc.validate(), sc)),
+        truth_(sc.arm),
+        ctrl_(ChainModel<N>(truth_.scaled(sc.nominal_scale), sc.unknown), sc.controller) {
+    theta_ = truth_.parameters();
+    theta_payload_ = sc_.payload_enabled ? truth_.parameters_with_payload(sc_.payload) : theta_;
+    steps_ = sc_.steps();
+    const std::size_t rows = steps_ + 1;
+    L_.dof = N;
+    L_.num_parameters = ctrl_.num_parameters();
+    const std::size_t P = static_cast<std::size_t>(L_.num_parameters);
+    L_.t.resize(rows);
+    L_.q.resize(N * rows);
+    L_.qd.resize(N * rows);
+    L_.tau.resize(N * rows);
+    L_.p.resize(3 * rows);
+    L_.p_d.resize(3 * rows);
+    L_.e_p.resize(3 * rows);
+    L_.e_o.resize(3 * rows);
+    L_.P_hat.resize(P * rows);
+    L_.status.resize(rows);
+  }
+
+  /// Run from the initial state; returns the log (rows 0..n-1 written). noexcept, no allocation.
+  const ChainTaskLog& run() noexcept {
+    const double dt = sc_.controller.dt;
+    ctrl_.reset();
+    q_ = sc_.q0;
+    qd_ = sc_.qd0;
+    const ChainParams<N>* theta = &theta_;
+    bool payload_done = !sc_.payload_enabled;
+    ChainTaskLog& L = L_;
+    L.diverged = false;
+    L.divergence_time = std::numeric_limits<double>::quiet_NaN();
+    L.status_union = 0;
+    L.dt = dt;
+    const int P = L.num_parameters;
+    std::size_t row = 0;
+    typename Controller::Measurement m;
+    for (std::size_t k = 0;; ++k) {
+      const double t = static_cast<double>(k) * dt;
+      if (!payload_done && t >= sc_.payload_time) {
+        theta = &theta_payload_;
+        payload_done = true;
+      }
+      m.q = q_;
+      m.qd = qd_;
+      const TaskReference ref = sc_.path(t);
+      for (int i = 0; i < P; ++i) L.P_hat[P * row + i] = ctrl_.P_hat()[i];  // the estimate used at t
+      const auto& out = ctrl_.step(m, ref);
+      L.status_union |= out.status;
+      forward_kinematics(truth_, data_, q_);
+      const Transform& X = data_.oMtip;
+      L.t[row] = t;
+      for (int i = 0; i < N; ++i) {
+        L.q[N * row + i] = q_[i];
+        L.qd[N * row + i] = qd_[i];
+        L.tau[N * row + i] = out.tau[i];
+      }
+      const Eigen::Vector3d e = ref.p - X.p;
+      const Eigen::Vector3d eo =
+          sc_.orientation_logged ? Eigen::Vector3d(so3::log(ref.R * X.R.transpose())) : Eigen::Vector3d::Zero();
+      for (int i = 0; i < 3; ++i) {
+        L.p[3 * row + i] = X.p[i];
+        L.p_d[3 * row + i] = ref.p[i];
+        L.e_p[3 * row + i] = e[i];
+        L.e_o[3 * row + i] = eo[i];
+      }
+      L.status[row] = out.status;
+      ++row;
+      if (k >= steps_) break;
+      step_plant(out.tau, *theta, dt);
+      if (!(q_.allFinite() && qd_.allFinite())) {
+        L.diverged = true;
+      } else if (qd_.cwiseAbs().maxCoeff() > sc_.max_joint_speed) {
+        L.diverged = true;
+      }
+      if (L.diverged) {
+        L.divergence_time = static_cast<double>(k + 1) * dt;
+        break;
+      }
+    }
+    L.n = row;
+    return L;
+  }
+
+  const ChainTaskLog& log() const noexcept { return L_; }
+  const Scenario& scenario() const noexcept { return sc_; }
+  const SerialChain<N>& truth() const noexcept { return truth_; }
+  Controller& controller() noexcept { return ctrl_; }
+
+ private:
+  JointVec<N> accel(const JointVec<N>& q, const JointVec<N>& qd, const JointVec<N>& tau,
+                    const ChainParams<N>& theta) noexcept {
+    JointVec<N> tf = tau + friction_torque(truth_, qd, 0.0);  // the URDF's <dynamics> (sign)
+    for (int i = 0; i < N; ++i)
+      tf[i] -= sc_.friction.viscous[i] * qd[i] + sc_.friction.coulomb[i] * std::tanh(qd[i] / sc_.friction.eps);
+    return aba(truth_, data_, theta, q, qd, tf);
+  }
+  void step_plant(const JointVec<N>& tau, const ChainParams<N>& theta, double dt) noexcept {
+    const double h = dt / sc_.substeps;
+    for (int s = 0; s < sc_.substeps; ++s) {
+      const JointVec<N> q = q_, v = qd_;
+      const JointVec<N> a1 = accel(q, v, tau, theta);
+      const JointVec<N> v2 = v + 0.5 * h * a1;
+      const JointVec<N> a2 = accel(q + 0.5 * h * v, v2, tau, theta);
+      const JointVec<N> v3 = v + 0.5 * h * a2;
+      const JointVec<N> a3 = accel(q + 0.5 * h * v2, v3, tau, theta);
+      const JointVec<N> v4 = v + h * a3;
+      const JointVec<N> a4 = accel(q + h * v3, v4, tau, theta);
+      q_ = q + (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4);
+      qd_ = v + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+    }
+  }
+
+  Scenario sc_;
+  SerialChain<N> truth_;
+  ChainData<N> data_;
+  Controller ctrl_;
+  ChainParams<N> theta_, theta_payload_;
+  JointVec<N> q_ = JointVec<N>::Zero(), qd_ = JointVec<N>::Zero();
+  std::size_t steps_ = 0;
+  ChainTaskLog L_;
+};
+
+/// The outcome figures of the claim, from a log.
+struct TaskMetrics {
+  double max_e_mm = NAN;           ///< max |e_p| over [t_from, end] outside [t_event, t_event + recovery_window] [mm]
+  double max_e_deg = NAN;          ///< the same for |e_o| [deg]
+  double max_e_after_event_mm = NAN;  ///< max |e_p| in [t_event, t_event + recovery_window] [mm]
+  double recovery_s = NAN;         ///< time from the event until |e_p| stays below the bound [s] (NaN: never)
+  double torque_ratio = NAN;       ///< max |tau_i| / effort_i
+  double chattering = NAN;         ///< max over joints of mean |tau_i[k+1] - tau_i[k]| [N m/sample]
+  double rms_e_mm = NAN;           ///< RMS |e_p| over [t_from, end] [mm]
+};
+
+/// Figures of `L` (t_event < 0: no event). `effort` the per-joint limits.
+template <class Vec>
+inline TaskMetrics task_metrics(const ChainTaskLog& L, const Vec& effort, double t_from = 1.0, double t_event = -1.0,
+                                double recovery_window = 0.5, double bound_mm = 1.0) {
+  TaskMetrics r;
+  const int N = L.dof;
+  if (L.n < 2) return r;
+  double me = 0.0, mo = 0.0, mev = 0.0, tr = 0.0, ss = 0.0;
+  std::size_t cnt = 0;
+  double last_above = -1.0;
+  for (std::size_t k = 0; k < L.n; ++k) {
+    const double t = L.t[k];
+    const double e = 1e3 * std::sqrt(L.e_p[3 * k] * L.e_p[3 * k] + L.e_p[3 * k + 1] * L.e_p[3 * k + 1] +
+                                     L.e_p[3 * k + 2] * L.e_p[3 * k + 2]);
+    const double eo = (180.0 / M_PI) * std::sqrt(L.e_o[3 * k] * L.e_o[3 * k] + L.e_o[3 * k + 1] * L.e_o[3 * k + 1] +
+                                                 L.e_o[3 * k + 2] * L.e_o[3 * k + 2]);
+    for (int i = 0; i < N; ++i) tr = std::max(tr, std::abs(L.tau[N * k + i]) / effort[i]);
+    const bool in_event = t_event >= 0.0 && t >= t_event && t < t_event + recovery_window;
+    if (t_event >= 0.0 && t >= t_event) {
+      if (in_event) mev = std::max(mev, e);
+      if (e >= bound_mm) last_above = t;
+    }
+    if (t >= t_from) {
+      ss += e * e;
+      ++cnt;
+      if (!in_event) {
+        me = std::max(me, e);
+        mo = std::max(mo, eo);
+      }
+    }
+  }
+  double ch = 0.0;
+  for (int i = 0; i < N; ++i) {
+    double s = 0.0;
+    for (std::size_t k = 1; k < L.n; ++k) s += std::abs(L.tau[N * k + i] - L.tau[N * (k - 1) + i]);
+    ch = std::max(ch, s / static_cast<double>(L.n - 1));
+  }
+  r.max_e_mm = me;
+  r.max_e_deg = mo;
+  r.max_e_after_event_mm = t_event >= 0.0 ? mev : NAN;
+  r.recovery_s = t_event < 0.0 ? NAN : (last_above < 0.0 ? 0.0 : (last_above + L.dt - t_event));
+  if (t_event >= 0.0 && last_above >= L.t[L.n - 1]) r.recovery_s = NAN;
+  r.torque_ratio = tr;
+  r.chattering = ch;
+  r.rms_e_mm = cnt ? std::sqrt(ss / static_cast<double>(cnt)) : NAN;
+  return r;
+}
+
+}  // namespace rac

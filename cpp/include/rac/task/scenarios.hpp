@@ -1,0 +1,222 @@
+// rac/task/scenarios.hpp: the task scenarios of issue 10, configured at run time
+// (allowed to allocate: numeric IK, workspace check, gains):
+//
+//  - panda_payload: the Panda (7 joints, fingers locked, tip = flange panda_link8)
+//    tracks a circle of radius 0.15 m at 1 rad/s in a plane tilted 30 degrees from
+//    the horizontal, from an initial task error of 20 mm (at rest); nominal model =
+//    URDF masses and inertias x 0.8 (the stated 20 % error); joint friction (viscous
+//    0.2 N m s/rad, Coulomb 0.3 N m, plus the URDF's damping); a 2 kg payload, centre
+//    of mass 5 cm out of the flange, attached at t = 4 s without telling the
+//    controller, which adapts the payload's 10 parameters. 1 kHz, 10 s, 3-D position
+//    task with a null-space posture term.
+//  - ur5_pose: the UR5 (tip tool0) tracks the pose path (a 0.1 m circle, 1 rad/s,
+//    plus +-15 degrees about a horizontal axis at 1 rad/s, tool pointing down) with
+//    an unknown 1.5 kg tool (CoM 4 cm out) attached from the start; nominal = URDF
+//    x 0.8; the same friction; 6-D pose task.
+//
+// Gains come from the nominal model and stated priors only, never from the truth:
+//   K_i = kappa * M_k,ii(q0) (UR5), or the full K = kappa * M_k(q0) (Panda: M far from
+//   diagonal), time constant 1/kappa
+//   payload prior: m in [0, 3 kg] (the Panda's rated payload; UR5: 5 kg), |c| box 0.15 m,
+//   inertia box; P_hat(0) = 0 (no payload assumed).
+// torque limit = the URDF effort limits (a missing limit: 1e3 N m, rac::kDefaultEffort).
+#pragma once
+
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+
+#include "rac/task/chain_simulation.hpp"
+#include "rac/task/inverse_kinematics.hpp"
+#include "rac/task/pose.hpp"
+#include "rac/task/position3.hpp"
+#include "rac/task/robots/panda.hpp"
+#include "rac/task/robots/ur5.hpp"
+
+namespace rac {
+
+/// Torque limit used for a joint whose URDF states no effort limit [N m].
+constexpr double kDefaultEffort = 1e3;
+
+/// 10 parameters of a solid box of mass m, sides (a, b, c), centre c_off in the tip frame.
+inline Params10 box_payload(double m, const Eigen::Vector3d& com, const Eigen::Vector3d& sides) {
+  spatial::Inertia I;
+  I.m = m;
+  I.h = m * com;
+  Eigen::Matrix3d Ic = Eigen::Matrix3d::Zero();
+  Ic(0, 0) = m * (sides[1] * sides[1] + sides[2] * sides[2]) / 12.0;
+  Ic(1, 1) = m * (sides[0] * sides[0] + sides[2] * sides[2]) / 12.0;
+  Ic(2, 2) = m * (sides[0] * sides[0] + sides[1] * sides[1]) / 12.0;
+  const Eigen::Matrix3d S = spatial::skew(com);
+  I.I = Ic + m * S.transpose() * S;
+  return spatial::to_parameters(I);
+}
+
+/// Effort limits with the stated default where the URDF gives none.
+template <int N>
+inline JointVec<N> effort_or_default(const SerialChain<N>& c) {
+  JointVec<N> e = c.effort_limit();
+  for (int i = 0; i < N; ++i)
+    if (!std::isfinite(e[i])) e[i] = kDefaultEffort;
+  return e;
+}
+
+/// Payload box prior: m in [0, m_max], h = m c with |c_i| <= c_max, I_ii in [0, I_max],
+/// |I_ij| <= I_max / 2.
+inline void payload_box(double m_max, double c_max, double I_max, Eigen::Ref<Eigen::VectorXd> lo,
+                        Eigen::Ref<Eigen::VectorXd> hi) {
+  lo << 0.0, -m_max * c_max, -m_max * c_max, -m_max * c_max, 0.0, -0.5 * I_max, 0.0, -0.5 * I_max, -0.5 * I_max, 0.0;
+  hi << m_max, m_max * c_max, m_max * c_max, m_max * c_max, I_max, 0.5 * I_max, I_max, 0.5 * I_max, 0.5 * I_max,
+      I_max;
+}
+
+/// Solve q0 by IK so that the tip starts at p_d(0) - e0 (and R_d(0) for a pose task),
+/// then walk the whole path by IK continuation: a point out of reach or beyond the
+/// joint limits throws std::invalid_argument naming the path field and the time.
+template <int N>
+inline JointVec<N> initial_configuration(const SerialChain<N>& arm, const TaskPath& path, const Eigen::Vector3d& e0,
+                                         const JointVec<N>& seed, bool pose, const std::string& where) {
+  const double margin = 0.02;  // rad from a joint limit
+  JointVec<N> q = seed;
+  const TaskReference r0 = path(0.0);
+  IkResult res = inverse_kinematics(arm, q, Eigen::Vector3d(r0.p - e0), pose ? &r0.R : nullptr, 1e-10, 1000, margin);
+  auto sci = [](double x) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.3g", x);
+    return std::string(b);
+  };
+  if (!res.ok)
+    throw std::invalid_argument(where + ".path: the start p_d(0) - e0 is outside the workspace (IK residual " +
+                                sci(res.residual) + " after " + std::to_string(res.iterations) + " iterations" +
+                                (res.within_limits ? "" : ", beyond the joint limits") + ")");
+  JointVec<N> qc = q;
+  const double T = 2.0 * M_PI / std::max(std::abs(path.omega), 1e-3);
+  for (int k = 0; k <= 200; ++k) {
+    const double t = T * k / 200.0;
+    const TaskReference r = path(t);
+    res = inverse_kinematics(arm, qc, r.p, pose ? &r.R : nullptr, 1e-8, 300, margin);
+    if (!res.ok)
+      throw std::invalid_argument(where + ".path: the point at t = " + std::to_string(t) +
+                                  " s is outside the workspace (IK residual " + sci(res.residual) +
+                                  (res.within_limits ? "" : ", beyond the joint limits") + ")");
+  }
+  return q;
+}
+
+using PandaPayloadScenario = ChainTaskScenario<7, Position3>;
+using Ur5PoseScenario = ChainTaskScenario<6, Pose6>;
+
+/// Gains of the scenarios from the nominal model at q0 (header comment).
+template <int N, class Config>
+inline void nominal_gains(const SerialChain<N>& nominal, const JointVec<N>& q0, double kappa, Config& c) {
+  ChainData<N> d;
+  JointMat<N> Mk;
+  crba(nominal, d, q0, Mk);
+  c.K = kappa * Mk.diagonal();
+  c.K_matrix = kappa * Mk;
+}
+
+inline PandaPayloadScenario panda_payload_scenario() {
+  PandaPayloadScenario sc;
+  sc.name = "panda_payload";
+  sc.arm = robots::panda();
+  const SerialChain<7> truth(sc.arm);
+  sc.nominal_scale = 0.8;
+  sc.unknown = Unknown::payload;
+  sc.path.centre = Eigen::Vector3d(0.45, 0.0, 0.45);
+  sc.path.radius = 0.15;
+  sc.path.omega = 1.0;
+  sc.path.normal = Eigen::Vector3d(0.0, -std::sin(M_PI / 6), std::cos(M_PI / 6));  // tilted 30 deg about x
+  JointVec<7> ready;
+  ready << 0.0, -M_PI / 4, 0.0, -3 * M_PI / 4, 0.0, M_PI / 2, M_PI / 4;
+  const Eigen::Vector3d e0 = 0.020 * Eigen::Vector3d(1.0, -1.0, 1.0).normalized();
+  sc.q0 = initial_configuration(truth, sc.path, e0, ready, false, "panda_payload");
+  sc.qd0.setZero();
+  sc.friction.viscous.setConstant(0.2);
+  sc.friction.coulomb.setConstant(0.3);
+  sc.payload_enabled = true;
+  sc.payload_time = 4.0;
+  sc.payload = box_payload(2.0, Eigen::Vector3d(0.0, 0.0, 0.05), Eigen::Vector3d(0.08, 0.08, 0.08));
+  sc.duration = 10.0;
+  sc.substeps = 2;
+
+  auto& c = sc.controller;
+  c = PandaPayloadScenario::Config(10);
+  c.law = Law::proposed;
+  c.dt = 1e-3;
+  c.alpha = 40.0;
+  nominal_gains(truth.scaled(sc.nominal_scale), sc.q0, 100.0, c);
+  c.K_full = true;  // M(q0) far from diagonal (header of TaskControllerConfig)
+  c.rho_mode = RhoMode::constant;
+  c.rho = 0.5;
+  c.robust_mode = RobustMode::boundary_layer;
+  c.boundary_layer = 0.5;
+  c.Gamma.setZero();
+  c.Gamma.diagonal() << 20.0, 0.5, 0.5, 0.5, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01;
+  c.P_hat0.setZero();
+  c.projection = true;
+  payload_box(3.0, 0.15, 0.1, c.P_min, c.P_max);
+  c.torque_limit = true;
+  c.tau_max = effort_or_default(truth);
+  c.singular_threshold = 0.005;
+  c.damping = 0.02;
+  c.posture_gain = 2.0;
+  c.q_posture = sc.q0;
+  return sc;
+}
+
+inline Ur5PoseScenario ur5_pose_scenario() {
+  Ur5PoseScenario sc;
+  sc.name = "ur5_pose";
+  sc.arm = robots::ur5();
+  const SerialChain<6> truth(sc.arm);
+  sc.nominal_scale = 0.8;
+  sc.unknown = Unknown::payload;
+  sc.path.centre = Eigen::Vector3d(0.45, 0.1, 0.3);
+  sc.path.radius = 0.1;
+  sc.path.omega = 1.0;
+  sc.path.normal = Eigen::Vector3d::UnitZ();
+  Eigen::Matrix3d down;
+  down << 1, 0, 0, 0, -1, 0, 0, 0, -1;  // tool z along -z of the base
+  sc.path.R0 = down;
+  sc.path.axis = Eigen::Vector3d::UnitX();
+  sc.path.amplitude = 15.0 * M_PI / 180.0;
+  sc.path.omega_o = 1.0;
+  JointVec<6> seed;
+  seed << 0.0, -M_PI / 2, M_PI / 2, -M_PI / 2, -M_PI / 2, 0.0;
+  const Eigen::Vector3d e0 = 0.010 * Eigen::Vector3d(1.0, 1.0, -1.0).normalized();
+  sc.q0 = initial_configuration(truth, sc.path, e0, seed, true, "ur5_pose");
+  sc.qd0.setZero();
+  sc.friction.viscous.setConstant(0.2);
+  sc.friction.coulomb.setConstant(0.3);
+  sc.payload_enabled = true;
+  sc.payload_time = 0.0;  // the tool is there from the start, unknown to the controller
+  sc.payload = box_payload(1.5, Eigen::Vector3d(0.0, 0.0, 0.04), Eigen::Vector3d(0.06, 0.06, 0.08));
+  sc.duration = 10.0;
+  sc.substeps = 2;
+  sc.orientation_logged = true;
+
+  auto& c = sc.controller;
+  c = Ur5PoseScenario::Config(10);
+  c.law = Law::proposed;
+  c.dt = 1e-3;
+  c.alpha = 40.0;
+  nominal_gains(truth.scaled(sc.nominal_scale), sc.q0, 150.0, c);
+  c.rho_mode = RhoMode::constant;
+  c.rho = 0.5;
+  c.robust_mode = RobustMode::boundary_layer;
+  c.boundary_layer = 0.05;
+  c.Gamma.setZero();
+  c.Gamma.diagonal() << 20.0, 0.5, 0.5, 0.5, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01;
+  c.P_hat0.setZero();
+  c.projection = true;
+  payload_box(5.0, 0.15, 0.1, c.P_min, c.P_max);
+  c.torque_limit = true;
+  c.tau_max = effort_or_default(truth);
+  c.singular_threshold = 1e-4;
+  c.damping = 0.02;
+  return sc;
+}
+
+}  // namespace rac
