@@ -3,11 +3,10 @@
 rac._core: C++ core of rac (robust adaptive task-space control, Soltanpour & Shafiei 2010)
 """
 from __future__ import annotations
-import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['ArmParameters', 'ControlOutput', 'Controller', 'ControllerConfig', 'CoulombModel', 'Disturbance', 'Law', 'Path', 'PathKind', 'PayloadEvent', 'Plant', 'RegressorForm', 'RhoMode', 'RobustMode', 'Scenario', 'SensorModel', 'UnstructuredTerms', 'XFilterConfig', 'XFilterKind', 'coriolis_matrix', 'forward_kinematics', 'gravity', 'initial_state_for_error', 'inverse_kinematics', 'jacobian', 'jacobian_dot', 'mass_matrix', 'paper_literal_scenario', 'paper_scenario', 'regressor', 'regressor_slotine_li', 'simulate', 'simulate_batch', 'status', 'study_run_metrics', 'table1_arm', 'table2_known_arm', 'theta', 'tuned_scenario']
+__all__: list[str] = ['ArmParameters', 'CHAIN_EFFORT_LIMIT', 'CHAIN_MAX_DOF', 'CHAIN_POSITION_LIMIT', 'CHAIN_VELOCITY_LIMIT', 'ChainPlant1', 'ChainPlant2', 'ChainPlant3', 'ChainPlant4', 'ChainPlant5', 'ChainPlant6', 'ChainPlant7', 'ControlOutput', 'Controller', 'ControllerConfig', 'CoulombModel', 'Disturbance', 'Estimator', 'FaultPolicy', 'GainUpdate', 'Law', 'Leakage', 'PandaPayloadLoop', 'Path', 'PathKind', 'PayloadEvent', 'Plant', 'RegressorForm', 'RhoMode', 'RobustMode', 'Scenario', 'SensorModel', 'SerialChain1', 'SerialChain2', 'SerialChain3', 'SerialChain4', 'SerialChain5', 'SerialChain6', 'SerialChain7', 'UnstructuredTerms', 'Ur5PoseLoop', 'XFilterConfig', 'XFilterKind', 'coriolis_matrix', 'forward_kinematics', 'gravity', 'identify_scenario', 'initial_state_for_error', 'inverse_kinematics', 'jacobian', 'jacobian_dot', 'mass_matrix', 'paper_literal_scenario', 'paper_scenario', 'regressor', 'regressor_slotine_li', 'serial_chain', 'simulate', 'simulate_batch', 'simulate_task', 'status', 'study_run_metrics', 'table1_arm', 'table2_known_arm', 'task_loop', 'task_scenario_names', 'theta', 'tuned_noise_scenario', 'tuned_scenario']
 class Law:
     """
     Control law run by Controller.step().
@@ -259,9 +258,12 @@ class PathKind:
       lissajous
     
       point_to_point
+    
+      circle_multisine : circle plus a multi-sine (Path.exciting())
     """
     __members__: typing.ClassVar[dict[str, PathKind]]
     circle: typing.ClassVar[PathKind]
+    circle_multisine: typing.ClassVar[PathKind]
     lissajous: typing.ClassVar[PathKind]
     point_to_point: typing.ClassVar[PathKind]
     @typing.overload
@@ -298,14 +300,214 @@ class PathKind:
     @property
     def value(self) -> int:
         ...
+class Estimator:
+    """
+    Adaptive law updating P_hat (docs/adaptation.md).
+    
+    Members:
+    
+      gradient : P_hat' = Gamma W^T Z_q: the paper's law
+    
+      composite : Slotine-Li 1989: tracking plus filtered-torque prediction error
+    """
+    __members__: typing.ClassVar[dict[str, Estimator]]
+    composite: typing.ClassVar[Estimator]
+    gradient: typing.ClassVar[Estimator]
+    @typing.overload
+    def __eq__(self, other: Estimator) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: Estimator) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class GainUpdate:
+    """
+    Gain of the composite law.
+    
+    Members:
+    
+      constant
+    
+      bounded_forgetting : least-squares gain with bounded-gain forgetting
+    """
+    __members__: typing.ClassVar[dict[str, GainUpdate]]
+    bounded_forgetting: typing.ClassVar[GainUpdate]
+    constant: typing.ClassVar[GainUpdate]
+    @typing.overload
+    def __eq__(self, other: GainUpdate) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: GainUpdate) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class Leakage:
+    """
+    Leakage (robust modification) of the adaptive law.
+    
+    Members:
+    
+      none
+    
+      sigma : - sigma (P_hat - P_hat0)
+    
+      e_modification : - sigma |Z_q| (P_hat - P_hat0)
+    """
+    __members__: typing.ClassVar[dict[str, Leakage]]
+    e_modification: typing.ClassVar[Leakage]
+    none: typing.ClassVar[Leakage]
+    sigma: typing.ClassVar[Leakage]
+    @typing.overload
+    def __eq__(self, other: Leakage) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: Leakage) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class FaultPolicy:
+    """
+    Safe torque of a faulted step (rac/fault_policy.hpp, docs/faults.md).
+    
+    Members:
+    
+      nominal_gravity : G(theta_k, q): the nominal model only
+    
+      gravity : G(theta_k + P_hat, q) - D qd (default)
+    
+      hold : the last good torque for fault_hold_time, then as gravity
+    """
+    __members__: typing.ClassVar[dict[str, FaultPolicy]]
+    gravity: typing.ClassVar[FaultPolicy]
+    hold: typing.ClassVar[FaultPolicy]
+    nominal_gravity: typing.ClassVar[FaultPolicy]
+    @typing.overload
+    def __eq__(self, other: FaultPolicy) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: FaultPolicy) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
 class ArmParameters:
     """
     Two-link elbow arm: lengths l1, l2 [m], point masses m1, m2 [kg], gravity g [m/s^2].
     """
+    __hash__: typing.ClassVar[None] = None
+    @staticmethod
+    def __eq__(a, b):
+        ...
     def __init__(self, **kwargs) -> None:
         """
         ArmParameters(**fields): defaults are Table 1 (1, 1, 1, 1, 9.8); validated.
         """
+    def __reduce__(self, _n = 'ArmParameters'):
+        ...
     def __repr__(self) -> str:
         ...
     def theta(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -320,39 +522,51 @@ class ArmParameters:
     def g(self) -> float:
         ...
     @g.setter
-    def g(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def g(self, arg1: typing.Any) -> None:
         ...
     @property
     def l1(self) -> float:
         ...
     @l1.setter
-    def l1(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def l1(self, arg1: typing.Any) -> None:
         ...
     @property
     def l2(self) -> float:
         ...
     @l2.setter
-    def l2(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def l2(self, arg1: typing.Any) -> None:
         ...
     @property
     def m1(self) -> float:
         ...
     @m1.setter
-    def m1(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def m1(self, arg1: typing.Any) -> None:
         ...
     @property
     def m2(self) -> float:
         ...
     @m2.setter
-    def m2(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def m2(self, arg1: typing.Any) -> None:
         ...
 class Disturbance:
     """
     T_d(t) = constant + step_amplitude [t >= step_time] + sin_amplitude sin(sin_omega t + sin_phase) [N m].
     """
-    def __call__(self, t: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+    __hash__: typing.ClassVar[None] = None
+    @staticmethod
+    def __eq__(a, b):
+        ...
+    @staticmethod
+    def __repr__(obj) -> str:
+        """
+        ``ClassName(field=value, ...)`` listing the fields that differ from ``ClassName()``;
+            nested configuration objects are shown the same way.
+        """
+    def __call__(self, t: typing.Any) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
         ...
     def __init__(self, **kwargs) -> None:
+        ...
+    def __reduce__(self, _n = 'Disturbance'):
         ...
     @property
     def constant(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -374,13 +588,13 @@ class Disturbance:
     def sin_omega(self) -> float:
         ...
     @sin_omega.setter
-    def sin_omega(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def sin_omega(self, arg1: typing.Any) -> None:
         ...
     @property
     def sin_phase(self) -> float:
         ...
     @sin_phase.setter
-    def sin_phase(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def sin_phase(self, arg1: typing.Any) -> None:
         ...
     @property
     def step_amplitude(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -394,23 +608,34 @@ class Disturbance:
     def step_time(self) -> float:
         ...
     @step_time.setter
-    def step_time(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def step_time(self, arg1: typing.Any) -> None:
         ...
 class UnstructuredTerms:
     """
     Friction and disturbance dA = F_d qd + F_s(qd) + T_d(t) (eqs. 1, 23); defaults Table 1.
     """
-    T_d: Disturbance
+    __hash__: typing.ClassVar[None] = None
+    @staticmethod
+    def __eq__(a, b):
+        ...
+    @staticmethod
+    def __repr__(obj) -> str:
+        """
+        ``ClassName(field=value, ...)`` listing the fields that differ from ``ClassName()``;
+            nested configuration objects are shown the same way.
+        """
     @staticmethod
     def none() -> UnstructuredTerms:
         """
         No friction, no disturbance.
         """
-    def __call__(self, t: typing.SupportsFloat | typing.SupportsIndex, qd: numpy.typing.ArrayLike) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+    def __call__(self, t: typing.Any, qd: numpy.typing.ArrayLike) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
         """
         dA(t, qd) [N m].
         """
     def __init__(self, **kwargs) -> None:
+        ...
+    def __reduce__(self, _n = 'UnstructuredTerms'):
         ...
     def validate(self) -> None:
         ...
@@ -431,6 +656,12 @@ class UnstructuredTerms:
     def F_s(self, arg1: typing.Any) -> None:
         ...
     @property
+    def T_d(self) -> Disturbance:
+        ...
+    @T_d.setter
+    def T_d(self, arg1: typing.Any) -> None:
+        ...
+    @property
     def coulomb(self) -> CoulombModel:
         ...
     @coulomb.setter
@@ -440,32 +671,49 @@ class UnstructuredTerms:
     def coulomb_eps(self) -> float:
         ...
     @coulomb_eps.setter
-    def coulomb_eps(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def coulomb_eps(self, arg1: typing.Any) -> None:
         ...
 class Path:
     """
     Desired task-space path with analytic Xd, Xd_dot, Xd_ddot.
     """
+    __hash__: typing.ClassVar[None] = None
     @staticmethod
-    def circle(centre: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], radius: typing.SupportsFloat | typing.SupportsIndex, omega: typing.SupportsFloat | typing.SupportsIndex, phase: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> Path:
+    def __eq__(a, b):
+        ...
+    @staticmethod
+    def __repr__(obj) -> str:
+        """
+        ``ClassName(field=value, ...)`` listing the fields that differ from ``ClassName()``;
+            nested configuration objects are shown the same way.
+        """
+    @staticmethod
+    def circle(centre: typing.Any, radius: typing.Any, omega: typing.Any, phase: typing.Any = 0.0) -> Path:
         """
         Circle: Xd = centre + radius [cos(omega t + phase), sin(omega t + phase)].
         """
     @staticmethod
-    def lissajous(centre: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], frequency: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], phases: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"] = ...) -> Path:
+    def exciting() -> Path:
+        """
+        rac's exciting path: the paper's circle plus sines at 1.7, 2.9, 4.3, 6.1 rad/s (docs/adaptation.md).
+        """
+    @staticmethod
+    def lissajous(centre: typing.Any, amplitude: typing.Any, frequency: typing.Any, phases: typing.Any = ...) -> Path:
         """
         Xd_i = centre_i + amplitude_i sin(frequency_i t + phases_i).
         """
     @staticmethod
-    def point_to_point(start: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], duration: typing.SupportsFloat | typing.SupportsIndex) -> Path:
+    def point_to_point(start: typing.Any, goal: typing.Any, duration: typing.Any) -> Path:
         """
         Quintic move from start to goal over duration, then hold.
         """
-    def __call__(self, t: typing.SupportsFloat | typing.SupportsIndex) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]]:
+    def __call__(self, t: typing.Any) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]]:
         """
         (Xd, Xd_dot, Xd_ddot) at time t, each shape (2,).
         """
     def __init__(self, **kwargs) -> None:
+        ...
+    def __reduce__(self, _n = 'Path'):
         ...
     def validate(self) -> None:
         ...
@@ -489,7 +737,7 @@ class Path:
     def duration(self) -> float:
         ...
     @duration.setter
-    def duration(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def duration(self, arg1: typing.Any) -> None:
         ...
     @property
     def frequency(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -514,16 +762,40 @@ class Path:
     def kind(self, arg1: typing.Any) -> None:
         ...
     @property
+    def ms_amplitude_x(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        circle_multisine: x amplitudes (sin) [m]
+        """
+    @ms_amplitude_x.setter
+    def ms_amplitude_x(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def ms_amplitude_y(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        circle_multisine: y amplitudes (cos) [m]
+        """
+    @ms_amplitude_y.setter
+    def ms_amplitude_y(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def ms_frequency(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        circle_multisine: frequencies of the sines [rad/s]
+        """
+    @ms_frequency.setter
+    def ms_frequency(self, arg1: typing.Any) -> None:
+        ...
+    @property
     def omega(self) -> float:
         ...
     @omega.setter
-    def omega(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def omega(self, arg1: typing.Any) -> None:
         ...
     @property
     def phase(self) -> float:
         ...
     @phase.setter
-    def phase(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def phase(self, arg1: typing.Any) -> None:
         ...
     @property
     def phases(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -537,7 +809,7 @@ class Path:
     def radius(self) -> float:
         ...
     @radius.setter
-    def radius(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def radius(self, arg1: typing.Any) -> None:
         ...
     @property
     def start(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -551,11 +823,19 @@ class ControllerConfig:
     """
     Configuration of Controller; defaults are Table 2 with the corrected equations. Validated by Controller() and validate(): a bad field raises ValueError naming it.
     """
-    freeze_adaptation_when_saturated: bool
-    has_true_parameters: bool
-    projection: bool
-    torque_limit: bool
+    __hash__: typing.ClassVar[None] = None
+    @staticmethod
+    def __eq__(a, b):
+        ...
+    @staticmethod
+    def __repr__(obj) -> str:
+        """
+        ``ClassName(field=value, ...)`` listing the fields that differ from ``ClassName()``;
+            nested configuration objects are shown the same way.
+        """
     def __init__(self, **kwargs) -> None:
+        ...
+    def __reduce__(self, _n = 'ControllerConfig'):
         ...
     def copy(self) -> ControllerConfig:
         ...
@@ -570,6 +850,14 @@ class ControllerConfig:
         """
     @Gamma.setter
     def Gamma(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def Gamma_joint(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        gains of the joint terms [b1, b2, Fv1, Fv2, Fc1, Fc2] (0 = not estimated)
+        """
+    @Gamma_joint.setter
+    def Gamma_joint(self, arg1: typing.Any) -> None:
         ...
     @property
     def K(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -625,7 +913,7 @@ class ControllerConfig:
         eq. (11) [1/s]
         """
     @alpha.setter
-    def alpha(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def alpha(self, arg1: typing.Any) -> None:
         ...
     @property
     def boundary_layer(self) -> float:
@@ -633,7 +921,15 @@ class ControllerConfig:
         [rad/s]
         """
     @boundary_layer.setter
-    def boundary_layer(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def boundary_layer(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def coulomb_velocity(self) -> float:
+        """
+        joint Coulomb column tanh(qd / coulomb_velocity) [rad/s]
+        """
+    @coulomb_velocity.setter
+    def coulomb_velocity(self, arg1: typing.Any) -> None:
         ...
     @property
     def damping(self) -> float:
@@ -641,7 +937,15 @@ class ControllerConfig:
         [m]
         """
     @damping.setter
-    def damping(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def damping(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def dead_zone(self) -> float:
+        """
+        no adaptation while |Z_q| <= dead_zone [rad/s]
+        """
+    @dead_zone.setter
+    def dead_zone(self, arg1: typing.Any) -> None:
         ...
     @property
     def dt(self) -> float:
@@ -649,13 +953,81 @@ class ControllerConfig:
         controller period [s]
         """
     @dt.setter
-    def dt(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def dt(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def estimator(self) -> Estimator:
+        """
+        gradient (paper) or composite (docs/adaptation.md)
+        """
+    @estimator.setter
+    def estimator(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def fault_damping(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        D of -D qd in the gravity and hold policies [N m s/rad] (scalar broadcasts)
+        """
+    @fault_damping.setter
+    def fault_damping(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def fault_hold_time(self) -> float:
+        """
+        hold: how long the last good torque is held [s]
+        """
+    @fault_hold_time.setter
+    def fault_hold_time(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def fault_policy(self) -> FaultPolicy:
+        """
+        safe torque of a faulted step: nominal_gravity, gravity or hold (docs/faults.md)
+        """
+    @fault_policy.setter
+    def fault_policy(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def forgetting(self) -> float:
+        """
+        lambda_0 of bounded-gain forgetting [1/s]
+        """
+    @forgetting.setter
+    def forgetting(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def freeze_adaptation_when_saturated(self) -> bool:
+        ...
+    @freeze_adaptation_when_saturated.setter
+    def freeze_adaptation_when_saturated(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def gain_bound(self) -> float:
+        """
+        k_0: bound on |Gamma|_F
+        """
+    @gain_bound.setter
+    def gain_bound(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def gain_update(self) -> GainUpdate:
+        """
+        composite: constant or bounded_forgetting
+        """
+    @gain_update.setter
+    def gain_update(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def has_true_parameters(self) -> bool:
+        ...
+    @has_true_parameters.setter
+    def has_true_parameters(self, arg1: typing.Any) -> None:
         ...
     @property
     def input_limit(self) -> float:
         ...
     @input_limit.setter
-    def input_limit(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def input_limit(self, arg1: typing.Any) -> None:
         ...
     @property
     def jacobian_lengths(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -666,12 +1038,20 @@ class ControllerConfig:
     def jacobian_lengths(self, arg1: typing.Any) -> None:
         ...
     @property
+    def joint_max(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        projection bounds of the joint terms (|b| <= max, 0 <= F <= max)
+        """
+    @joint_max.setter
+    def joint_max(self, arg1: typing.Any) -> None:
+        ...
+    @property
     def known(self) -> ArmParameters:
         """
         nominal model (Table 2)
         """
     @known.setter
-    def known(self, arg0: ArmParameters) -> None:
+    def known(self, arg1: typing.Any) -> None:
         ...
     @property
     def law(self) -> Law:
@@ -680,12 +1060,58 @@ class ControllerConfig:
     def law(self, arg1: typing.Any) -> None:
         ...
     @property
+    def leakage(self) -> Leakage:
+        """
+        none, sigma or e_modification
+        """
+    @leakage.setter
+    def leakage(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def leakage_gain(self) -> float:
+        """
+        sigma of the leakage
+        """
+    @leakage_gain.setter
+    def leakage_gain(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def prediction_bandwidth(self) -> float:
+        """
+        composite: lambda of the filtered torque model [rad/s]
+        """
+    @prediction_bandwidth.setter
+    def prediction_bandwidth(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def prediction_gain(self) -> float:
+        """
+        composite: kappa
+        """
+    @prediction_gain.setter
+    def prediction_gain(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def prediction_normalisation(self) -> float:
+        """
+        composite: nu of m^2 = 1 + nu |W_f|^2
+        """
+    @prediction_normalisation.setter
+    def prediction_normalisation(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def projection(self) -> bool:
+        ...
+    @projection.setter
+    def projection(self, arg1: typing.Any) -> None:
+        ...
+    @property
     def qdd_filter_time_constant(self) -> float:
         """
         [s]
         """
     @qdd_filter_time_constant.setter
-    def qdd_filter_time_constant(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def qdd_filter_time_constant(self, arg1: typing.Any) -> None:
         ...
     @property
     def regressor(self) -> RegressorForm:
@@ -699,7 +1125,7 @@ class ControllerConfig:
         [N m]
         """
     @rho.setter
-    def rho(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def rho(self, arg1: typing.Any) -> None:
         ...
     @property
     def rho_mode(self) -> RhoMode:
@@ -719,7 +1145,7 @@ class ControllerConfig:
         [m^2]
         """
     @singular_det.setter
-    def singular_det(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def singular_det(self, arg1: typing.Any) -> None:
         ...
     @property
     def tau_max(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -738,22 +1164,28 @@ class ControllerConfig:
     def theta_true(self, arg1: typing.Any) -> None:
         ...
     @property
+    def torque_limit(self) -> bool:
+        ...
+    @torque_limit.setter
+    def torque_limit(self, arg1: typing.Any) -> None:
+        ...
+    @property
     def xi_f0(self) -> float:
         ...
     @xi_f0.setter
-    def xi_f0(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def xi_f0(self, arg1: typing.Any) -> None:
         ...
     @property
     def xi_f1(self) -> float:
         ...
     @xi_f1.setter
-    def xi_f1(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def xi_f1(self, arg1: typing.Any) -> None:
         ...
     @property
     def xi_t(self) -> float:
         ...
     @xi_t.setter
-    def xi_t(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def xi_t(self, arg1: typing.Any) -> None:
         ...
 class ControlOutput:
     """
@@ -823,7 +1255,7 @@ class Controller:
     """
     Robust adaptive task-space controller, eq. (38), and its baselines (ControllerConfig.law).
     """
-    def __init__(self, config: ControllerConfig = ...) -> None:
+    def __init__(self, config: typing.Any | None = None) -> None:
         """
         Validate config (ValueError naming a bad field) and build the controller.
         """
@@ -852,12 +1284,32 @@ class Controller:
     def P_hat(self, arg1: typing.Any) -> None:
         ...
     @property
+    def adaptation_gain(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        current gain of the extended law (11, 11): [P_hat; joint terms]
+        """
+    @property
     def config(self) -> ControllerConfig:
         ...
+    @property
+    def joint_terms(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        estimated [b1, b2, Fv1, Fv2, Fc1, Fc2] (zero unless Gamma_joint > 0)
+        """
     @property
     def output(self) -> ControlOutput:
         """
         ControlOutput of the last step.
+        """
+    @property
+    def prediction_error(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        composite: eps of the last update [N m]
+        """
+    @property
+    def prediction_gram(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        composite: integral of W_f^T W_f dt (11, 11), the excitation Gram matrix
         """
     @property
     def status(self) -> int:
@@ -869,15 +1321,17 @@ class Plant:
     """
     The true arm plus friction and disturbance, integrated by RK4 under zero-order-hold torque.
     """
-    def __init__(self, arm: ArmParameters = ..., terms: UnstructuredTerms = ..., substeps: typing.SupportsInt | typing.SupportsIndex = 1) -> None:
-        ...
-    def acceleration(self, t: typing.SupportsFloat | typing.SupportsIndex, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+    def __init__(self, arm: typing.Any | None = None, terms: typing.Any | None = None, substeps: typing.Any = 1) -> None:
+        """
+        Plant(arm=table1_arm(), terms=UnstructuredTerms(), substeps=1); validated.
+        """
+    def acceleration(self, t: typing.Any, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
         """
         Forward dynamics qdd [rad/s^2].
         """
-    def set_masses(self, m1: typing.SupportsFloat | typing.SupportsIndex, m2: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def set_masses(self, m1: typing.Any, m2: typing.Any) -> None:
         ...
-    def step(self, tau: numpy.typing.ArrayLike, dt: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def step(self, tau: numpy.typing.ArrayLike, dt: typing.Any) -> None:
         """
         Advance dt [s] under tau [N m] (shape (2,)).
         """
@@ -912,7 +1366,7 @@ class Plant:
         plant time [s]
         """
     @t.setter
-    def t(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def t(self, arg1: typing.Any) -> None:
         ...
     @property
     def theta_true(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -921,14 +1375,49 @@ class SensorModel:
     """
     What the controller sees: delay, noise on X, encoder quantisation.
     """
-    measure_x_dot: bool
+    __hash__: typing.ClassVar[None] = None
+    @staticmethod
+    def __eq__(a, b):
+        ...
+    @staticmethod
+    def __repr__(obj) -> str:
+        """
+        ``ClassName(field=value, ...)`` listing the fields that differ from ``ClassName()``;
+            nested configuration objects are shown the same way.
+        """
     def __init__(self, **kwargs) -> None:
+        ...
+    def __reduce__(self, _n = 'SensorModel'):
         ...
     @property
     def delay_samples(self) -> int:
         ...
     @delay_samples.setter
-    def delay_samples(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+    def delay_samples(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def dropout_duration(self) -> float:
+        """
+        sensor dropout length [s] (NaN measurements; 0 = none)
+        """
+    @dropout_duration.setter
+    def dropout_duration(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def dropout_joints(self) -> bool:
+        """
+        the dropout takes q and qd too (else only X, X_dot)
+        """
+    @dropout_joints.setter
+    def dropout_joints(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def dropout_start(self) -> float:
+        """
+        sensor dropout from this time [s]
+        """
+    @dropout_start.setter
+    def dropout_start(self, arg1: typing.Any) -> None:
         ...
     @property
     def encoder_resolution(self) -> float:
@@ -936,13 +1425,19 @@ class SensorModel:
         [rad]
         """
     @encoder_resolution.setter
-    def encoder_resolution(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def encoder_resolution(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def measure_x_dot(self) -> bool:
+        ...
+    @measure_x_dot.setter
+    def measure_x_dot(self, arg1: typing.Any) -> None:
         ...
     @property
     def seed(self) -> int:
         ...
     @seed.setter
-    def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+    def seed(self, arg1: typing.Any) -> None:
         ...
     @property
     def x_filter(self) -> XFilterConfig:
@@ -950,7 +1445,7 @@ class SensorModel:
         filter stage on X (XFilterConfig)
         """
     @x_filter.setter
-    def x_filter(self, arg0: XFilterConfig) -> None:
+    def x_filter(self, arg1: typing.Any) -> None:
         ...
     @property
     def x_noise_std(self) -> float:
@@ -958,48 +1453,80 @@ class SensorModel:
         [m]
         """
     @x_noise_std.setter
-    def x_noise_std(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def x_noise_std(self, arg1: typing.Any) -> None:
         ...
 class PayloadEvent:
     """
     m1, m2 scaled at time (a payload).
     """
-    enabled: bool
+    __hash__: typing.ClassVar[None] = None
+    @staticmethod
+    def __eq__(a, b):
+        ...
+    @staticmethod
+    def __repr__(obj) -> str:
+        """
+        ``ClassName(field=value, ...)`` listing the fields that differ from ``ClassName()``;
+            nested configuration objects are shown the same way.
+        """
     def __init__(self, **kwargs) -> None:
+        ...
+    def __reduce__(self, _n = 'PayloadEvent'):
+        ...
+    @property
+    def enabled(self) -> bool:
+        ...
+    @enabled.setter
+    def enabled(self, arg1: typing.Any) -> None:
         ...
     @property
     def m1_scale(self) -> float:
         ...
     @m1_scale.setter
-    def m1_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def m1_scale(self, arg1: typing.Any) -> None:
         ...
     @property
     def m2_scale(self) -> float:
         ...
     @m2_scale.setter
-    def m2_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def m2_scale(self, arg1: typing.Any) -> None:
         ...
     @property
     def time(self) -> float:
         ...
     @time.setter
-    def time(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def time(self, arg1: typing.Any) -> None:
         ...
 class Scenario:
     """
     Everything one closed-loop run needs (sub-objects are edited in place).
     """
-    arm: ArmParameters
-    controller: ControllerConfig
-    path: Path
-    payload: PayloadEvent
-    sensor: SensorModel
-    terms: UnstructuredTerms
+    __hash__: typing.ClassVar[None] = None
+    _rac_default_start: typing.ClassVar[bool] = True
+    @staticmethod
+    def __eq__(a, b):
+        ...
+    @staticmethod
+    def __repr__(obj) -> str:
+        """
+        ``ClassName(field=value, ...)`` listing the fields that differ from ``ClassName()``;
+            nested configuration objects are shown the same way.
+        """
     def __copy__(self) -> Scenario:
         ...
     def __deepcopy__(self, arg0: dict) -> Scenario:
         ...
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *args, **kwargs):
+        """
+        __init__(self: rac._core.Scenario, **kwargs) -> None
+        
+        
+        ``rac.Scenario()`` starts where the paper's scenario does: at rest, with the task
+            error e(0) = (45, 26) mm on its (default) path, elbow up (docs/errata.md, A7 and C10).
+            The C++ default, q = 0, is a singular configuration (q2 = 0) from which the default
+            gains diverge within 0.1 s. An explicit ``q0=`` keyword wins.
+        """
+    def __reduce__(self, _n = 'Scenario'):
         ...
     def copy(self) -> Scenario:
         ...
@@ -1014,18 +1541,30 @@ class Scenario:
     def validate(self) -> None:
         ...
     @property
+    def arm(self) -> ArmParameters:
+        ...
+    @arm.setter
+    def arm(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def controller(self) -> ControllerConfig:
+        ...
+    @controller.setter
+    def controller(self, arg1: typing.Any) -> None:
+        ...
+    @property
     def duration(self) -> float:
         """
         [s]
         """
     @duration.setter
-    def duration(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def duration(self, arg1: typing.Any) -> None:
         ...
     @property
     def log_every(self) -> int:
         ...
     @log_every.setter
-    def log_every(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+    def log_every(self, arg1: typing.Any) -> None:
         ...
     @property
     def max_joint_speed(self) -> float:
@@ -1033,7 +1572,27 @@ class Scenario:
         [rad/s]
         """
     @max_joint_speed.setter
-    def max_joint_speed(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def max_joint_speed(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def max_log_bytes(self) -> float:
+        """
+        memory budget of the run's log [bytes] (default 4 GiB); validate() refuses more
+        """
+    @max_log_bytes.setter
+    def max_log_bytes(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def path(self) -> Path:
+        ...
+    @path.setter
+    def path(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def payload(self) -> PayloadEvent:
+        ...
+    @payload.setter
+    def payload(self, arg1: typing.Any) -> None:
         ...
     @property
     def q0(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -1052,10 +1611,22 @@ class Scenario:
     def qd0(self, arg1: typing.Any) -> None:
         ...
     @property
+    def sensor(self) -> SensorModel:
+        ...
+    @sensor.setter
+    def sensor(self, arg1: typing.Any) -> None:
+        ...
+    @property
     def substeps(self) -> int:
         ...
     @substeps.setter
-    def substeps(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+    def substeps(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def terms(self) -> UnstructuredTerms:
+        ...
+    @terms.setter
+    def terms(self, arg1: typing.Any) -> None:
         ...
 class XFilterKind:
     """
@@ -1117,11 +1688,22 @@ class XFilterConfig:
     """
     Filter between the task-space sensor and the controller; validated by Scenario.validate().
     """
-    pass_x_dot: bool
+    __hash__: typing.ClassVar[None] = None
+    @staticmethod
+    def __eq__(a, b):
+        ...
+    @staticmethod
+    def __repr__(obj) -> str:
+        """
+        ``ClassName(field=value, ...)`` listing the fields that differ from ``ClassName()``;
+            nested configuration objects are shown the same way.
+        """
     def __init__(self, **kwargs) -> None:
         """
         XFilterConfig(**fields): kind, time_constant [s], alpha, beta, lengths [m], pass_x_dot.
         """
+    def __reduce__(self, _n = 'XFilterConfig'):
+        ...
     def copy(self) -> XFilterConfig:
         ...
     def validate(self) -> None:
@@ -1130,17 +1712,19 @@ class XFilterConfig:
     def alpha(self) -> float:
         ...
     @alpha.setter
-    def alpha(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def alpha(self, arg1: typing.Any) -> None:
         ...
     @property
     def beta(self) -> float:
         ...
     @beta.setter
-    def beta(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def beta(self, arg1: typing.Any) -> None:
         ...
     @property
     def kind(self) -> XFilterKind:
-        ...
+        """
+        none, low_pass, alpha_beta, complementary, complementary_ab
+        """
     @kind.setter
     def kind(self, arg1: typing.Any) -> None:
         ...
@@ -1153,12 +1737,1253 @@ class XFilterConfig:
     def lengths(self, arg1: typing.Any) -> None:
         ...
     @property
+    def pass_x_dot(self) -> bool:
+        ...
+    @pass_x_dot.setter
+    def pass_x_dot(self, arg1: typing.Any) -> None:
+        ...
+    @property
     def time_constant(self) -> float:
         """
         [s]
         """
     @time_constant.setter
-    def time_constant(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def time_constant(self, arg1: typing.Any) -> None:
+        ...
+class SerialChain1:
+    """
+    The 1-joint serial chain (rac/chain/model.hpp) and its workspace. Built by serial_chain(description); rac.Arm is the documented interface.
+    """
+    def aba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def base_parameters(self, samples: typing.SupportsInt | typing.SupportsIndex = 50, seed: typing.SupportsInt | typing.SupportsIndex = 1, tol: typing.SupportsFloat | typing.SupportsIndex = 1e-09) -> dict:
+        """
+        Identifiable parameters (rac/chain/base_parameters.hpp): rank, independent and dependent columns, the (rank, 10N) map P with theta_b = P theta, and the fit residual.
+        """
+    def bias_acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Jdot qd of the tip (6,), [linear; angular].
+        """
+    def check_effort(self, tau: numpy.typing.ArrayLike) -> int:
+        """
+        Status word of tau: non-finite fault, effort limit bit.
+        """
+    def check_state(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> int:
+        """
+        Status word of (q, qd) (rac/chain/limits.hpp): non-finite fault, position/velocity limit bits.
+        """
+    def coriolis_matrix(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def description(self) -> dict:
+        """
+        The (validated) description as a dict.
+        """
+    def forward_dynamics_crba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def forward_kinematics(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Tip pose in the base frame (4, 4).
+        """
+    def friction_torque(self, qd: numpy.typing.ArrayLike, eps: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def gravity_torque(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def jacobian(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Tip Jacobian (6, N), rows [linear; angular], base-frame axes.
+        """
+    def link_poses(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Poses of the joint frames F_1..F_N in the base frame (N, 4, 4).
+        """
+    def mass_matrix(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The 10N inertial parameters.
+        """
+    def payload_in_last_frame(self, payload: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def plant(self, dt: typing.SupportsFloat | typing.SupportsIndex = 0.001, substeps: typing.SupportsInt | typing.SupportsIndex = 1, coulomb_eps: typing.SupportsFloat | typing.SupportsIndex = 0.01, friction: bool = True, method: str = 'aba') -> ...:
+        """
+        A ChainPlantN simulating this arm (rac/chain/plant.hpp).
+        """
+    def regressor_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def rnea(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, qdd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def rnea_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def scaled(self, s: typing.SupportsFloat | typing.SupportsIndex) -> SerialChain1:
+        ...
+    def with_parameters(self, theta: numpy.typing.ArrayLike) -> SerialChain1:
+        ...
+    def with_payload(self, payload: typing.Any) -> SerialChain1:
+        """
+        A copy with 10 payload parameters (tip frame, about its origin) added to link N.
+        """
+    @property
+    def damping(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def dof(self) -> int:
+        ...
+    @property
+    def effort_limit(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def friction(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def gravity(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def joint_names(self) -> list[str]:
+        ...
+    @property
+    def joint_types(self) -> list[str]:
+        ...
+    @property
+    def link_names(self) -> list[str]:
+        ...
+    @property
+    def lower(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def tip(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def upper(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def velocity_limit(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+class ChainPlant1:
+    """
+    The simulated arm (rac/chain/plant.hpp): RK4 with substeps, joint friction, a payload switched in at a given time, limits reported in the status word (never clamped). Made by Arm.plant().
+    """
+    def acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        qdd under tau with friction, current parameter set.
+        """
+    def attach_payload(self, payload: typing.Any, t_attach: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        """
+        Attach 10 payload parameters (tip frame, about its origin) from time t_attach [s] on.
+        """
+    def detach_payload(self) -> None:
+        ...
+    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The 10N parameters in use now.
+        """
+    def reset(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, t: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        """
+        Set the state q [rad or m], qd, time t [s].
+        """
+    def step(self, tau: numpy.typing.ArrayLike, tau_ext: typing.Any | None = None) -> int:
+        """
+        One step of dt under the drive torque tau (+ an external joint torque); returns the status word (a non-finite torque: kFaultNonFinite, state untouched).
+        """
+    @property
+    def dt(self) -> float:
+        ...
+    @property
+    def payload_attached(self) -> bool:
+        ...
+    @property
+    def q(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def qd(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def qdd(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def t(self) -> float:
+        ...
+class SerialChain2:
+    """
+    The 2-joint serial chain (rac/chain/model.hpp) and its workspace. Built by serial_chain(description); rac.Arm is the documented interface.
+    """
+    def aba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def base_parameters(self, samples: typing.SupportsInt | typing.SupportsIndex = 50, seed: typing.SupportsInt | typing.SupportsIndex = 1, tol: typing.SupportsFloat | typing.SupportsIndex = 1e-09) -> dict:
+        """
+        Identifiable parameters (rac/chain/base_parameters.hpp): rank, independent and dependent columns, the (rank, 10N) map P with theta_b = P theta, and the fit residual.
+        """
+    def bias_acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Jdot qd of the tip (6,), [linear; angular].
+        """
+    def check_effort(self, tau: numpy.typing.ArrayLike) -> int:
+        """
+        Status word of tau: non-finite fault, effort limit bit.
+        """
+    def check_state(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> int:
+        """
+        Status word of (q, qd) (rac/chain/limits.hpp): non-finite fault, position/velocity limit bits.
+        """
+    def coriolis_matrix(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def description(self) -> dict:
+        """
+        The (validated) description as a dict.
+        """
+    def forward_dynamics_crba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def forward_kinematics(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Tip pose in the base frame (4, 4).
+        """
+    def friction_torque(self, qd: numpy.typing.ArrayLike, eps: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def gravity_torque(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def jacobian(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Tip Jacobian (6, N), rows [linear; angular], base-frame axes.
+        """
+    def link_poses(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Poses of the joint frames F_1..F_N in the base frame (N, 4, 4).
+        """
+    def mass_matrix(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The 10N inertial parameters.
+        """
+    def payload_in_last_frame(self, payload: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def plant(self, dt: typing.SupportsFloat | typing.SupportsIndex = 0.001, substeps: typing.SupportsInt | typing.SupportsIndex = 1, coulomb_eps: typing.SupportsFloat | typing.SupportsIndex = 0.01, friction: bool = True, method: str = 'aba') -> ...:
+        """
+        A ChainPlantN simulating this arm (rac/chain/plant.hpp).
+        """
+    def regressor_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def rnea(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, qdd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def rnea_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def scaled(self, s: typing.SupportsFloat | typing.SupportsIndex) -> SerialChain2:
+        ...
+    def with_parameters(self, theta: numpy.typing.ArrayLike) -> SerialChain2:
+        ...
+    def with_payload(self, payload: typing.Any) -> SerialChain2:
+        """
+        A copy with 10 payload parameters (tip frame, about its origin) added to link N.
+        """
+    @property
+    def damping(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def dof(self) -> int:
+        ...
+    @property
+    def effort_limit(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def friction(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def gravity(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def joint_names(self) -> list[str]:
+        ...
+    @property
+    def joint_types(self) -> list[str]:
+        ...
+    @property
+    def link_names(self) -> list[str]:
+        ...
+    @property
+    def lower(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def tip(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def upper(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def velocity_limit(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+class ChainPlant2:
+    """
+    The simulated arm (rac/chain/plant.hpp): RK4 with substeps, joint friction, a payload switched in at a given time, limits reported in the status word (never clamped). Made by Arm.plant().
+    """
+    def acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        qdd under tau with friction, current parameter set.
+        """
+    def attach_payload(self, payload: typing.Any, t_attach: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        """
+        Attach 10 payload parameters (tip frame, about its origin) from time t_attach [s] on.
+        """
+    def detach_payload(self) -> None:
+        ...
+    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The 10N parameters in use now.
+        """
+    def reset(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, t: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        """
+        Set the state q [rad or m], qd, time t [s].
+        """
+    def step(self, tau: numpy.typing.ArrayLike, tau_ext: typing.Any | None = None) -> int:
+        """
+        One step of dt under the drive torque tau (+ an external joint torque); returns the status word (a non-finite torque: kFaultNonFinite, state untouched).
+        """
+    @property
+    def dt(self) -> float:
+        ...
+    @property
+    def payload_attached(self) -> bool:
+        ...
+    @property
+    def q(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def qd(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def qdd(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def t(self) -> float:
+        ...
+class SerialChain3:
+    """
+    The 3-joint serial chain (rac/chain/model.hpp) and its workspace. Built by serial_chain(description); rac.Arm is the documented interface.
+    """
+    def aba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def base_parameters(self, samples: typing.SupportsInt | typing.SupportsIndex = 50, seed: typing.SupportsInt | typing.SupportsIndex = 1, tol: typing.SupportsFloat | typing.SupportsIndex = 1e-09) -> dict:
+        """
+        Identifiable parameters (rac/chain/base_parameters.hpp): rank, independent and dependent columns, the (rank, 10N) map P with theta_b = P theta, and the fit residual.
+        """
+    def bias_acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Jdot qd of the tip (6,), [linear; angular].
+        """
+    def check_effort(self, tau: numpy.typing.ArrayLike) -> int:
+        """
+        Status word of tau: non-finite fault, effort limit bit.
+        """
+    def check_state(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> int:
+        """
+        Status word of (q, qd) (rac/chain/limits.hpp): non-finite fault, position/velocity limit bits.
+        """
+    def coriolis_matrix(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def description(self) -> dict:
+        """
+        The (validated) description as a dict.
+        """
+    def forward_dynamics_crba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def forward_kinematics(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Tip pose in the base frame (4, 4).
+        """
+    def friction_torque(self, qd: numpy.typing.ArrayLike, eps: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def gravity_torque(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def jacobian(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Tip Jacobian (6, N), rows [linear; angular], base-frame axes.
+        """
+    def link_poses(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Poses of the joint frames F_1..F_N in the base frame (N, 4, 4).
+        """
+    def mass_matrix(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The 10N inertial parameters.
+        """
+    def payload_in_last_frame(self, payload: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def plant(self, dt: typing.SupportsFloat | typing.SupportsIndex = 0.001, substeps: typing.SupportsInt | typing.SupportsIndex = 1, coulomb_eps: typing.SupportsFloat | typing.SupportsIndex = 0.01, friction: bool = True, method: str = 'aba') -> ...:
+        """
+        A ChainPlantN simulating this arm (rac/chain/plant.hpp).
+        """
+    def regressor_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def rnea(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, qdd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def rnea_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def scaled(self, s: typing.SupportsFloat | typing.SupportsIndex) -> SerialChain3:
+        ...
+    def with_parameters(self, theta: numpy.typing.ArrayLike) -> SerialChain3:
+        ...
+    def with_payload(self, payload: typing.Any) -> SerialChain3:
+        """
+        A copy with 10 payload parameters (tip frame, about its origin) added to link N.
+        """
+    @property
+    def damping(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def dof(self) -> int:
+        ...
+    @property
+    def effort_limit(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def friction(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def gravity(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def joint_names(self) -> list[str]:
+        ...
+    @property
+    def joint_types(self) -> list[str]:
+        ...
+    @property
+    def link_names(self) -> list[str]:
+        ...
+    @property
+    def lower(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def tip(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def upper(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def velocity_limit(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+class ChainPlant3:
+    """
+    The simulated arm (rac/chain/plant.hpp): RK4 with substeps, joint friction, a payload switched in at a given time, limits reported in the status word (never clamped). Made by Arm.plant().
+    """
+    def acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        qdd under tau with friction, current parameter set.
+        """
+    def attach_payload(self, payload: typing.Any, t_attach: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        """
+        Attach 10 payload parameters (tip frame, about its origin) from time t_attach [s] on.
+        """
+    def detach_payload(self) -> None:
+        ...
+    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The 10N parameters in use now.
+        """
+    def reset(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, t: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        """
+        Set the state q [rad or m], qd, time t [s].
+        """
+    def step(self, tau: numpy.typing.ArrayLike, tau_ext: typing.Any | None = None) -> int:
+        """
+        One step of dt under the drive torque tau (+ an external joint torque); returns the status word (a non-finite torque: kFaultNonFinite, state untouched).
+        """
+    @property
+    def dt(self) -> float:
+        ...
+    @property
+    def payload_attached(self) -> bool:
+        ...
+    @property
+    def q(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def qd(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def qdd(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def t(self) -> float:
+        ...
+class SerialChain4:
+    """
+    The 4-joint serial chain (rac/chain/model.hpp) and its workspace. Built by serial_chain(description); rac.Arm is the documented interface.
+    """
+    def aba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def base_parameters(self, samples: typing.SupportsInt | typing.SupportsIndex = 50, seed: typing.SupportsInt | typing.SupportsIndex = 1, tol: typing.SupportsFloat | typing.SupportsIndex = 1e-09) -> dict:
+        """
+        Identifiable parameters (rac/chain/base_parameters.hpp): rank, independent and dependent columns, the (rank, 10N) map P with theta_b = P theta, and the fit residual.
+        """
+    def bias_acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Jdot qd of the tip (6,), [linear; angular].
+        """
+    def check_effort(self, tau: numpy.typing.ArrayLike) -> int:
+        """
+        Status word of tau: non-finite fault, effort limit bit.
+        """
+    def check_state(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> int:
+        """
+        Status word of (q, qd) (rac/chain/limits.hpp): non-finite fault, position/velocity limit bits.
+        """
+    def coriolis_matrix(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def description(self) -> dict:
+        """
+        The (validated) description as a dict.
+        """
+    def forward_dynamics_crba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def forward_kinematics(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Tip pose in the base frame (4, 4).
+        """
+    def friction_torque(self, qd: numpy.typing.ArrayLike, eps: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def gravity_torque(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def jacobian(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Tip Jacobian (6, N), rows [linear; angular], base-frame axes.
+        """
+    def link_poses(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Poses of the joint frames F_1..F_N in the base frame (N, 4, 4).
+        """
+    def mass_matrix(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The 10N inertial parameters.
+        """
+    def payload_in_last_frame(self, payload: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def plant(self, dt: typing.SupportsFloat | typing.SupportsIndex = 0.001, substeps: typing.SupportsInt | typing.SupportsIndex = 1, coulomb_eps: typing.SupportsFloat | typing.SupportsIndex = 0.01, friction: bool = True, method: str = 'aba') -> ...:
+        """
+        A ChainPlantN simulating this arm (rac/chain/plant.hpp).
+        """
+    def regressor_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def rnea(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, qdd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def rnea_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def scaled(self, s: typing.SupportsFloat | typing.SupportsIndex) -> SerialChain4:
+        ...
+    def with_parameters(self, theta: numpy.typing.ArrayLike) -> SerialChain4:
+        ...
+    def with_payload(self, payload: typing.Any) -> SerialChain4:
+        """
+        A copy with 10 payload parameters (tip frame, about its origin) added to link N.
+        """
+    @property
+    def damping(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def dof(self) -> int:
+        ...
+    @property
+    def effort_limit(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def friction(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def gravity(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def joint_names(self) -> list[str]:
+        ...
+    @property
+    def joint_types(self) -> list[str]:
+        ...
+    @property
+    def link_names(self) -> list[str]:
+        ...
+    @property
+    def lower(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def tip(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def upper(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def velocity_limit(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+class ChainPlant4:
+    """
+    The simulated arm (rac/chain/plant.hpp): RK4 with substeps, joint friction, a payload switched in at a given time, limits reported in the status word (never clamped). Made by Arm.plant().
+    """
+    def acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        qdd under tau with friction, current parameter set.
+        """
+    def attach_payload(self, payload: typing.Any, t_attach: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        """
+        Attach 10 payload parameters (tip frame, about its origin) from time t_attach [s] on.
+        """
+    def detach_payload(self) -> None:
+        ...
+    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The 10N parameters in use now.
+        """
+    def reset(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, t: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        """
+        Set the state q [rad or m], qd, time t [s].
+        """
+    def step(self, tau: numpy.typing.ArrayLike, tau_ext: typing.Any | None = None) -> int:
+        """
+        One step of dt under the drive torque tau (+ an external joint torque); returns the status word (a non-finite torque: kFaultNonFinite, state untouched).
+        """
+    @property
+    def dt(self) -> float:
+        ...
+    @property
+    def payload_attached(self) -> bool:
+        ...
+    @property
+    def q(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def qd(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def qdd(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def t(self) -> float:
+        ...
+class SerialChain5:
+    """
+    The 5-joint serial chain (rac/chain/model.hpp) and its workspace. Built by serial_chain(description); rac.Arm is the documented interface.
+    """
+    def aba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def base_parameters(self, samples: typing.SupportsInt | typing.SupportsIndex = 50, seed: typing.SupportsInt | typing.SupportsIndex = 1, tol: typing.SupportsFloat | typing.SupportsIndex = 1e-09) -> dict:
+        """
+        Identifiable parameters (rac/chain/base_parameters.hpp): rank, independent and dependent columns, the (rank, 10N) map P with theta_b = P theta, and the fit residual.
+        """
+    def bias_acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Jdot qd of the tip (6,), [linear; angular].
+        """
+    def check_effort(self, tau: numpy.typing.ArrayLike) -> int:
+        """
+        Status word of tau: non-finite fault, effort limit bit.
+        """
+    def check_state(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> int:
+        """
+        Status word of (q, qd) (rac/chain/limits.hpp): non-finite fault, position/velocity limit bits.
+        """
+    def coriolis_matrix(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def description(self) -> dict:
+        """
+        The (validated) description as a dict.
+        """
+    def forward_dynamics_crba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def forward_kinematics(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Tip pose in the base frame (4, 4).
+        """
+    def friction_torque(self, qd: numpy.typing.ArrayLike, eps: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def gravity_torque(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def jacobian(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Tip Jacobian (6, N), rows [linear; angular], base-frame axes.
+        """
+    def link_poses(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Poses of the joint frames F_1..F_N in the base frame (N, 4, 4).
+        """
+    def mass_matrix(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The 10N inertial parameters.
+        """
+    def payload_in_last_frame(self, payload: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def plant(self, dt: typing.SupportsFloat | typing.SupportsIndex = 0.001, substeps: typing.SupportsInt | typing.SupportsIndex = 1, coulomb_eps: typing.SupportsFloat | typing.SupportsIndex = 0.01, friction: bool = True, method: str = 'aba') -> ...:
+        """
+        A ChainPlantN simulating this arm (rac/chain/plant.hpp).
+        """
+    def regressor_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def rnea(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, qdd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def rnea_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def scaled(self, s: typing.SupportsFloat | typing.SupportsIndex) -> SerialChain5:
+        ...
+    def with_parameters(self, theta: numpy.typing.ArrayLike) -> SerialChain5:
+        ...
+    def with_payload(self, payload: typing.Any) -> SerialChain5:
+        """
+        A copy with 10 payload parameters (tip frame, about its origin) added to link N.
+        """
+    @property
+    def damping(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def dof(self) -> int:
+        ...
+    @property
+    def effort_limit(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def friction(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def gravity(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def joint_names(self) -> list[str]:
+        ...
+    @property
+    def joint_types(self) -> list[str]:
+        ...
+    @property
+    def link_names(self) -> list[str]:
+        ...
+    @property
+    def lower(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def tip(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def upper(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def velocity_limit(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+class ChainPlant5:
+    """
+    The simulated arm (rac/chain/plant.hpp): RK4 with substeps, joint friction, a payload switched in at a given time, limits reported in the status word (never clamped). Made by Arm.plant().
+    """
+    def acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        qdd under tau with friction, current parameter set.
+        """
+    def attach_payload(self, payload: typing.Any, t_attach: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        """
+        Attach 10 payload parameters (tip frame, about its origin) from time t_attach [s] on.
+        """
+    def detach_payload(self) -> None:
+        ...
+    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The 10N parameters in use now.
+        """
+    def reset(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, t: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        """
+        Set the state q [rad or m], qd, time t [s].
+        """
+    def step(self, tau: numpy.typing.ArrayLike, tau_ext: typing.Any | None = None) -> int:
+        """
+        One step of dt under the drive torque tau (+ an external joint torque); returns the status word (a non-finite torque: kFaultNonFinite, state untouched).
+        """
+    @property
+    def dt(self) -> float:
+        ...
+    @property
+    def payload_attached(self) -> bool:
+        ...
+    @property
+    def q(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def qd(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def qdd(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def t(self) -> float:
+        ...
+class SerialChain6:
+    """
+    The 6-joint serial chain (rac/chain/model.hpp) and its workspace. Built by serial_chain(description); rac.Arm is the documented interface.
+    """
+    def aba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def base_parameters(self, samples: typing.SupportsInt | typing.SupportsIndex = 50, seed: typing.SupportsInt | typing.SupportsIndex = 1, tol: typing.SupportsFloat | typing.SupportsIndex = 1e-09) -> dict:
+        """
+        Identifiable parameters (rac/chain/base_parameters.hpp): rank, independent and dependent columns, the (rank, 10N) map P with theta_b = P theta, and the fit residual.
+        """
+    def bias_acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Jdot qd of the tip (6,), [linear; angular].
+        """
+    def check_effort(self, tau: numpy.typing.ArrayLike) -> int:
+        """
+        Status word of tau: non-finite fault, effort limit bit.
+        """
+    def check_state(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> int:
+        """
+        Status word of (q, qd) (rac/chain/limits.hpp): non-finite fault, position/velocity limit bits.
+        """
+    def coriolis_matrix(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def description(self) -> dict:
+        """
+        The (validated) description as a dict.
+        """
+    def forward_dynamics_crba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def forward_kinematics(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Tip pose in the base frame (4, 4).
+        """
+    def friction_torque(self, qd: numpy.typing.ArrayLike, eps: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def gravity_torque(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def jacobian(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Tip Jacobian (6, N), rows [linear; angular], base-frame axes.
+        """
+    def link_poses(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Poses of the joint frames F_1..F_N in the base frame (N, 4, 4).
+        """
+    def mass_matrix(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The 10N inertial parameters.
+        """
+    def payload_in_last_frame(self, payload: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def plant(self, dt: typing.SupportsFloat | typing.SupportsIndex = 0.001, substeps: typing.SupportsInt | typing.SupportsIndex = 1, coulomb_eps: typing.SupportsFloat | typing.SupportsIndex = 0.01, friction: bool = True, method: str = 'aba') -> ...:
+        """
+        A ChainPlantN simulating this arm (rac/chain/plant.hpp).
+        """
+    def regressor_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def rnea(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, qdd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def rnea_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def scaled(self, s: typing.SupportsFloat | typing.SupportsIndex) -> SerialChain6:
+        ...
+    def with_parameters(self, theta: numpy.typing.ArrayLike) -> SerialChain6:
+        ...
+    def with_payload(self, payload: typing.Any) -> SerialChain6:
+        """
+        A copy with 10 payload parameters (tip frame, about its origin) added to link N.
+        """
+    @property
+    def damping(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def dof(self) -> int:
+        ...
+    @property
+    def effort_limit(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def friction(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def gravity(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def joint_names(self) -> list[str]:
+        ...
+    @property
+    def joint_types(self) -> list[str]:
+        ...
+    @property
+    def link_names(self) -> list[str]:
+        ...
+    @property
+    def lower(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def tip(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def upper(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def velocity_limit(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+class ChainPlant6:
+    """
+    The simulated arm (rac/chain/plant.hpp): RK4 with substeps, joint friction, a payload switched in at a given time, limits reported in the status word (never clamped). Made by Arm.plant().
+    """
+    def acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        qdd under tau with friction, current parameter set.
+        """
+    def attach_payload(self, payload: typing.Any, t_attach: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        """
+        Attach 10 payload parameters (tip frame, about its origin) from time t_attach [s] on.
+        """
+    def detach_payload(self) -> None:
+        ...
+    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The 10N parameters in use now.
+        """
+    def reset(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, t: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        """
+        Set the state q [rad or m], qd, time t [s].
+        """
+    def step(self, tau: numpy.typing.ArrayLike, tau_ext: typing.Any | None = None) -> int:
+        """
+        One step of dt under the drive torque tau (+ an external joint torque); returns the status word (a non-finite torque: kFaultNonFinite, state untouched).
+        """
+    @property
+    def dt(self) -> float:
+        ...
+    @property
+    def payload_attached(self) -> bool:
+        ...
+    @property
+    def q(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def qd(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def qdd(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def t(self) -> float:
+        ...
+class SerialChain7:
+    """
+    The 7-joint serial chain (rac/chain/model.hpp) and its workspace. Built by serial_chain(description); rac.Arm is the documented interface.
+    """
+    def aba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def base_parameters(self, samples: typing.SupportsInt | typing.SupportsIndex = 50, seed: typing.SupportsInt | typing.SupportsIndex = 1, tol: typing.SupportsFloat | typing.SupportsIndex = 1e-09) -> dict:
+        """
+        Identifiable parameters (rac/chain/base_parameters.hpp): rank, independent and dependent columns, the (rank, 10N) map P with theta_b = P theta, and the fit residual.
+        """
+    def bias_acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Jdot qd of the tip (6,), [linear; angular].
+        """
+    def check_effort(self, tau: numpy.typing.ArrayLike) -> int:
+        """
+        Status word of tau: non-finite fault, effort limit bit.
+        """
+    def check_state(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> int:
+        """
+        Status word of (q, qd) (rac/chain/limits.hpp): non-finite fault, position/velocity limit bits.
+        """
+    def coriolis_matrix(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def description(self) -> dict:
+        """
+        The (validated) description as a dict.
+        """
+    def forward_dynamics_crba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def forward_kinematics(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Tip pose in the base frame (4, 4).
+        """
+    def friction_torque(self, qd: numpy.typing.ArrayLike, eps: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def gravity_torque(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def jacobian(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Tip Jacobian (6, N), rows [linear; angular], base-frame axes.
+        """
+    def link_poses(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Poses of the joint frames F_1..F_N in the base frame (N, 4, 4).
+        """
+    def mass_matrix(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The 10N inertial parameters.
+        """
+    def payload_in_last_frame(self, payload: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def plant(self, dt: typing.SupportsFloat | typing.SupportsIndex = 0.001, substeps: typing.SupportsInt | typing.SupportsIndex = 1, coulomb_eps: typing.SupportsFloat | typing.SupportsIndex = 0.01, friction: bool = True, method: str = 'aba') -> ...:
+        """
+        A ChainPlantN simulating this arm (rac/chain/plant.hpp).
+        """
+    def regressor_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def rnea(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, qdd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def rnea_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def scaled(self, s: typing.SupportsFloat | typing.SupportsIndex) -> SerialChain7:
+        ...
+    def with_parameters(self, theta: numpy.typing.ArrayLike) -> SerialChain7:
+        ...
+    def with_payload(self, payload: typing.Any) -> SerialChain7:
+        """
+        A copy with 10 payload parameters (tip frame, about its origin) added to link N.
+        """
+    @property
+    def damping(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def dof(self) -> int:
+        ...
+    @property
+    def effort_limit(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def friction(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def gravity(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def joint_names(self) -> list[str]:
+        ...
+    @property
+    def joint_types(self) -> list[str]:
+        ...
+    @property
+    def link_names(self) -> list[str]:
+        ...
+    @property
+    def lower(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def tip(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def upper(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def velocity_limit(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+class ChainPlant7:
+    """
+    The simulated arm (rac/chain/plant.hpp): RK4 with substeps, joint friction, a payload switched in at a given time, limits reported in the status word (never clamped). Made by Arm.plant().
+    """
+    def acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        qdd under tau with friction, current parameter set.
+        """
+    def attach_payload(self, payload: typing.Any, t_attach: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        """
+        Attach 10 payload parameters (tip frame, about its origin) from time t_attach [s] on.
+        """
+    def detach_payload(self) -> None:
+        ...
+    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The 10N parameters in use now.
+        """
+    def reset(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, t: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        """
+        Set the state q [rad or m], qd, time t [s].
+        """
+    def step(self, tau: numpy.typing.ArrayLike, tau_ext: typing.Any | None = None) -> int:
+        """
+        One step of dt under the drive torque tau (+ an external joint torque); returns the status word (a non-finite torque: kFaultNonFinite, state untouched).
+        """
+    @property
+    def dt(self) -> float:
+        ...
+    @property
+    def payload_attached(self) -> bool:
+        ...
+    @property
+    def q(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def qd(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def qdd(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def t(self) -> float:
+        ...
+class PandaPayloadLoop:
+    """
+    A task scenario's controller and reference stepped from Python (rac.mujoco drives it).
+    """
+    def bias(self, q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], qd: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        C(q, qd) qd + g(q) of the true arm (no payload)
+        """
+    def mass_matrix(self, q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        M(q) of the true arm (no payload)
+        """
+    def reference(self, t: typing.SupportsFloat | typing.SupportsIndex) -> dict:
+        ...
+    def step(self, q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], qd: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], t: typing.SupportsFloat | typing.SupportsIndex) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        tau of the controller at (q, qd), time t
+        """
+    def tip_pose(self, q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        4 x 4 pose of the tip of the true arm
+        """
+    @property
+    def P_hat(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def dt(self) -> float:
+        ...
+    @property
+    def duration(self) -> float:
+        ...
+    @property
+    def effort(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def friction_coulomb(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def friction_eps(self) -> float:
+        ...
+    @property
+    def friction_viscous(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def last_link(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def last_link_with_payload(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        link N's 10 parameters (F_N) with the payload added
+        """
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def orientation_logged(self) -> bool:
+        ...
+    @property
+    def payload_time(self) -> float:
+        ...
+    @property
+    def payload_true(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def q0(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def status(self) -> int:
+        ...
+    @property
+    def substeps(self) -> int:
+        ...
+    @property
+    def urdf_damping(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+class Ur5PoseLoop:
+    """
+    A task scenario's controller and reference stepped from Python (rac.mujoco drives it).
+    """
+    def bias(self, q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], qd: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        C(q, qd) qd + g(q) of the true arm (no payload)
+        """
+    def mass_matrix(self, q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        M(q) of the true arm (no payload)
+        """
+    def reference(self, t: typing.SupportsFloat | typing.SupportsIndex) -> dict:
+        ...
+    def step(self, q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], qd: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], t: typing.SupportsFloat | typing.SupportsIndex) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        tau of the controller at (q, qd), time t
+        """
+    def tip_pose(self, q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        4 x 4 pose of the tip of the true arm
+        """
+    @property
+    def P_hat(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def dt(self) -> float:
+        ...
+    @property
+    def duration(self) -> float:
+        ...
+    @property
+    def effort(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def friction_coulomb(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def friction_eps(self) -> float:
+        ...
+    @property
+    def friction_viscous(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def last_link(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def last_link_with_payload(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        link N's 10 parameters (F_N) with the payload added
+        """
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def orientation_logged(self) -> bool:
+        ...
+    @property
+    def payload_time(self) -> float:
+        ...
+    @property
+    def payload_true(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def q0(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def status(self) -> int:
+        ...
+    @property
+    def substeps(self) -> int:
+        ...
+    @property
+    def urdf_damping(self) -> numpy.typing.NDArray[numpy.float64]:
         ...
 def _log_pool() -> tuple[int, int]:
     """
@@ -1172,7 +2997,7 @@ def coriolis_matrix(theta: numpy.typing.ArrayLike, q: numpy.typing.ArrayLike, qd
     """
     Christoffel C(q, qd); shape (2, 2).
     """
-def forward_kinematics(l1: typing.SupportsFloat | typing.SupportsIndex, l2: typing.SupportsFloat | typing.SupportsIndex, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+def forward_kinematics(l1: typing.Any, l2: typing.Any, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
     """
     eq. (47): X(q); shape (2,) [m].
     """
@@ -1180,19 +3005,23 @@ def gravity(theta: numpy.typing.ArrayLike, q: numpy.typing.ArrayLike) -> numpy.t
     """
     G(q); shape (2,) [N m].
     """
-def initial_state_for_error(arm: ArmParameters, path: Path, e0: numpy.typing.ArrayLike = ...) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+def identify_scenario() -> Scenario:
+    """
+    tuned on the exciting path, viscous friction estimated too.
+    """
+def initial_state_for_error(arm: typing.Any, path: typing.Any, e0: numpy.typing.ArrayLike = ...) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
     """
     q(0) (elbow up) with Xd(0) - X(0) = e0 [m], at rest.
     """
-def inverse_kinematics(l1: typing.SupportsFloat | typing.SupportsIndex, l2: typing.SupportsFloat | typing.SupportsIndex, X: numpy.typing.ArrayLike, elbow_up: bool = True) -> typing.Any:
+def inverse_kinematics(l1: typing.Any, l2: typing.Any, X: numpy.typing.ArrayLike, elbow_up: typing.Any = True) -> typing.Any:
     """
     Joint angles reaching X (q2 > 0 when elbow_up), or None when out of reach.
     """
-def jacobian(l1: typing.SupportsFloat | typing.SupportsIndex, l2: typing.SupportsFloat | typing.SupportsIndex, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+def jacobian(l1: typing.Any, l2: typing.Any, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
     """
     eq. (46): J(q); shape (2, 2).
     """
-def jacobian_dot(l1: typing.SupportsFloat | typing.SupportsIndex, l2: typing.SupportsFloat | typing.SupportsIndex, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+def jacobian_dot(l1: typing.Any, l2: typing.Any, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
     """
     dJ/dt along qd; shape (2, 2).
     """
@@ -1216,15 +3045,23 @@ def regressor_slotine_li(q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, 
     """
     Ysl theta = M a + C(q, qd) v + G; shape (2, 5).
     """
-def simulate(scenario: Scenario) -> dict:
+def serial_chain(description: dict) -> typing.Any:
     """
-    Run the closed loop in C++ (GIL released); returns a dict of numpy arrays.
+    A SerialChainN from a description dict (rac.urdf.ChainDescription.to_dict()); ValueError naming the field on bad input.
     """
-def simulate_batch(scenarios: collections.abc.Sequence[Scenario], threads: typing.SupportsInt | typing.SupportsIndex = 2) -> list:
+def simulate(scenario: typing.Any) -> dict:
     """
-    Run independent scenarios on a C++ thread pool (GIL released); returns a list of dicts.
+    Run the closed loop in C++ (GIL released; Ctrl-C stops it within about 20 ms); returns a dict of numpy arrays.
     """
-def study_run_metrics(scenarios: collections.abc.Sequence[Scenario], threads: typing.SupportsInt | typing.SupportsIndex = 2, threshold_mm: typing.SupportsFloat | typing.SupportsIndex = 1.0, after_s: typing.SupportsFloat | typing.SupportsIndex = 1.0, chatter_from_s: typing.SupportsFloat | typing.SupportsIndex = 0.1, progress: collections.abc.Callable[[int], None] | None = None) -> dict:
+def simulate_batch(scenarios: typing.Any, threads: typing.Any = 2, progress: typing.Any | None = None) -> list:
+    """
+    Run independent scenarios on a C++ thread pool (GIL released); returns a list of dicts. progress(n), when given, is called with the number of newly finished runs. A run that fails stops the batch: ValueError or MemoryError naming it; Ctrl-C or an exception of progress stops it too, and is re-raised.
+    """
+def simulate_task(name: str, duration: typing.SupportsFloat | typing.SupportsIndex | None = None, law: str | None = None, nominal_scale: typing.SupportsFloat | typing.SupportsIndex | None = None, payload_time: typing.SupportsFloat | typing.SupportsIndex | None = None, payload_mass: typing.SupportsFloat | typing.SupportsIndex | None = None) -> dict:
+    """
+    Run a task scenario's closed loop in C++ (GIL released); returns a dict of numpy arrays.
+    """
+def study_run_metrics(scenarios: typing.Any, threads: typing.Any = 2, threshold_mm: typing.Any = 1.0, after_s: typing.Any = 1.0, chatter_from_s: typing.Any = 0.1, progress: typing.Any | None = None) -> dict:
     """
     Run scenarios on a std::thread pool (GIL released) keeping only their metrics (rac/study.hpp); returns a dict of numpy columns, one entry per scenario. progress(n) is called with the number of newly finished runs.
     """
@@ -1236,14 +3073,30 @@ def table2_known_arm() -> ArmParameters:
     """
     Table 2: the controller's nominal model.
     """
-def theta(arm: ArmParameters) -> numpy.typing.NDArray[numpy.float64]:
+def task_loop(name: str) -> typing.Any:
+    """
+    The controller and reference of a task scenario, stepped from Python.
+    """
+def task_scenario_names() -> list[str]:
+    """
+    Names of the task-space scenarios on chains (rac/task/scenarios.hpp).
+    """
+def theta(arm: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
     """
     eq. (45): theta = [l2^2 m2, l1 l2 m2, l1^2 (m1+m2), m2 l2 g, (m1+m2) l1 g].
+    """
+def tuned_noise_scenario() -> Scenario:
+    """
+    tuned with 0.05 mm X noise and the complementary X filter.
     """
 def tuned_scenario() -> Scenario:
     """
     rac's configuration meeting the paper's claim at 1 kHz.
     """
+CHAIN_EFFORT_LIMIT: int = 262144
+CHAIN_MAX_DOF: int = 7
+CHAIN_POSITION_LIMIT: int = 65536
+CHAIN_VELOCITY_LIMIT: int = 131072
 
 
 class status:
@@ -1255,5 +3108,9 @@ class status:
     FAULT_RANGE: typing.ClassVar[int] = 16
     OK: typing.ClassVar[int] = 0
     PROJECTED: typing.ClassVar[int] = 4
+    SAFE_DAMPED: typing.ClassVar[int] = 256
+    SAFE_GRAVITY: typing.ClassVar[int] = 64
+    SAFE_HOLD: typing.ClassVar[int] = 128
+    SAFE_ZERO: typing.ClassVar[int] = 512
     SATURATED: typing.ClassVar[int] = 2
     SINGULAR: typing.ClassVar[int] = 1

@@ -50,7 +50,8 @@ def _tuned_payload():
 
 
 def _tuned_delay():
-    return with_delay(_core.tuned_scenario(), 1)
+    # two samples: the delay the tuned gains are chosen for (docs/adaptation.md)
+    return with_delay(_core.tuned_scenario(), 2)
 
 
 def _tuned_lissajous():
@@ -65,8 +66,10 @@ SCENARIOS: dict[str, tuple[Callable[[], _core.Scenario], str]] = {
                       "paper with the printed acceleration regressor (qdd by backward difference): diverges"),
     "tuned": (_core.tuned_scenario, "rac's configuration of the same controller meeting the paper's claim at 1 kHz"),
     "tuned_payload": (_tuned_payload, "tuned, m2 grows by 50 % at t = 5 s"),
-    "tuned_delay": (_tuned_delay, "tuned, one-sample measurement delay"),
+    "tuned_delay": (_tuned_delay, "tuned, two-sample measurement delay"),
     "tuned_lissajous": (_tuned_lissajous, "tuned on the figure-eight x = 1 + 0.2 sin t, y = 1 + 0.1 sin 2t"),
+    "tuned_noise": (_core.tuned_noise_scenario, "tuned, 0.05 mm X noise, complementary X filter on"),
+    "identify": (_core.identify_scenario, "tuned on the exciting path (circle + multi-sine), viscous friction estimated too"),
 }
 
 
@@ -76,7 +79,9 @@ SCENARIO_LABELS: dict[str, str] = {
     "paper_literal": "printed regressor (eq. 26)",
     "tuned": "tuned",
     "tuned_payload": "tuned, +50 % payload at 5 s",
-    "tuned_delay": "tuned, one-sample delay",
+    "tuned_delay": "tuned, two-sample delay",
+    "tuned_noise": "tuned, 0.05 mm X noise, filtered",
+    "identify": "tuned, exciting path",
     "tuned_lissajous": "tuned, figure-eight path",
 }
 

@@ -51,7 +51,12 @@ def test_singular_configuration_is_bounded_and_flagged():
 
 
 def test_step_into_matches_step_and_reset_restores():
-    c1, c2 = rac.Controller(rac.scenario("tuned").controller), rac.Controller(rac.scenario("tuned").controller)
+    # tuned freezes its adaptation while the torque saturates, which every one of these
+    # 50 steps does: adapt through saturation here so that P_hat moves and reset() has
+    # something to restore
+    cfg = rac.scenario("tuned").controller
+    cfg.freeze_adaptation_when_saturated = False
+    c1, c2 = rac.Controller(cfg), rac.Controller(cfg)
     out = np.empty(2)
     for k in range(50):
         a = args(q=Q + 0.01 * k)
@@ -62,7 +67,7 @@ def test_step_into_matches_step_and_reset_restores():
     assert not np.array_equal(c1.P_hat, rac.scenario("tuned").controller.P_hat0)
     c1.reset()
     np.testing.assert_array_equal(c1.P_hat, rac.scenario("tuned").controller.P_hat0)
-    c3 = rac.Controller(rac.scenario("tuned").controller)
+    c3 = rac.Controller(cfg)
     np.testing.assert_array_equal(c1.step(**args()), c3.step(**args()))
     with pytest.raises(TypeError):
         c2.step_into(np.empty(2, dtype=np.float32), **args())
