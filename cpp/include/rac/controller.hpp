@@ -164,7 +164,8 @@ struct ControllerConfig {
     need(all_finite(P_hat0), "P_hat0", "must be finite");
     const int es = static_cast<int>(estimator);
     need(es == 0 || es == 1, "estimator", "must be gradient or composite");
-    need(std::isfinite(prediction_bandwidth) && prediction_bandwidth > 0.0 && prediction_bandwidth * dt < 1.0,
+    const bool dt_ok = std::isfinite(dt) && dt > 0.0 && dt <= 1.0;  // dt itself is checked (and named) below
+    need(std::isfinite(prediction_bandwidth) && prediction_bandwidth > 0.0 && (!dt_ok || prediction_bandwidth * dt < 1.0),
          "prediction_bandwidth", "must be finite, > 0 and < 1 / dt");
     need(std::isfinite(prediction_gain) && prediction_gain >= 0.0, "prediction_gain", "must be finite and >= 0");
     need(std::isfinite(prediction_normalisation) && prediction_normalisation >= 0.0, "prediction_normalisation",
