@@ -32,6 +32,25 @@ enum class Unknown : int {
 };
 
 namespace task_detail {
+/// row += c * r(s, x), r(s, x) pi = s^T I(pi) x (the row of rac/chain/regressor.hpp's
+/// header comment, spatial.hpp's parameter order).
+template <typename Row>
+inline void inertia_row(Row& row, double c, const spatial::Motion& s, const spatial::Motion& x) noexcept {
+  const Eigen::Vector3d hv = x.v.cross(s.w) - x.w.cross(s.v);
+  const Eigen::Vector3d& sw = s.w;
+  const Eigen::Vector3d& xw = x.w;
+  row[0] += c * s.v.dot(x.v);
+  row[1] += c * hv[0];
+  row[2] += c * hv[1];
+  row[3] += c * hv[2];
+  row[4] += c * (sw[0] * xw[0]);
+  row[5] += c * (sw[0] * xw[1] + sw[1] * xw[0]);
+  row[6] += c * (sw[1] * xw[1]);
+  row[7] += c * (sw[0] * xw[2] + sw[2] * xw[0]);
+  row[8] += c * (sw[1] * xw[2] + sw[2] * xw[1]);
+  row[9] += c * (sw[2] * xw[2]);
+}
+
 /// Link block `i` of Y_sl (N x 10) without the other blocks: row j = s_j in F_i
 /// (j <= i), the same row formula as rac/chain/regressor.hpp. Needs data.v, w, a of
 /// slotine_li_forward and data.oMi of forward_kinematics.
@@ -60,9 +79,9 @@ inline void regressor_block(const SerialChain<N>& model, const ChainData<N>& dat
     }
     const Motion s = motion_to_child(oMi, s0);
     Eigen::Matrix<double, 1, 10> row = Eigen::Matrix<double, 1, 10>::Zero();
-    chain_detail::add_inertia_row(row, 1.0, s, ai);
-    chain_detail::add_inertia_row(row, -0.5, cross(vi, s), wi);
-    chain_detail::add_inertia_row(row, -0.5, cross(wi, s), vi);
+    inertia_row(row, 1.0, s, ai);
+    inertia_row(row, -0.5, cross(vi, s), wi);
+    inertia_row(row, -0.5, cross(wi, s), vi);
     Y.row(j) = row;
   }
 }
