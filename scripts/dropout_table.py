@@ -7,8 +7,10 @@ length (10, 100, 500 ms) the scenario runs with SensorModel.dropout_start = star
 dropout_duration = length, once with only the task-space sensor lost (X, X_dot NaN: the
 encoders still work, so -D qd damps) and once with every measurement lost (q, qd too).
 
+    fall [mm]      max over the dropout of X_y(start) - X_y(t): how far the tip falls
+                   from where it was when the sensor was lost
     drop [mm]      max over t >= start of (Xd_y - X_y): how far the tip falls below
-                   where it should be (|e| max in brackets)
+                   the moving reference, recovery included (max |e| in brackets)
     recovery [s]   from the end of the dropout to the first sample after which both
                    |e_x|, |e_y| < 1 mm until the end of the run ("never" if they do not)
 """
@@ -38,8 +40,11 @@ def run(scenario: str, policy: str, length_ms: float, joints: bool, start: float
     sc.sensor.dropout_duration = length_ms / 1e3
     sc.sensor.dropout_joints = joints
     d = _core.simulate(sc)
-    t, e = d["t"], 1e3 * d["e"]
+    t, e, X = d["t"], 1e3 * d["e"], 1e3 * d["X"]
     w = t >= start
+    k0 = int(np.searchsorted(t, start))
+    dw = (t >= start) & (t < start + length_ms / 1e3 + 1e-9)
+    fall = float(np.max(X[k0, 1] - X[dw, 1]))
     drop = float(np.max(e[w, 1]))  # e = Xd - X: positive e_y = tip below the reference
     emax = float(np.max(np.hypot(e[w, 0], e[w, 1])))
     end = start + length_ms / 1e3
@@ -52,7 +57,7 @@ def run(scenario: str, policy: str, length_ms: float, joints: bool, start: float
         rec = "never"
     else:
         rec = f"{max(0.0, t[over[-1] + 1] - end):.3f}"
-    return drop, emax, rec
+    return fall, drop, emax, rec
 
 
 def main(argv=None) -> int:
@@ -69,13 +74,14 @@ def main(argv=None) -> int:
     for joints, title in ((False, "task-space sensor lost (X, X_dot NaN; q, qd valid)"),
                           (True, "every measurement lost (X, X_dot, q, qd NaN)")):
         print(f"\n{title}\n")
-        print("| policy | " + " | ".join(f"{ms} ms: drop [mm] (max abs e) | recovery [s]" for ms in LENGTHS_MS) + " |")
-        print("|---|" + "---|---|" * len(LENGTHS_MS))
+        print("| policy | " + " | ".join(f"{ms} ms: fall [mm] | drop [mm] (max abs e) | recovery [s]"
+                                         for ms in LENGTHS_MS) + " |")
+        print("|---|" + "---|---|---|" * len(LENGTHS_MS))
         for pol in POLICIES:
             cells = []
             for ms in LENGTHS_MS:
-                drop, emax, rec = run(a.scenario, pol, ms, joints, a.start, a.after, a.damping)
-                cells += [f"{drop:.1f} ({emax:.1f})", rec]
+                fall, drop, emax, rec = run(a.scenario, pol, ms, joints, a.start, a.after, a.damping)
+                cells += [f"{fall:.1f}", f"{drop:.1f} ({emax:.1f})", rec]
             print(f"| {pol} | " + " | ".join(cells) + " |")
     return 0
 

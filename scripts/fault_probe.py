@@ -175,8 +175,8 @@ def validation_cases():
     # Scenario.validate() must refuse what the run cannot do (no work started).
     for label, edits, name in [
         ("dt = 1e-300", {"controller.dt": 1e-300}, "dt"),
-        ("dt = 1e-9, duration 1e6 s", {"controller.dt": 1e-9, "duration": 1e6}, "bytes"),
-        ("dt = 1e-6, duration 1e5 s", {"controller.dt": 1e-6, "duration": 1e5}, "bytes"),
+        ("dt = 1e-9, duration 1e6 s", {"controller.dt": 1e-9, "duration": 1e6}, "controller.dt"),
+        ("dt = 1e-6, duration 1e5 s", {"controller.dt": 1e-6, "duration": 1e5}, "controller.dt"),
         ("duration 1e6 s at 1 kHz, full log", {"duration": 1e6}, "bytes"),
     ]:
         out.append(("configuration beyond bounds (Scenario.validate)", label, lambda e=edits: _sc(**e).validate(), name))
@@ -205,7 +205,9 @@ def validation_cases():
                    np.zeros(2))
             return "status" if c.status & _core.status.FAULT_MASK else None
         return fn
-    for label, v in [("NaN", np.full(5, np.nan)), ("Inf", np.full(5, np.inf)), ("1e308", np.full(5, 1e308))]:
+    # 1e308 is finite: P_hat0 = 1e308 passes the constructor too, so the setter takes it
+    for label, v in [("NaN", np.full(5, np.nan)), ("Inf", np.full(5, np.inf)),
+                     ("1e308 (finite: valid for P_hat0 too)", np.full(5, 1e308))]:
         out.append(("setter validated like the constructor (set_P_hat)", label, set_p(v), "P_hat"))
 
     def hidden_inf():
@@ -220,10 +222,10 @@ def validation_cases():
         except ValueError as e:
             raise ValueError(f"known: {e}")
         c.step(np.array([0.3, 0.9]), np.zeros(2), np.array([1.0, 1.0]), np.array([1.0, 1.0]), np.zeros(2),
-               np.array([9e5, 9e5]))
+               np.array([9e5, -9e5]))
         st = c.status
         return "status" if st & _core.status.FAULT_NUMERICAL else None
-    out.append(("torque limit hides a non-finite torque", "arm 1e101, Xd_ddot 9e5", hidden_inf, "known"))
+    out.append(("torque limit hides a non-finite torque", "arm 1e101, Xd_ddot (9e5, -9e5)", hidden_inf, "known"))
     return out
 
 

@@ -522,31 +522,31 @@ class ArmParameters:
     def g(self) -> float:
         ...
     @g.setter
-    def g(self, arg1: typing.Any) -> None:
+    def g(self, arg1: float) -> None:
         ...
     @property
     def l1(self) -> float:
         ...
     @l1.setter
-    def l1(self, arg1: typing.Any) -> None:
+    def l1(self, arg1: float) -> None:
         ...
     @property
     def l2(self) -> float:
         ...
     @l2.setter
-    def l2(self, arg1: typing.Any) -> None:
+    def l2(self, arg1: float) -> None:
         ...
     @property
     def m1(self) -> float:
         ...
     @m1.setter
-    def m1(self, arg1: typing.Any) -> None:
+    def m1(self, arg1: float) -> None:
         ...
     @property
     def m2(self) -> float:
         ...
     @m2.setter
-    def m2(self, arg1: typing.Any) -> None:
+    def m2(self, arg1: float) -> None:
         ...
 class Disturbance:
     """
@@ -574,7 +574,7 @@ class Disturbance:
         constant torque per joint [N m]
         """
     @constant.setter
-    def constant(self, arg1: typing.Any) -> None:
+    def constant(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def sin_amplitude(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -582,19 +582,19 @@ class Disturbance:
         sinusoid amplitude [N m]
         """
     @sin_amplitude.setter
-    def sin_amplitude(self, arg1: typing.Any) -> None:
+    def sin_amplitude(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def sin_omega(self) -> float:
         ...
     @sin_omega.setter
-    def sin_omega(self, arg1: typing.Any) -> None:
+    def sin_omega(self, arg1: float) -> None:
         ...
     @property
     def sin_phase(self) -> float:
         ...
     @sin_phase.setter
-    def sin_phase(self, arg1: typing.Any) -> None:
+    def sin_phase(self, arg1: float) -> None:
         ...
     @property
     def step_amplitude(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -602,13 +602,13 @@ class Disturbance:
         step added at step_time [N m]
         """
     @step_amplitude.setter
-    def step_amplitude(self, arg1: typing.Any) -> None:
+    def step_amplitude(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def step_time(self) -> float:
         ...
     @step_time.setter
-    def step_time(self, arg1: typing.Any) -> None:
+    def step_time(self, arg1: float) -> None:
         ...
 class UnstructuredTerms:
     """
@@ -645,7 +645,7 @@ class UnstructuredTerms:
         viscous coefficient per joint [N m s/rad]
         """
     @F_d.setter
-    def F_d(self, arg1: typing.Any) -> None:
+    def F_d(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def F_s(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -653,25 +653,25 @@ class UnstructuredTerms:
         Coulomb level per joint [N m]
         """
     @F_s.setter
-    def F_s(self, arg1: typing.Any) -> None:
+    def F_s(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def T_d(self) -> Disturbance:
         ...
     @T_d.setter
-    def T_d(self, arg1: typing.Any) -> None:
+    def T_d(self, arg1: Disturbance) -> None:
         ...
     @property
     def coulomb(self) -> CoulombModel:
         ...
     @coulomb.setter
-    def coulomb(self, arg1: typing.Any) -> None:
+    def coulomb(self, arg1: CoulombModel | str) -> None:
         ...
     @property
     def coulomb_eps(self) -> float:
         ...
     @coulomb_eps.setter
-    def coulomb_eps(self, arg1: typing.Any) -> None:
+    def coulomb_eps(self, arg1: float) -> None:
         ...
 class Path:
     """
@@ -688,7 +688,7 @@ class Path:
             nested configuration objects are shown the same way.
         """
     @staticmethod
-    def circle(centre: typing.Any, radius: typing.Any, omega: typing.Any, phase: typing.Any = 0.0) -> Path:
+    def circle(centre: numpy.typing.ArrayLike, radius: float, omega: float, phase: typing.Any = 0.0) -> Path:
         """
         Circle: Xd = centre + radius [cos(omega t + phase), sin(omega t + phase)].
         """
@@ -698,12 +698,12 @@ class Path:
         rac's exciting path: the paper's circle plus sines at 1.7, 2.9, 4.3, 6.1 rad/s (docs/adaptation.md).
         """
     @staticmethod
-    def lissajous(centre: typing.Any, amplitude: typing.Any, frequency: typing.Any, phases: typing.Any = ...) -> Path:
+    def lissajous(centre: numpy.typing.ArrayLike, amplitude: numpy.typing.ArrayLike, frequency: numpy.typing.ArrayLike, phases: numpy.typing.ArrayLike = ...) -> Path:
         """
         Xd_i = centre_i + amplitude_i sin(frequency_i t + phases_i).
         """
     @staticmethod
-    def point_to_point(start: typing.Any, goal: typing.Any, duration: typing.Any) -> Path:
+    def point_to_point(start: numpy.typing.ArrayLike, goal: numpy.typing.ArrayLike, duration: typing.Any) -> Path:
         """
         Quintic move from start to goal over duration, then hold.
         """
@@ -723,7 +723,7 @@ class Path:
         [m]
         """
     @amplitude.setter
-    def amplitude(self, arg1: typing.Any) -> None:
+    def amplitude(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def centre(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -731,13 +731,13 @@ class Path:
         [m]
         """
     @centre.setter
-    def centre(self, arg1: typing.Any) -> None:
+    def centre(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def duration(self) -> float:
         ...
     @duration.setter
-    def duration(self, arg1: typing.Any) -> None:
+    def duration(self, arg1: float) -> None:
         ...
     @property
     def frequency(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -745,7 +745,7 @@ class Path:
         [rad/s]
         """
     @frequency.setter
-    def frequency(self, arg1: typing.Any) -> None:
+    def frequency(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def goal(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -753,13 +753,13 @@ class Path:
         [m]
         """
     @goal.setter
-    def goal(self, arg1: typing.Any) -> None:
+    def goal(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def kind(self) -> PathKind:
         ...
     @kind.setter
-    def kind(self, arg1: typing.Any) -> None:
+    def kind(self, arg1: PathKind | str) -> None:
         ...
     @property
     def ms_amplitude_x(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -767,7 +767,7 @@ class Path:
         circle_multisine: x amplitudes (sin) [m]
         """
     @ms_amplitude_x.setter
-    def ms_amplitude_x(self, arg1: typing.Any) -> None:
+    def ms_amplitude_x(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def ms_amplitude_y(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -775,7 +775,7 @@ class Path:
         circle_multisine: y amplitudes (cos) [m]
         """
     @ms_amplitude_y.setter
-    def ms_amplitude_y(self, arg1: typing.Any) -> None:
+    def ms_amplitude_y(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def ms_frequency(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -783,19 +783,19 @@ class Path:
         circle_multisine: frequencies of the sines [rad/s]
         """
     @ms_frequency.setter
-    def ms_frequency(self, arg1: typing.Any) -> None:
+    def ms_frequency(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def omega(self) -> float:
         ...
     @omega.setter
-    def omega(self, arg1: typing.Any) -> None:
+    def omega(self, arg1: float) -> None:
         ...
     @property
     def phase(self) -> float:
         ...
     @phase.setter
-    def phase(self, arg1: typing.Any) -> None:
+    def phase(self, arg1: float) -> None:
         ...
     @property
     def phases(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -803,13 +803,13 @@ class Path:
         [rad]
         """
     @phases.setter
-    def phases(self, arg1: typing.Any) -> None:
+    def phases(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def radius(self) -> float:
         ...
     @radius.setter
-    def radius(self, arg1: typing.Any) -> None:
+    def radius(self, arg1: float) -> None:
         ...
     @property
     def start(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -817,7 +817,7 @@ class Path:
         [m]
         """
     @start.setter
-    def start(self, arg1: typing.Any) -> None:
+    def start(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
 class ControllerConfig:
     """
@@ -849,7 +849,7 @@ class ControllerConfig:
         adaptation gain (5, 5); set from a scalar, a diagonal (5,) or a matrix
         """
     @Gamma.setter
-    def Gamma(self, arg1: typing.Any) -> None:
+    def Gamma(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def Gamma_joint(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -857,7 +857,7 @@ class ControllerConfig:
         gains of the joint terms [b1, b2, Fv1, Fv2, Fc1, Fc2] (0 = not estimated)
         """
     @Gamma_joint.setter
-    def Gamma_joint(self, arg1: typing.Any) -> None:
+    def Gamma_joint(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def K(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -865,7 +865,7 @@ class ControllerConfig:
         gain on Z_q per joint (scalar broadcasts)
         """
     @K.setter
-    def K(self, arg1: typing.Any) -> None:
+    def K(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def Kd(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -873,7 +873,7 @@ class ControllerConfig:
         pd_gravity damping [N s/m]
         """
     @Kd.setter
-    def Kd(self, arg1: typing.Any) -> None:
+    def Kd(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def Kp(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -881,7 +881,7 @@ class ControllerConfig:
         pd_gravity stiffness [N/m]
         """
     @Kp.setter
-    def Kp(self, arg1: typing.Any) -> None:
+    def Kp(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def P_hat0(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -889,7 +889,7 @@ class ControllerConfig:
         initial P_hat
         """
     @P_hat0.setter
-    def P_hat0(self, arg1: typing.Any) -> None:
+    def P_hat0(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def P_max(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -897,7 +897,7 @@ class ControllerConfig:
         projection upper bounds
         """
     @P_max.setter
-    def P_max(self, arg1: typing.Any) -> None:
+    def P_max(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def P_min(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -905,7 +905,7 @@ class ControllerConfig:
         projection lower bounds
         """
     @P_min.setter
-    def P_min(self, arg1: typing.Any) -> None:
+    def P_min(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def alpha(self) -> float:
@@ -913,7 +913,7 @@ class ControllerConfig:
         eq. (11) [1/s]
         """
     @alpha.setter
-    def alpha(self, arg1: typing.Any) -> None:
+    def alpha(self, arg1: float) -> None:
         ...
     @property
     def boundary_layer(self) -> float:
@@ -921,7 +921,7 @@ class ControllerConfig:
         [rad/s]
         """
     @boundary_layer.setter
-    def boundary_layer(self, arg1: typing.Any) -> None:
+    def boundary_layer(self, arg1: float) -> None:
         ...
     @property
     def coulomb_velocity(self) -> float:
@@ -929,7 +929,7 @@ class ControllerConfig:
         joint Coulomb column tanh(qd / coulomb_velocity) [rad/s]
         """
     @coulomb_velocity.setter
-    def coulomb_velocity(self, arg1: typing.Any) -> None:
+    def coulomb_velocity(self, arg1: float) -> None:
         ...
     @property
     def damping(self) -> float:
@@ -937,7 +937,7 @@ class ControllerConfig:
         [m]
         """
     @damping.setter
-    def damping(self, arg1: typing.Any) -> None:
+    def damping(self, arg1: float) -> None:
         ...
     @property
     def dead_zone(self) -> float:
@@ -945,7 +945,7 @@ class ControllerConfig:
         no adaptation while |Z_q| <= dead_zone [rad/s]
         """
     @dead_zone.setter
-    def dead_zone(self, arg1: typing.Any) -> None:
+    def dead_zone(self, arg1: float) -> None:
         ...
     @property
     def dt(self) -> float:
@@ -953,7 +953,7 @@ class ControllerConfig:
         controller period [s]
         """
     @dt.setter
-    def dt(self, arg1: typing.Any) -> None:
+    def dt(self, arg1: float) -> None:
         ...
     @property
     def estimator(self) -> Estimator:
@@ -961,7 +961,7 @@ class ControllerConfig:
         gradient (paper) or composite (docs/adaptation.md)
         """
     @estimator.setter
-    def estimator(self, arg1: typing.Any) -> None:
+    def estimator(self, arg1: Estimator | str) -> None:
         ...
     @property
     def fault_damping(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -969,7 +969,7 @@ class ControllerConfig:
         D of -D qd in the gravity and hold policies [N m s/rad] (scalar broadcasts)
         """
     @fault_damping.setter
-    def fault_damping(self, arg1: typing.Any) -> None:
+    def fault_damping(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def fault_hold_time(self) -> float:
@@ -977,7 +977,7 @@ class ControllerConfig:
         hold: how long the last good torque is held [s]
         """
     @fault_hold_time.setter
-    def fault_hold_time(self, arg1: typing.Any) -> None:
+    def fault_hold_time(self, arg1: float) -> None:
         ...
     @property
     def fault_policy(self) -> FaultPolicy:
@@ -985,7 +985,7 @@ class ControllerConfig:
         safe torque of a faulted step: nominal_gravity, gravity or hold (docs/faults.md)
         """
     @fault_policy.setter
-    def fault_policy(self, arg1: typing.Any) -> None:
+    def fault_policy(self, arg1: FaultPolicy | str) -> None:
         ...
     @property
     def forgetting(self) -> float:
@@ -993,13 +993,13 @@ class ControllerConfig:
         lambda_0 of bounded-gain forgetting [1/s]
         """
     @forgetting.setter
-    def forgetting(self, arg1: typing.Any) -> None:
+    def forgetting(self, arg1: float) -> None:
         ...
     @property
     def freeze_adaptation_when_saturated(self) -> bool:
         ...
     @freeze_adaptation_when_saturated.setter
-    def freeze_adaptation_when_saturated(self, arg1: typing.Any) -> None:
+    def freeze_adaptation_when_saturated(self, arg1: bool) -> None:
         ...
     @property
     def gain_bound(self) -> float:
@@ -1007,7 +1007,7 @@ class ControllerConfig:
         k_0: bound on |Gamma|_F
         """
     @gain_bound.setter
-    def gain_bound(self, arg1: typing.Any) -> None:
+    def gain_bound(self, arg1: float) -> None:
         ...
     @property
     def gain_update(self) -> GainUpdate:
@@ -1015,19 +1015,19 @@ class ControllerConfig:
         composite: constant or bounded_forgetting
         """
     @gain_update.setter
-    def gain_update(self, arg1: typing.Any) -> None:
+    def gain_update(self, arg1: GainUpdate | str) -> None:
         ...
     @property
     def has_true_parameters(self) -> bool:
         ...
     @has_true_parameters.setter
-    def has_true_parameters(self, arg1: typing.Any) -> None:
+    def has_true_parameters(self, arg1: bool) -> None:
         ...
     @property
     def input_limit(self) -> float:
         ...
     @input_limit.setter
-    def input_limit(self, arg1: typing.Any) -> None:
+    def input_limit(self, arg1: float) -> None:
         ...
     @property
     def jacobian_lengths(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -1035,7 +1035,7 @@ class ControllerConfig:
         l1, l2 used for J [m]
         """
     @jacobian_lengths.setter
-    def jacobian_lengths(self, arg1: typing.Any) -> None:
+    def jacobian_lengths(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def joint_max(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -1043,7 +1043,7 @@ class ControllerConfig:
         projection bounds of the joint terms (|b| <= max, 0 <= F <= max)
         """
     @joint_max.setter
-    def joint_max(self, arg1: typing.Any) -> None:
+    def joint_max(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def known(self) -> ArmParameters:
@@ -1051,13 +1051,13 @@ class ControllerConfig:
         nominal model (Table 2)
         """
     @known.setter
-    def known(self, arg1: typing.Any) -> None:
+    def known(self, arg1: ArmParameters) -> None:
         ...
     @property
     def law(self) -> Law:
         ...
     @law.setter
-    def law(self, arg1: typing.Any) -> None:
+    def law(self, arg1: Law | str) -> None:
         ...
     @property
     def leakage(self) -> Leakage:
@@ -1065,7 +1065,7 @@ class ControllerConfig:
         none, sigma or e_modification
         """
     @leakage.setter
-    def leakage(self, arg1: typing.Any) -> None:
+    def leakage(self, arg1: Leakage | str) -> None:
         ...
     @property
     def leakage_gain(self) -> float:
@@ -1073,7 +1073,7 @@ class ControllerConfig:
         sigma of the leakage
         """
     @leakage_gain.setter
-    def leakage_gain(self, arg1: typing.Any) -> None:
+    def leakage_gain(self, arg1: float) -> None:
         ...
     @property
     def prediction_bandwidth(self) -> float:
@@ -1081,7 +1081,7 @@ class ControllerConfig:
         composite: lambda of the filtered torque model [rad/s]
         """
     @prediction_bandwidth.setter
-    def prediction_bandwidth(self, arg1: typing.Any) -> None:
+    def prediction_bandwidth(self, arg1: float) -> None:
         ...
     @property
     def prediction_gain(self) -> float:
@@ -1089,7 +1089,7 @@ class ControllerConfig:
         composite: kappa
         """
     @prediction_gain.setter
-    def prediction_gain(self, arg1: typing.Any) -> None:
+    def prediction_gain(self, arg1: float) -> None:
         ...
     @property
     def prediction_normalisation(self) -> float:
@@ -1097,13 +1097,13 @@ class ControllerConfig:
         composite: nu of m^2 = 1 + nu |W_f|^2
         """
     @prediction_normalisation.setter
-    def prediction_normalisation(self, arg1: typing.Any) -> None:
+    def prediction_normalisation(self, arg1: float) -> None:
         ...
     @property
     def projection(self) -> bool:
         ...
     @projection.setter
-    def projection(self, arg1: typing.Any) -> None:
+    def projection(self, arg1: bool) -> None:
         ...
     @property
     def qdd_filter_time_constant(self) -> float:
@@ -1111,13 +1111,13 @@ class ControllerConfig:
         [s]
         """
     @qdd_filter_time_constant.setter
-    def qdd_filter_time_constant(self, arg1: typing.Any) -> None:
+    def qdd_filter_time_constant(self, arg1: float) -> None:
         ...
     @property
     def regressor(self) -> RegressorForm:
         ...
     @regressor.setter
-    def regressor(self, arg1: typing.Any) -> None:
+    def regressor(self, arg1: RegressorForm | str) -> None:
         ...
     @property
     def rho(self) -> float:
@@ -1125,19 +1125,19 @@ class ControllerConfig:
         [N m]
         """
     @rho.setter
-    def rho(self, arg1: typing.Any) -> None:
+    def rho(self, arg1: float) -> None:
         ...
     @property
     def rho_mode(self) -> RhoMode:
         ...
     @rho_mode.setter
-    def rho_mode(self, arg1: typing.Any) -> None:
+    def rho_mode(self, arg1: RhoMode | str) -> None:
         ...
     @property
     def robust_mode(self) -> RobustMode:
         ...
     @robust_mode.setter
-    def robust_mode(self, arg1: typing.Any) -> None:
+    def robust_mode(self, arg1: RobustMode | str) -> None:
         ...
     @property
     def singular_det(self) -> float:
@@ -1145,7 +1145,7 @@ class ControllerConfig:
         [m^2]
         """
     @singular_det.setter
-    def singular_det(self, arg1: typing.Any) -> None:
+    def singular_det(self, arg1: float) -> None:
         ...
     @property
     def tau_max(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -1153,7 +1153,7 @@ class ControllerConfig:
         torque limit per joint [N m]
         """
     @tau_max.setter
-    def tau_max(self, arg1: typing.Any) -> None:
+    def tau_max(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def theta_true(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -1161,31 +1161,31 @@ class ControllerConfig:
         true theta, for V (diagnostics only)
         """
     @theta_true.setter
-    def theta_true(self, arg1: typing.Any) -> None:
+    def theta_true(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def torque_limit(self) -> bool:
         ...
     @torque_limit.setter
-    def torque_limit(self, arg1: typing.Any) -> None:
+    def torque_limit(self, arg1: bool) -> None:
         ...
     @property
     def xi_f0(self) -> float:
         ...
     @xi_f0.setter
-    def xi_f0(self, arg1: typing.Any) -> None:
+    def xi_f0(self, arg1: float) -> None:
         ...
     @property
     def xi_f1(self) -> float:
         ...
     @xi_f1.setter
-    def xi_f1(self, arg1: typing.Any) -> None:
+    def xi_f1(self, arg1: float) -> None:
         ...
     @property
     def xi_t(self) -> float:
         ...
     @xi_t.setter
-    def xi_t(self, arg1: typing.Any) -> None:
+    def xi_t(self, arg1: float) -> None:
         ...
 class ControlOutput:
     """
@@ -1281,7 +1281,7 @@ class Controller:
         estimate of P = theta - theta_k, shape (5,)
         """
     @P_hat.setter
-    def P_hat(self, arg1: typing.Any) -> None:
+    def P_hat(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def adaptation_gain(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -1329,7 +1329,7 @@ class Plant:
         """
         Forward dynamics qdd [rad/s^2].
         """
-    def set_masses(self, m1: typing.Any, m2: typing.Any) -> None:
+    def set_masses(self, m1: float, m2: float) -> None:
         ...
     def step(self, tau: numpy.typing.ArrayLike, dt: typing.Any) -> None:
         """
@@ -1352,13 +1352,13 @@ class Plant:
     def q(self) -> numpy.typing.NDArray[numpy.float64]:
         ...
     @q.setter
-    def q(self, arg1: typing.Any) -> None:
+    def q(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def qd(self) -> numpy.typing.NDArray[numpy.float64]:
         ...
     @qd.setter
-    def qd(self, arg1: typing.Any) -> None:
+    def qd(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def t(self) -> float:
@@ -1366,7 +1366,7 @@ class Plant:
         plant time [s]
         """
     @t.setter
-    def t(self, arg1: typing.Any) -> None:
+    def t(self, arg1: float) -> None:
         ...
     @property
     def theta_true(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -1393,7 +1393,7 @@ class SensorModel:
     def delay_samples(self) -> int:
         ...
     @delay_samples.setter
-    def delay_samples(self, arg1: typing.Any) -> None:
+    def delay_samples(self, arg1: int) -> None:
         ...
     @property
     def dropout_duration(self) -> float:
@@ -1401,7 +1401,7 @@ class SensorModel:
         sensor dropout length [s] (NaN measurements; 0 = none)
         """
     @dropout_duration.setter
-    def dropout_duration(self, arg1: typing.Any) -> None:
+    def dropout_duration(self, arg1: float) -> None:
         ...
     @property
     def dropout_joints(self) -> bool:
@@ -1409,7 +1409,7 @@ class SensorModel:
         the dropout takes q and qd too (else only X, X_dot)
         """
     @dropout_joints.setter
-    def dropout_joints(self, arg1: typing.Any) -> None:
+    def dropout_joints(self, arg1: bool) -> None:
         ...
     @property
     def dropout_start(self) -> float:
@@ -1417,7 +1417,7 @@ class SensorModel:
         sensor dropout from this time [s]
         """
     @dropout_start.setter
-    def dropout_start(self, arg1: typing.Any) -> None:
+    def dropout_start(self, arg1: float) -> None:
         ...
     @property
     def encoder_resolution(self) -> float:
@@ -1425,19 +1425,19 @@ class SensorModel:
         [rad]
         """
     @encoder_resolution.setter
-    def encoder_resolution(self, arg1: typing.Any) -> None:
+    def encoder_resolution(self, arg1: float) -> None:
         ...
     @property
     def measure_x_dot(self) -> bool:
         ...
     @measure_x_dot.setter
-    def measure_x_dot(self, arg1: typing.Any) -> None:
+    def measure_x_dot(self, arg1: bool) -> None:
         ...
     @property
     def seed(self) -> int:
         ...
     @seed.setter
-    def seed(self, arg1: typing.Any) -> None:
+    def seed(self, arg1: int) -> None:
         ...
     @property
     def x_filter(self) -> XFilterConfig:
@@ -1445,7 +1445,7 @@ class SensorModel:
         filter stage on X (XFilterConfig)
         """
     @x_filter.setter
-    def x_filter(self, arg1: typing.Any) -> None:
+    def x_filter(self, arg1: XFilterConfig) -> None:
         ...
     @property
     def x_noise_std(self) -> float:
@@ -1453,7 +1453,7 @@ class SensorModel:
         [m]
         """
     @x_noise_std.setter
-    def x_noise_std(self, arg1: typing.Any) -> None:
+    def x_noise_std(self, arg1: float) -> None:
         ...
 class PayloadEvent:
     """
@@ -1477,25 +1477,25 @@ class PayloadEvent:
     def enabled(self) -> bool:
         ...
     @enabled.setter
-    def enabled(self, arg1: typing.Any) -> None:
+    def enabled(self, arg1: bool) -> None:
         ...
     @property
     def m1_scale(self) -> float:
         ...
     @m1_scale.setter
-    def m1_scale(self, arg1: typing.Any) -> None:
+    def m1_scale(self, arg1: float) -> None:
         ...
     @property
     def m2_scale(self) -> float:
         ...
     @m2_scale.setter
-    def m2_scale(self, arg1: typing.Any) -> None:
+    def m2_scale(self, arg1: float) -> None:
         ...
     @property
     def time(self) -> float:
         ...
     @time.setter
-    def time(self, arg1: typing.Any) -> None:
+    def time(self, arg1: float) -> None:
         ...
 class Scenario:
     """
@@ -1544,13 +1544,13 @@ class Scenario:
     def arm(self) -> ArmParameters:
         ...
     @arm.setter
-    def arm(self, arg1: typing.Any) -> None:
+    def arm(self, arg1: ArmParameters) -> None:
         ...
     @property
     def controller(self) -> ControllerConfig:
         ...
     @controller.setter
-    def controller(self, arg1: typing.Any) -> None:
+    def controller(self, arg1: ControllerConfig) -> None:
         ...
     @property
     def duration(self) -> float:
@@ -1558,13 +1558,13 @@ class Scenario:
         [s]
         """
     @duration.setter
-    def duration(self, arg1: typing.Any) -> None:
+    def duration(self, arg1: float) -> None:
         ...
     @property
     def log_every(self) -> int:
         ...
     @log_every.setter
-    def log_every(self, arg1: typing.Any) -> None:
+    def log_every(self, arg1: int) -> None:
         ...
     @property
     def max_joint_speed(self) -> float:
@@ -1572,7 +1572,7 @@ class Scenario:
         [rad/s]
         """
     @max_joint_speed.setter
-    def max_joint_speed(self, arg1: typing.Any) -> None:
+    def max_joint_speed(self, arg1: float) -> None:
         ...
     @property
     def max_log_bytes(self) -> float:
@@ -1580,19 +1580,19 @@ class Scenario:
         memory budget of the run's log [bytes] (default 4 GiB); validate() refuses more
         """
     @max_log_bytes.setter
-    def max_log_bytes(self, arg1: typing.Any) -> None:
+    def max_log_bytes(self, arg1: float) -> None:
         ...
     @property
     def path(self) -> Path:
         ...
     @path.setter
-    def path(self, arg1: typing.Any) -> None:
+    def path(self, arg1: Path) -> None:
         ...
     @property
     def payload(self) -> PayloadEvent:
         ...
     @payload.setter
-    def payload(self, arg1: typing.Any) -> None:
+    def payload(self, arg1: PayloadEvent) -> None:
         ...
     @property
     def q0(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -1600,7 +1600,7 @@ class Scenario:
         q(0) [rad]
         """
     @q0.setter
-    def q0(self, arg1: typing.Any) -> None:
+    def q0(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def qd0(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -1608,25 +1608,25 @@ class Scenario:
         qd(0) [rad/s]
         """
     @qd0.setter
-    def qd0(self, arg1: typing.Any) -> None:
+    def qd0(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def sensor(self) -> SensorModel:
         ...
     @sensor.setter
-    def sensor(self, arg1: typing.Any) -> None:
+    def sensor(self, arg1: SensorModel) -> None:
         ...
     @property
     def substeps(self) -> int:
         ...
     @substeps.setter
-    def substeps(self, arg1: typing.Any) -> None:
+    def substeps(self, arg1: int) -> None:
         ...
     @property
     def terms(self) -> UnstructuredTerms:
         ...
     @terms.setter
-    def terms(self, arg1: typing.Any) -> None:
+    def terms(self, arg1: UnstructuredTerms) -> None:
         ...
 class XFilterKind:
     """
@@ -1712,13 +1712,13 @@ class XFilterConfig:
     def alpha(self) -> float:
         ...
     @alpha.setter
-    def alpha(self, arg1: typing.Any) -> None:
+    def alpha(self, arg1: float) -> None:
         ...
     @property
     def beta(self) -> float:
         ...
     @beta.setter
-    def beta(self, arg1: typing.Any) -> None:
+    def beta(self, arg1: float) -> None:
         ...
     @property
     def kind(self) -> XFilterKind:
@@ -1726,7 +1726,7 @@ class XFilterConfig:
         none, low_pass, alpha_beta, complementary, complementary_ab
         """
     @kind.setter
-    def kind(self, arg1: typing.Any) -> None:
+    def kind(self, arg1: XFilterKind | str) -> None:
         ...
     @property
     def lengths(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -1734,13 +1734,13 @@ class XFilterConfig:
         [m]
         """
     @lengths.setter
-    def lengths(self, arg1: typing.Any) -> None:
+    def lengths(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def pass_x_dot(self) -> bool:
         ...
     @pass_x_dot.setter
-    def pass_x_dot(self, arg1: typing.Any) -> None:
+    def pass_x_dot(self, arg1: bool) -> None:
         ...
     @property
     def time_constant(self) -> float:
@@ -1748,7 +1748,7 @@ class XFilterConfig:
         [s]
         """
     @time_constant.setter
-    def time_constant(self, arg1: typing.Any) -> None:
+    def time_constant(self, arg1: float) -> None:
         ...
 class SerialChain1:
     """
@@ -2997,7 +2997,7 @@ def coriolis_matrix(theta: numpy.typing.ArrayLike, q: numpy.typing.ArrayLike, qd
     """
     Christoffel C(q, qd); shape (2, 2).
     """
-def forward_kinematics(l1: typing.Any, l2: typing.Any, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+def forward_kinematics(l1: float, l2: float, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
     """
     eq. (47): X(q); shape (2,) [m].
     """
@@ -3013,15 +3013,15 @@ def initial_state_for_error(arm: typing.Any, path: typing.Any, e0: numpy.typing.
     """
     q(0) (elbow up) with Xd(0) - X(0) = e0 [m], at rest.
     """
-def inverse_kinematics(l1: typing.Any, l2: typing.Any, X: numpy.typing.ArrayLike, elbow_up: typing.Any = True) -> typing.Any:
+def inverse_kinematics(l1: float, l2: float, X: numpy.typing.ArrayLike, elbow_up: bool = True) -> typing.Any:
     """
     Joint angles reaching X (q2 > 0 when elbow_up), or None when out of reach.
     """
-def jacobian(l1: typing.Any, l2: typing.Any, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+def jacobian(l1: float, l2: float, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
     """
     eq. (46): J(q); shape (2, 2).
     """
-def jacobian_dot(l1: typing.Any, l2: typing.Any, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
+def jacobian_dot(l1: float, l2: float, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
     """
     dJ/dt along qd; shape (2, 2).
     """
@@ -3053,7 +3053,7 @@ def simulate(scenario: typing.Any) -> dict:
     """
     Run the closed loop in C++ (GIL released; Ctrl-C stops it within about 20 ms); returns a dict of numpy arrays.
     """
-def simulate_batch(scenarios: typing.Any, threads: typing.Any = 2, progress: typing.Any | None = None) -> list:
+def simulate_batch(scenarios: typing.Any, threads: int = 2, progress: typing.Any | None = None) -> list:
     """
     Run independent scenarios on a C++ thread pool (GIL released); returns a list of dicts. progress(n), when given, is called with the number of newly finished runs. A run that fails stops the batch: ValueError or MemoryError naming it; Ctrl-C or an exception of progress stops it too, and is re-raised.
     """
@@ -3061,7 +3061,7 @@ def simulate_task(name: str, duration: typing.SupportsFloat | typing.SupportsInd
     """
     Run a task scenario's closed loop in C++ (GIL released); returns a dict of numpy arrays.
     """
-def study_run_metrics(scenarios: typing.Any, threads: typing.Any = 2, threshold_mm: typing.Any = 1.0, after_s: typing.Any = 1.0, chatter_from_s: typing.Any = 0.1, progress: typing.Any | None = None) -> dict:
+def study_run_metrics(scenarios: typing.Any, threads: int = 2, threshold_mm: float = 1.0, after_s: float = 1.0, chatter_from_s: float = 0.1, progress: typing.Any | None = None) -> dict:
     """
     Run scenarios on a std::thread pool (GIL released) keeping only their metrics (rac/study.hpp); returns a dict of numpy columns, one entry per scenario. progress(n) is called with the number of newly finished runs.
     """

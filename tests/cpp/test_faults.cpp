@@ -128,7 +128,7 @@ void test_check_then_clip() {
   cfg.tau_max = Vec2(35.0, 35.0);
   Controller c(cfg);
   Input in = input_at(0);
-  in.r.Xd_ddot = Vec2(9e5, 9e5);
+  in.r.Xd_ddot = Vec2(9e5, -9e5);  // before issue 13: clipped to tau_max, status SATURATED only
   const ControlOutput& o = c.step(in.m, in.r);
   CHECK(o.status & status::kFaultNumerical);
   CHECK(all_finite(o.tau) && o.tau.cwiseAbs().maxCoeff() <= 35.0);
