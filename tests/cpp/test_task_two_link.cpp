@@ -1,8 +1,8 @@
 // tests/cpp/test_task_two_link.cpp: the generic task-space controller on the paper's
 // arm, TaskController<TwoLinkModel, PlanarPosition>, reproduces rac::Controller:
 // (1) step by step on random valid inputs for every law (1e-12 relative), faults
-// included; (2) over the closed loop of the `tuned` scenario (10 s at 1 kHz, RK4
-// plant), the joint trajectory and torque equal rac::simulate's log to 1e-12; (3)
+// included; (2) over the closed loop of the `tuned` scenario with the gradient law (10 s at
+// 1 kHz, RK4 plant), the joint trajectory and torque equal rac::simulate's log to 1e-12; (3)
 // lyapunov() on demand equals the log's V; (4) zero allocations in step().
 #include <cmath>
 #include <cstdio>
@@ -19,6 +19,19 @@ using namespace rac;
 
 namespace {
 
+// The law the generic controller implements: the gradient estimator of eq. (36), no
+// joint terms (rac::Controller's `tuned` now uses the composite estimator).
+ControllerConfig gradient_only(ControllerConfig c) {
+  c.estimator = Estimator::gradient;
+  c.Gamma_joint.setZero();
+  return c;
+}
+Scenario tuned_gradient() {
+  Scenario sc = tuned_scenario();
+  sc.controller = gradient_only(sc.controller);
+  return sc;
+}
+
 ArmMeasurement<2> to_arm(const Measurement& m) {
   ArmMeasurement<2> a;
   a.q = m.q;
@@ -34,10 +47,10 @@ void test_steps_all_laws() {
   const Law laws[] = {Law::proposed, Law::computed_torque, Law::adaptive, Law::robust, Law::pd_gravity};
   for (Law law : laws) {
     for (int variant = 0; variant < 2; ++variant) {
-      ControllerConfig cfg = tuned_scenario().controller;
+      ControllerConfig cfg = tuned_gradient().controller;
       cfg.law = law;
       if (variant == 1) {  // paper gains, discontinuous robust term, non-diagonal Gamma, nominal lengths
-        cfg = paper_scenario().controller;
+        cfg = gradient_only(paper_scenario().controller);
         cfg.law = law;
         cfg.Gamma(0, 1) = cfg.Gamma(1, 0) = 0.3;
         cfg.jacobian_lengths = Vec2(0.9, 0.95);
@@ -73,7 +86,7 @@ void test_steps_all_laws() {
 // The closed loop: the plant, measured as Simulation measures it (no delay, no noise,
 // no filter in `tuned`), stepped with the generic controller; compared with the log.
 void test_tuned_closed_loop() {
-  const Scenario sc = tuned_scenario();
+  const Scenario sc = tuned_gradient();
   const SimulationLog log = simulate(sc);
   TwoLinkTaskController gen = make_two_link_task_controller(sc.controller);
   Plant p(sc.arm, sc.terms, sc.substeps);
@@ -112,7 +125,7 @@ void test_tuned_closed_loop() {
 }
 
 void test_no_allocation() {
-  const Scenario sc = tuned_scenario();
+  const Scenario sc = tuned_gradient();
   TwoLinkTaskController gen = make_two_link_task_controller(sc.controller);
   ArmMeasurement<2> m;
   m.q = sc.initial.q;
@@ -127,13 +140,14 @@ void test_no_allocation() {
 }
 
 void test_bad_config() {
-  ControllerConfig c = tuned_scenario().controller;
+  ControllerConfig c = tuned_gradient().controller;
   c.regressor = RegressorForm::acceleration;
   CHECK_THROWS_WITH(make_two_link_task_controller(c), "ControllerConfig.regressor");
-  TwoLinkTaskController::Config t = two_link_task_config(tuned_scenario().controller);
+  CHECK_THROWS_WITH(make_two_link_task_controller(tuned_scenario().controller), "ControllerConfig.estimator");
+  TwoLinkTaskController::Config t = two_link_task_config(tuned_gradient().controller);
   t.alpha = -1.0;
   CHECK_THROWS_WITH(TwoLinkTaskController(TwoLinkModel(), t), "TaskControllerConfig.alpha");
-  t = two_link_task_config(tuned_scenario().controller);
+  t = two_link_task_config(tuned_gradient().controller);
   t.P_hat0 = Vec5::Constant(50.0);
   CHECK_THROWS_WITH(TwoLinkTaskController(TwoLinkModel(), t), "TaskControllerConfig.P_hat0");
 }
