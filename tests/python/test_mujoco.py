@@ -204,5 +204,5 @@ def test_divergence_is_reported_like_rac():
 
 def test_missing_mujoco_names_the_extra(monkeypatch):
     monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco now raises ImportError
-    with pytest.raises(ImportError, match=r"pip install rac\[mujoco\]"):
+    with pytest.raises(ImportError, match=r"pip install 'rac-control\[mujoco\]'"):
         build_model()
