@@ -20,8 +20,18 @@ inline void crba(const SerialChain<N>& model, ChainData<N>& data, const ChainPar
   chain_detail::joint_transforms(model, data, q);
   for (int i = 0; i < N; ++i) data.Ic[i] = from_parameters(theta.template segment<10>(10 * i));
   for (int i = N - 1; i >= 0; --i) {
-    Force F = apply(data.Ic[i], chain_detail::joint_motion(model, i, 1.0));
-    M(i, i) = chain_detail::joint_project(model, i, F);
+    const Inertia& Ic = data.Ic[i];
+    const Eigen::Vector3d& ax = model.axis(i);
+    Force F;  // Ic S_i: S = [a; 0] (revolute) or [0; a] (prismatic)
+    if (model.is_revolute(i)) {
+      F.n.noalias() = Ic.I * ax;
+      F.f = ax.cross(Ic.h);
+      M(i, i) = ax.dot(F.n);
+    } else {
+      F.n = Ic.h.cross(ax);
+      F.f = Ic.m * ax;
+      M(i, i) = ax.dot(F.f);
+    }
     for (int j = i; j > 0; --j) {
       F = force_to_parent(data.Xup[j], F);
       M(j - 1, i) = M(i, j - 1) = chain_detail::joint_project(model, j - 1, F);

@@ -173,16 +173,25 @@ inline Params10 to_parameters(const Inertia& I) noexcept {
   return pi;
 }
 
-/// Inertia expressed in B shifted to A (T = pose of B in A); formula in the header comment.
+/// Inertia expressed in B shifted to A (T = pose of B in A); formula in the header
+/// comment, evaluated on the upper triangle (the result is symmetric).
 inline Inertia inertia_to_parent(const Transform& T, const Inertia& I) noexcept {
   Inertia r;
   r.m = I.m;
-  const Eigen::Vector3d hr = T.R * I.h;
-  r.h = hr + I.m * T.p;
-  r.I.noalias() = T.R * I.I * T.R.transpose();
-  const double s = 2.0 * hr.dot(T.p) + I.m * T.p.squaredNorm();
-  r.I.diagonal().array() += s;
-  r.I.noalias() -= hr * T.p.transpose() + T.p * hr.transpose() + I.m * T.p * T.p.transpose();
+  const Eigen::Matrix3d& R = T.R;
+  const Eigen::Vector3d& p = T.p;
+  const Eigen::Vector3d hr = R * I.h;
+  r.h = hr + I.m * p;
+  const Eigen::Matrix3d A = R * I.I;  // then (R I) R^T entry by entry
+  const double s = 2.0 * hr.dot(p) + I.m * p.squaredNorm();
+  for (int i = 0; i < 3; ++i)
+    for (int j = i; j < 3; ++j) {
+      double v = A(i, 0) * R(j, 0) + A(i, 1) * R(j, 1) + A(i, 2) * R(j, 2);
+      v -= hr[i] * p[j] + p[i] * hr[j] + I.m * p[i] * p[j];
+      if (i == j) v += s;
+      r.I(i, j) = v;
+      r.I(j, i) = v;
+    }
   return r;
 }
 
