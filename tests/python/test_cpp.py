@@ -39,7 +39,7 @@ def cpp_build():
     gen = ["-G", "Ninja"] if shutil.which("ninja") else []
     _run([_cmake(), "-S", ROOT, "-B", BUILD, *gen, "-DRAC_BUILD_TESTS=ON", "-DRAC_BUILD_EXAMPLES=ON",
           f"-DPython_EXECUTABLE={sys.executable}", "-DCMAKE_BUILD_TYPE=Release"])
-    _run([_cmake(), "--build", BUILD, "--parallel", str(os.cpu_count() or 2)], timeout=1800)
+    _run([_cmake(), "--build", BUILD, "--parallel", str(os.cpu_count() or 2)], timeout=3600)
     return BUILD
 
 
