@@ -79,7 +79,8 @@ endif()
 
 if(RAC_BUILD_PYTHON)
   find_package(pybind11 CONFIG REQUIRED)
-  pybind11_add_module(_core MODULE python/src/bindings.cpp python/src/bind_study.cpp python/src/bind_chain.cpp)
+  pybind11_add_module(_core MODULE python/src/bindings.cpp python/src/bind_study.cpp python/src/bind_chain.cpp
+    python/src/bind_task.cpp)
   target_link_libraries(_core PRIVATE rac::rac)
   install(TARGETS _core DESTINATION rac)
 endif()

@@ -40,7 +40,8 @@ from .results import SimulationResult, _P_true, _prepare
 if TYPE_CHECKING:  # pragma: no cover
     import mujoco as _mujoco_t
 
-__all__ = ["MujocoPlant", "build_model", "model_xml", "simulate_mujoco", "DEFAULT_INERTIA_RATIO"]
+__all__ = ["MujocoPlant", "build_model", "model_xml", "simulate_mujoco", "DEFAULT_INERTIA_RATIO",
+           "MujocoChainPlant", "urdf_inertia_only", "check_chain_model", "simulate_task_mujoco"]
 
 #: Rotational inertia of each tip mass relative to m l^2 (MuJoCo needs it > 0).
 DEFAULT_INERTIA_RATIO = 1e-9
@@ -448,3 +449,195 @@ def simulate_mujoco(scenario="paper", duration: float | None = None, progress: b
         status_union=status_union, dt=dt,
         name=name or (f"{label} (MuJoCo)" if label else "MuJoCo"), P_true=_P_true(sc),
     )
+
+
+# ---------------------------------------------------------------------------------------
+# N-joint arms from a URDF (issue 10): the task scenarios on MuJoCo's plant.
+
+_ROBOT_URDF = {
+    "panda_payload": ("panda.urdf", ("panda_finger_joint1", "panda_finger_joint2")),
+    "ur5_pose": ("ur5.urdf", ()),
+}
+
+
+def urdf_inertia_only(path, locked_joints=()) -> str:
+    """The URDF text with ``<visual>``/``<collision>`` removed (inertias kept) and the
+    ``locked_joints`` turned into fixed joints (at 0, as rac.urdf locks them), plus a
+    ``<mujoco><compiler>`` element that keeps every body (no static fusion), keeps
+    the inertias as given and does not clamp joint ranges."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.parse(str(path)).getroot()
+    for link in root.findall("link"):
+        for tag in ("visual", "collision"):
+            for e in link.findall(tag):
+                link.remove(e)
+    for j in root.findall("joint"):
+        if j.get("name") in locked_joints:
+            j.set("type", "fixed")
+            for tag in ("limit", "dynamics", "mimic", "axis"):
+                for e in j.findall(tag):
+                    j.remove(e)
+    for e in root.findall("transmission") + root.findall("gazebo"):
+        root.remove(e)
+    mj = ET.SubElement(root, "mujoco")
+    ET.SubElement(mj, "compiler", {"fusestatic": "false", "discardvisual": "true", "balanceinertia": "false",
+                                   "inertiafromgeom": "false", "boundmass": "0", "boundinertia": "0"})
+    return ET.tostring(root, encoding="unicode")
+
+
+class MujocoChainPlant:
+    """MuJoCo's integration of a shipped URDF (the true arm of a task scenario).
+
+    ``timestep = dt / substeps`` with ``integrator="RK4"``, no joint limits or contacts
+    (``disableflags`` constraint and contact), the URDF's joint damping kept
+    (``dof_damping``), the scenario's extra friction (viscous + Coulomb tanh) and the
+    controller torque applied through ``qfrc_applied`` held over each step. The
+    payload is added to the last moving body by changing its mass, centre of mass and
+    inertia in flight (:meth:`attach_payload`).
+    """
+
+    def __init__(self, loop):
+        mj = _mujoco()
+        self._mj = mj
+        self.loop = loop
+        fname, locked = _ROBOT_URDF[loop.name]
+        path = resources.files("rac").joinpath(f"data/robots/{fname}")
+        self.model = mj.MjModel.from_xml_string(urdf_inertia_only(path, locked))
+        m = self.model
+        m.opt.timestep = loop.dt / loop.substeps
+        m.opt.integrator = mj.mjtIntegrator.mjINT_RK4
+        m.opt.disableflags |= int(mj.mjtDisableBit.mjDSBL_CONSTRAINT) | int(mj.mjtDisableBit.mjDSBL_CONTACT)
+        self.data = mj.MjData(m)
+        self.n = m.nv
+        if self.n != len(loop.q0):
+            raise ValueError(f"MuJoCo model of {fname} has {self.n} dofs, the scenario {len(loop.q0)}")
+        self._last_body = int(m.jnt_bodyid[self.n - 1])
+        self._M = np.zeros((self.n, self.n))
+        self._visc = np.asarray(loop.friction_viscous)
+        self._coul = np.asarray(loop.friction_coulomb)
+        self._eps = float(loop.friction_eps)
+
+    def set_state(self, q, qd) -> None:
+        self.data.qpos[:] = q
+        self.data.qvel[:] = qd
+        self.data.time = 0.0
+        self._mj.mj_forward(self.model, self.data)
+
+    @property
+    def q(self) -> np.ndarray:
+        return self.data.qpos.copy()
+
+    @property
+    def qd(self) -> np.ndarray:
+        return self.data.qvel.copy()
+
+    def mass_matrix(self) -> np.ndarray:
+        """mj_fullM at the current state, (N, N)."""
+        self._mj.mj_forward(self.model, self.data)
+        if hasattr(self.data, "qM"):
+            self._mj.mj_fullM(self.model, self._M, self.data.qM)
+        else:  # pragma: no cover - MuJoCo >= 4
+            self._mj.mj_fullM(self.model, self.data, self._M)
+        return self._M.copy()
+
+    def bias_forces(self) -> np.ndarray:
+        """qfrc_bias = C qd + g at the current state (no damping), (N,)."""
+        self._mj.mj_forward(self.model, self.data)
+        return self.data.qfrc_bias.copy()
+
+    def attach_payload(self, link_params) -> None:
+        """Give the last moving body the 10 parameters ``link_params`` (F_N, rac's order):
+        mass, centre of mass and principal inertia about it."""
+        p = np.asarray(link_params, dtype=float)
+        mass, c = p[0], p[1:4] / p[0]
+        I_o = np.array([[p[4], p[5], p[7]], [p[5], p[6], p[8]], [p[7], p[8], p[9]]])
+        S = np.array([[0, -c[2], c[1]], [c[2], 0, -c[0]], [-c[1], c[0], 0]])
+        I_c = I_o - mass * S.T @ S
+        w, V = np.linalg.eigh(I_c)
+        if np.linalg.det(V) < 0:
+            V[:, 0] = -V[:, 0]
+        quat = np.zeros(4)
+        self._mj.mju_mat2Quat(quat, V.reshape(-1))
+        b, m = self._last_body, self.model
+        m.body_mass[b] = mass
+        m.body_ipos[b] = c
+        m.body_iquat[b] = quat
+        m.body_inertia[b] = np.maximum(w, 0.0)
+        self._mj.mj_setConst(m, self._mj.MjData(m))
+
+    def step(self, tau, n_steps: int) -> None:
+        mj, m, d = self._mj, self.model, self.data
+        for _ in range(n_steps):
+            qd = d.qvel
+            d.qfrc_applied[:] = tau - self._visc * qd - self._coul * np.tanh(qd / self._eps)
+            mj.mj_step(m, d)
+
+
+def check_chain_model(name: str = "panda_payload", samples: int = 20, seed: int = 0) -> dict:
+    """Cross-check MuJoCo's M and bias forces against rac's chain model on random
+    states of the scenario's arm; returns the largest relative differences."""
+    loop = _core.task_loop(name)
+    plant = MujocoChainPlant(loop)
+    rng = np.random.default_rng(seed)
+    worst_M = worst_b = 0.0
+    for _ in range(samples):
+        q = np.asarray(loop.q0) + rng.uniform(-0.5, 0.5, plant.n)
+        qd = rng.uniform(-1.0, 1.0, plant.n)
+        plant.set_state(q, qd)
+        M, b = plant.mass_matrix(), plant.bias_forces()
+        Mr, br = np.asarray(loop.mass_matrix(q)), np.asarray(loop.bias(q, qd))
+        worst_M = max(worst_M, float(np.abs(M - Mr).max() / np.abs(Mr).max()))
+        worst_b = max(worst_b, float(np.abs(b - br).max() / max(1.0, np.abs(br).max())))
+    return {"M_rel": worst_M, "bias_rel": worst_b}
+
+
+def simulate_task_mujoco(name: str = "panda_payload", duration: float | None = None):
+    """Run a task scenario with rac's controller (stepped from Python) on MuJoCo's
+    plant; returns a :class:`rac.task_scenarios.TaskResult` with the same arrays as
+    :func:`rac.simulate_task` (the payload is added to MuJoCo's last body at the
+    scenario's time)."""
+    from .task_scenarios import TaskResult
+
+    loop = _core.task_loop(name)
+    plant = MujocoChainPlant(loop)
+    n, dt = plant.n, float(loop.dt)
+    T = float(loop.duration if duration is None else duration)
+    steps = int(round(T / dt))
+    rows = steps + 1
+    A = {k: np.zeros((rows, c)) for k, c in (("q", n), ("qd", n), ("tau", n), ("p", 3), ("p_d", 3), ("e_p", 3),
+                                               ("e_o", 3), ("P_hat", 10))}
+    t_arr = np.arange(rows) * dt
+    status = np.zeros(rows, dtype=np.uint32)
+    plant.set_state(np.asarray(loop.q0), np.zeros(n))
+    t_pay = float(loop.payload_time)
+    attached = t_pay < 0
+    with_o = bool(loop.orientation_logged)
+    sub = int(loop.substeps)
+    for k in range(rows):
+        t = k * dt
+        if not attached and t >= t_pay:
+            plant.attach_payload(loop.last_link_with_payload)
+            attached = True
+        q, qd = plant.q, plant.qd
+        A["P_hat"][k] = loop.P_hat
+        tau = np.asarray(loop.step(q, qd, t))
+        status[k] = loop.status
+        ref = loop.reference(t)
+        Tp = np.asarray(loop.tip_pose(q))
+        A["q"][k], A["qd"][k], A["tau"][k] = q, qd, tau
+        A["p"][k], A["p_d"][k] = Tp[:3, 3], ref["p"]
+        A["e_p"][k] = ref["p"] - Tp[:3, 3]
+        if with_o:
+            Re = np.asarray(ref["R"]) @ Tp[:3, :3].T
+            c = max(-1.0, min(1.0, 0.5 * (np.trace(Re) - 1.0)))
+            th = math.acos(c)
+            w = np.array([Re[2, 1] - Re[1, 2], Re[0, 2] - Re[2, 0], Re[1, 0] - Re[0, 1]])
+            A["e_o"][k] = (0.5 * th / math.sin(th) if th > 1e-9 else 0.5) * w
+        if k == steps:
+            break
+        plant.step(tau, sub)
+    d = {"name": name + "_mujoco", "t": t_arr, "status": status, "effort": np.asarray(loop.effort),
+         "payload_true": np.asarray(loop.payload_true), "payload_time": t_pay, "diverged": False,
+         "divergence_time": math.nan, "dt": dt, "dof": n, "plant": "mujoco", **A}
+    return TaskResult.from_core(d, name=name + "_mujoco")

@@ -441,6 +441,10 @@ def simulate(scenario="paper", duration: float | None = None, log_every: int | N
     name : str, optional
         Label used in summaries and plots.
     """
+    from .task_scenarios import is_task_scenario, simulate_task  # N-joint task scenarios (issue 10)
+
+    if is_task_scenario(scenario):
+        return simulate_task(scenario, duration=duration, label=name)
     sc, label = _prepare(scenario, duration, log_every)
     d = _core.simulate(sc)
     return SimulationResult.from_core(d, name=name or label, P_true=_P_true(sc), config=_config_of(sc, name or label))

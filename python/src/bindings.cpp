@@ -29,6 +29,7 @@ using racpy::to_vec;
 
 void bind_study(py::module_& m);  // bind_study.cpp
 void bind_chain(py::module_& m);  // bind_chain.cpp
+void bind_task(py::module_& m);   // bind_task.cpp
 
 namespace {
 
@@ -757,4 +758,5 @@ PYBIND11_MODULE(_core, m) {
 
   bind_study(m);
   bind_chain(m);
+  bind_task(m);
 }

@@ -1,0 +1,93 @@
+"""Figures of the task-space scenarios (needs matplotlib): the 3-D path desired and
+actual, position and orientation errors (log scale), torques against the URDF effort
+limits, and the payload estimate (mass, centre of mass) against the truth."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import List
+
+import numpy as np
+
+__all__ = ["save_task_figures"]
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save_task_figures(r, outdir) -> List[Path]:
+    """Write ``<name>_path.png``, ``_errors.png``, ``_torques.png``, ``_payload.png``; return the paths."""
+    plt = _plt()
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    files = []
+    t = r.t
+
+    fig = plt.figure(figsize=(6, 5))
+    ax = fig.add_subplot(111, projection="3d")
+    ax.plot(*r.p_d.T, "k--", lw=1, label="desired")
+    ax.plot(*r.p.T, "C0", lw=1, label="actual")
+    ax.set_xlabel("x [m]"), ax.set_ylabel("y [m]"), ax.set_zlabel("z [m]")
+    ax.legend()
+    ax.set_title(f"{r.name}: tip path")
+    files.append(out / f"{r.name}_path.png")
+    fig.savefig(files[-1], dpi=110, bbox_inches="tight")
+    plt.close(fig)
+
+    fig, axs = plt.subplots(2 if np.any(r.e_o) else 1, 1, figsize=(7, 5), sharex=True, squeeze=False)
+    e = 1e3 * np.linalg.norm(r.e_p, axis=1)
+    axs[0, 0].semilogy(t, np.maximum(e, 1e-6), "C0")
+    axs[0, 0].axhline(1.0, color="r", ls=":", lw=1, label="1 mm")
+    if r.payload_time >= 0:
+        axs[0, 0].axvline(r.payload_time, color="k", ls="--", lw=0.8, label="payload attached")
+    axs[0, 0].set_ylabel("|e_p| [mm]")
+    axs[0, 0].legend(loc="upper right")
+    if axs.shape[0] > 1:
+        eo = np.degrees(np.linalg.norm(r.e_o, axis=1))
+        axs[1, 0].semilogy(t, np.maximum(eo, 1e-6), "C1")
+        axs[1, 0].axhline(0.1, color="r", ls=":", lw=1, label="0.1 deg")
+        axs[1, 0].set_ylabel("|e_o| [deg]")
+        axs[1, 0].legend(loc="upper right")
+    axs[-1, 0].set_xlabel("t [s]")
+    axs[0, 0].set_title(f"{r.name}: task errors")
+    files.append(out / f"{r.name}_errors.png")
+    fig.savefig(files[-1], dpi=110, bbox_inches="tight")
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for i in range(r.tau.shape[1]):
+        ax.plot(t, r.tau[:, i] / r.effort[i], lw=0.8, label=f"joint {i + 1} ({r.effort[i]:g} N m)")
+    ax.axhline(1.0, color="r", ls=":"), ax.axhline(-1.0, color="r", ls=":")
+    ax.set_ylabel("tau / effort limit")
+    ax.set_xlabel("t [s]")
+    ax.legend(fontsize=7, ncol=2)
+    ax.set_title(f"{r.name}: torques against the URDF effort limits")
+    files.append(out / f"{r.name}_torques.png")
+    fig.savefig(files[-1], dpi=110, bbox_inches="tight")
+    plt.close(fig)
+
+    fig, axs = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    axs[0].plot(t, r.P_hat[:, 0], "C0", label="estimate")
+    m_true = np.where(t >= r.payload_time, r.payload_true[0], 0.0) if r.payload_time >= 0 else 0 * t
+    axs[0].plot(t, m_true, "k--", label="truth")
+    axs[0].set_ylabel("payload mass [kg]")
+    axs[0].legend()
+    com = r.payload_com
+    c_true = r.payload_true[1:4] / r.payload_true[0] if r.payload_true[0] > 0 else np.zeros(3)
+    for i, lab in enumerate("xyz"):
+        axs[1].plot(t, com[:, i], f"C{i}", label=f"c_{lab} estimate")
+        axs[1].axhline(c_true[i], color=f"C{i}", ls="--", lw=0.8)
+    axs[1].set_ylabel("payload CoM, tip frame [m]")
+    axs[1].set_xlabel("t [s]")
+    axs[1].legend(fontsize=7)
+    axs[0].set_title(f"{r.name}: payload estimate vs truth (dashed)")
+    files.append(out / f"{r.name}_payload.png")
+    fig.savefig(files[-1], dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return files

@@ -1,0 +1,192 @@
+"""Task-space scenarios on N-joint arms (issue 10): ``panda_payload`` and ``ur5_pose``.
+
+The closed loop runs in C++ (``cpp/include/rac/task/``, the GIL released); this
+module wraps its arrays in :class:`TaskResult` (save/load as ``.npz``, metrics of the
+claim) and registers the names so that ``rac.simulate("panda_payload")`` and
+``rac report --scenarios panda_payload,ur5_pose`` reach it.
+
+Arrays (one row per controller period, SI units): ``t`` [s], ``q`` [rad], ``qd``
+[rad/s], ``tau`` [N m], ``p``/``p_d`` tip position and its reference [m], ``e_p`` =
+p_d - p [m], ``e_o`` = log(R_d R^T) [rad] (pose task; zeros otherwise), ``P_hat`` the
+estimate of the payload's 10 parameters (tip frame: m [kg], m c [kg m], I about the
+tip origin [kg m^2]), ``status`` (bits of :class:`rac.Status`), ``effort`` the
+torque limits [N m], ``payload_true`` the payload actually attached.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Dict, Optional
+
+import numpy as np
+
+from . import _core
+
+__all__ = ["TASK_SCENARIOS", "TaskResult", "simulate_task", "is_task_scenario", "task_metrics"]
+
+#: Names of the task-space scenarios and one line on each.
+TASK_SCENARIOS: Dict[str, str] = {
+    "panda_payload": "Panda, 3-D circle r 0.15 m in a tilted plane, 20 % nominal error, friction, "
+                     "2 kg payload (CoM 5 cm) attached unannounced at 4 s; payload adapted",
+    "ur5_pose": "UR5, 6-D pose: 0.1 m circle plus +-15 deg oscillation, unknown 1.5 kg tool; payload adapted",
+}
+
+_ARRAYS = ("t", "q", "qd", "tau", "p", "p_d", "e_p", "e_o", "P_hat", "status", "effort", "payload_true")
+
+
+def is_task_scenario(name) -> bool:
+    """True when ``name`` is one of :data:`TASK_SCENARIOS`."""
+    return isinstance(name, str) and name in TASK_SCENARIOS
+
+
+def task_metrics(r: "TaskResult", t_from: float = 1.0, recovery_window: float = 0.5,
+                 bound_mm: float = 1.0) -> dict:
+    """Figures of the claim (the same definitions as ``rac::task_metrics`` in C++).
+
+    ``max_e_mm``: max |e_p| over [t_from, end] outside [t_event, t_event + window];
+    ``max_e_deg`` the same for |e_o|; ``recovery_s``: time from the event until |e_p|
+    stays below ``bound_mm`` (NaN: never); ``torque_ratio``: max |tau_i| / effort_i;
+    ``chattering``: max over joints of mean |tau[k+1] - tau[k]| [N m/sample];
+    ``payload_mass_9s`` the estimated mass at 9 s [kg] (the truth in ``payload_true[0]``).
+    """
+    t = r.t
+    e = 1e3 * np.linalg.norm(r.e_p, axis=1)
+    eo = np.degrees(np.linalg.norm(r.e_o, axis=1))
+    te = r.payload_time
+    in_ev = (t >= te) & (t < te + recovery_window) if te >= 0 else np.zeros_like(t, dtype=bool)
+    win = (t >= t_from) & ~in_ev
+    out = {
+        "max_e_mm": float(e[win].max()) if win.any() else math.nan,
+        "max_e_deg": float(eo[win].max()) if win.any() else math.nan,
+        "rms_e_mm": float(np.sqrt(np.mean(e[t >= t_from] ** 2))) if (t >= t_from).any() else math.nan,
+        "torque_ratio": float(np.max(np.abs(r.tau) / r.effort)),
+        "chattering": float(np.max(np.mean(np.abs(np.diff(r.tau, axis=0)), axis=0))) if len(t) > 1 else math.nan,
+        "diverged": bool(r.diverged),
+    }
+    if te >= 0:
+        above = t[(t >= te) & (e >= bound_mm)]
+        out["max_e_after_event_mm"] = float(e[in_ev].max()) if in_ev.any() else math.nan
+        out["recovery_s"] = 0.0 if above.size == 0 else (
+            math.nan if above[-1] >= t[-1] else float(above[-1] + r.dt - te))
+    k9 = int(np.searchsorted(t, 9.0)) if t[-1] >= 9.0 else len(t) - 1
+    out["payload_mass_9s"] = float(r.P_hat[k9, 0]) if r.P_hat.shape[1] >= 1 else math.nan
+    m = r.P_hat[k9, 0]
+    out["payload_com_9s_m"] = (r.P_hat[k9, 1:4] / m).tolist() if m > 1e-9 else [math.nan] * 3
+    out["payload_mass_true"] = float(r.payload_true[0])
+    return out
+
+
+@dataclass
+class TaskResult:
+    """A task scenario's closed-loop run (arrays in the module docstring)."""
+
+    name: str
+    arrays: Dict[str, np.ndarray]
+    meta: dict = field(default_factory=dict)
+
+    def __getattr__(self, key):
+        arrays = self.__dict__.get("arrays", {})
+        if key in arrays:
+            return arrays[key]
+        meta = self.__dict__.get("meta", {})
+        if key in meta:
+            return meta[key]
+        raise AttributeError(key)
+
+    @classmethod
+    def from_core(cls, d: dict, name: Optional[str] = None) -> "TaskResult":
+        arrays = {k: np.asarray(d[k]) for k in _ARRAYS}
+        meta = {k: (v if not isinstance(v, np.ndarray) else v.tolist()) for k, v in d.items() if k not in _ARRAYS}
+        return cls(name=name or d["name"], arrays=arrays, meta=meta)
+
+    @property
+    def payload_mass(self) -> np.ndarray:
+        """Estimated payload mass [kg] per sample."""
+        return self.P_hat[:, 0]
+
+    @property
+    def payload_com(self) -> np.ndarray:
+        """Estimated payload centre of mass in the tip frame [m] per sample (NaN while m_hat = 0)."""
+        m = self.P_hat[:, :1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(m > 1e-6, self.P_hat[:, 1:4] / np.where(m > 1e-6, m, 1.0), np.nan)
+
+    def metrics(self, **kw) -> dict:
+        """:func:`task_metrics` of this run."""
+        return task_metrics(self, **kw)
+
+    def save(self, path) -> Path:
+        """Write every array and the metadata (JSON) to ``path`` (.npz)."""
+        path = Path(path)
+        np.savez_compressed(path, __meta__=np.array(json.dumps({"name": self.name, **self.meta})), **self.arrays)
+        return path if path.suffix == ".npz" else path.with_suffix(path.suffix + ".npz")
+
+    @classmethod
+    def load(cls, path) -> "TaskResult":
+        """Read a file written by :meth:`save`."""
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(str(z["__meta__"]))
+            arrays = {k: z[k] for k in _ARRAYS}
+        name = meta.pop("name")
+        return cls(name=name, arrays=arrays, meta=meta)
+
+
+def simulate_task(name: str = "panda_payload", duration: Optional[float] = None, law: Optional[str] = None,
+                  nominal_scale: Optional[float] = None, payload_time: Optional[float] = None,
+                  payload_mass: Optional[float] = None, label: Optional[str] = None) -> TaskResult:
+    """Run a task scenario's closed loop on rac's chain plant (C++, GIL released).
+
+    Parameters
+    ----------
+    name : {"panda_payload", "ur5_pose"}
+    duration : float, optional
+        Overrides the 10 s [s].
+    law : {"proposed", "computed_torque", "adaptive", "robust", "pd_gravity"}, optional
+    nominal_scale : float, optional
+        Nominal masses and inertias = true x this (0.8 by default: the stated 20 % error).
+    payload_time : float, optional
+        When the payload is attached [s].
+    payload_mass : float, optional
+        Payload mass [kg] (inertia scaled with it; 0: no payload).
+    """
+    if not is_task_scenario(name):
+        raise ValueError(f"scenario must be one of {', '.join(TASK_SCENARIOS)} (got {name!r})")
+    d = _core.simulate_task(name, duration=duration, law=law, nominal_scale=nominal_scale,
+                            payload_time=payload_time, payload_mass=payload_mass)
+    return TaskResult.from_core(d, name=label or name)
+
+
+def report_task_scenarios(names, out, duration: Optional[float] = None, mujoco: bool = False) -> dict:
+    """Run the task scenarios ``names``; write ``<name>.npz``, ``task_summary.md``/``.json``
+    and the figures of :mod:`rac.plots_task` under ``out`` (``rac report --scenarios
+    panda_payload,ur5_pose`` calls this). With ``mujoco``, also on MuJoCo's plant."""
+    from . import plots_task
+
+    out = Path(out)
+    (out / "figures").mkdir(parents=True, exist_ok=True)
+    rows = {}
+    for n in names:
+        runs = [simulate_task(n, duration=duration)]
+        if mujoco:
+            from .mujoco import simulate_task_mujoco
+
+            runs.append(simulate_task_mujoco(n, duration=duration))
+        for r in runs:
+            r.save(out / f"{r.name}.npz")
+            plots_task.save_task_figures(r, out / "figures")
+            rows[r.name] = r.metrics()
+    keys = ["max_e_mm", "max_e_deg", "max_e_after_event_mm", "recovery_s", "torque_ratio", "chattering", "rms_e_mm",
+            "payload_mass_9s", "payload_mass_true"]
+    md = ["# rac report: task-space scenarios on N-joint arms", "",
+          "Errors from 1 s to the end, outside the 0.5 s after a payload event; torque ratio = max |tau_i| / URDF "
+          "effort limit; chattering = max over joints of mean |dtau| per sample [N m].", "",
+          "| run | " + " | ".join(keys) + " |", "|---" * (len(keys) + 1) + "|"]
+    for name, m in rows.items():
+        md.append(f"| {name} | " + " | ".join(f"{m.get(k, math.nan):.4g}" for k in keys) + " |")
+    (out / "task_summary.md").write_text("\n".join(md) + "\n")
+    (out / "task_summary.json").write_text(json.dumps(rows, indent=2, default=float))
+    print("\n".join(md))
+    return rows
