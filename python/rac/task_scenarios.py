@@ -109,10 +109,11 @@ class TaskResult:
 
     @property
     def payload_com(self) -> np.ndarray:
-        """Estimated payload centre of mass in the tip frame [m] per sample (NaN while m_hat = 0)."""
+        """Estimated payload centre of mass in the tip frame [m] per sample (NaN while m_hat < 0.05 kg,
+        where h / m is meaningless)."""
         m = self.P_hat[:, :1]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(m > 1e-6, self.P_hat[:, 1:4] / np.where(m > 1e-6, m, 1.0), np.nan)
+        ok = m > 0.05
+        return np.where(ok, self.P_hat[:, 1:4] / np.where(ok, m, 1.0), np.nan)
 
     def metrics(self, **kw) -> dict:
         """:func:`task_metrics` of this run."""
