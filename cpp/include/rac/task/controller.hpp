@@ -302,6 +302,8 @@ class TaskController {
       }
     }
 
+    // Check first, then clip: the torque limit must never hide a non-finite torque.
+    if (!all_finite(tau)) return fault(m, status::kFaultNumerical);
     if (cfg_.torque_limit) {
       const VecN clipped = tau.cwiseMax(-cfg_.tau_max).cwiseMin(cfg_.tau_max);
       if (clipped != tau) {
