@@ -131,7 +131,10 @@ def test_progress_reports_every_run():
 
 # --- Ctrl-C ---------------------------------------------------------------------------
 CHILD = textwrap.dedent("""
-    import sys, time
+    import signal, sys, time
+    # A child of a background job (a CI runner's) starts with SIGINT ignored, and Python
+    # then installs no KeyboardInterrupt handler: restore it, as in an interactive session.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     from rac import _core
     sc = _core.tuned_scenario()
     sc.duration = 20000.0          # 2e7 periods: tens of seconds
