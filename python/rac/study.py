@@ -45,6 +45,8 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
+from ._cli_args import positive_float, positive_int
+
 from . import _core
 
 #: The five control laws of ``ControllerConfig.law``, in table order.
@@ -723,26 +725,6 @@ def _csv_list(choices: Iterable[str] | None = None, allow_plus: bool = False):
     return parse
 
 
-def _pos_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got '{text}'") from None
-    if not v > 0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
-    return v
-
-
-def _pos_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got '{text}'") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {text}")
-    return v
-
-
 def _base_arg(p):
     from .scenarios import scenario_names
 
@@ -773,7 +755,7 @@ def cli_compare(argv: list[str]) -> int:
                    help="comma-separated condition names, compose with + (default: %s)" % ",".join(DEFAULT_COMPARE_CONDITIONS))
     _base_arg(p)
     p.add_argument("--duration", type=_cli_args.duration, default=None, help="seconds (default: the base scenario's)")
-    p.add_argument("--threads", type=_pos_int, default=2, help="C++ threads (default 2)")
+    p.add_argument("--threads", type=positive_int, default=2, help="C++ threads (default 2)")
     p.add_argument("--seed", type=_cli_args.seed, default=0, help="noise seed (default 0)")
     p.add_argument("--out", type=_cli_args.out_dir, default="results/compare", help="output folder (default results/compare)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -801,7 +783,7 @@ def cli_sweep(argv: list[str]) -> int:
         "box plots and success bars into --out. --preset noise_tradeoff runs the noise-remedy curve instead."))
     p.add_argument("--preset", choices=("monte_carlo", "noise_tradeoff"), default="monte_carlo",
                    help="what to sweep (default monte_carlo)")
-    p.add_argument("--runs", type=_pos_int, default=20, help="draws per condition (default 20)")
+    p.add_argument("--runs", type=positive_int, default=20, help="draws per condition (default 20)")
     p.add_argument("--laws", type=_csv_list(LAWS), default=list(LAWS), help="comma-separated (default: all five)")
     p.add_argument("--conditions", type=_csv_list(CONDITIONS, allow_plus=True), default=["nominal"],
                    help="comma-separated condition names, compose with + (default nominal)")
@@ -812,9 +794,9 @@ def cli_sweep(argv: list[str]) -> int:
     p.add_argument("--executor", choices=("cpp", "threads", "dask"), default="cpp",
                    help="cpp: C++ std::thread pool (default); threads: concurrent.futures.ThreadPoolExecutor; "
                         "dask: dask.distributed LocalCluster (processes)")
-    p.add_argument("--workers", type=_pos_int, default=2, help="threads or Dask worker processes (default 2)")
-    p.add_argument("--noise", type=_pos_float, default=1e-4, help="noise_tradeoff: X noise std [m] (default 1e-4)")
-    p.add_argument("--seeds", type=_pos_int, default=3, help="noise_tradeoff: noise seeds per setting (default 3)")
+    p.add_argument("--workers", type=positive_int, default=2, help="threads or Dask worker processes (default 2)")
+    p.add_argument("--noise", type=positive_float, default=1e-4, help="noise_tradeoff: X noise std [m] (default 1e-4)")
+    p.add_argument("--seeds", type=positive_int, default=3, help="noise_tradeoff: noise seeds per setting (default 3)")
     p.add_argument("--out", type=_cli_args.out_dir, default="results/sweep", help="output folder (default results/sweep)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     a = p.parse_args(argv)
