@@ -453,10 +453,30 @@ def simulate_mujoco(scenario="paper", duration: float | None = None, progress: b
 
 # ---------------------------------------------------------------------------------------
 # N-joint arms from a URDF (issue 10): the task scenarios on MuJoCo's plant.
+#
+# How rac's chain plant (cpp/include/rac/task/chain_simulation.hpp) reaches MuJoCo:
+#   M qdd + C qd + g = tau - d_urdf qd - f_urdf sgn(qd) - D qd - F_c tanh(qd / eps)
+# - M, C qd + g: MuJoCo's own CRBA / RNE on the URDF (visuals stripped, inertias kept,
+#   every body kept: no static fusion); check_chain_model() compares them with rac's.
+# - d_urdf qd: the URDF's <dynamics damping> as MuJoCo's dof_damping (a passive force).
+# - f_urdf sgn(qd), D qd, F_c tanh(qd / eps): added to qfrc_passive by a mjcb_passive
+#   callback, so that MuJoCo's RK4 evaluates them at each of its four stages, as rac's
+#   RK4 does. (Applied once per step through qfrc_applied, the stiff tanh term,
+#   slope F_c / eps = 15 N m s/rad, is frozen over the step: 3e-5 rad of difference
+#   within 10 ms of the start, docs/mujoco.md.) The URDF <dynamics friction>, which
+#   MuJoCo reads as the constraint-based frictionloss, is moved into that callback.
+# - tau: qfrc_applied, held over the controller period (zero-order hold).
+# - the payload: the tip body (panda_link8, tool0: massless in the URDF) receives the
+#   payload's mass, centre of mass and inertia (the scenario's 10 parameters in the tip
+#   frame) at payload_time. The hand and fingers stay the separate bodies they are.
+# - constraints and contacts disabled (no joint limits, no collisions), as rac's plant.
+
+#: |qd| beyond this counts as divergence [rad/s] (ChainTaskScenario::max_joint_speed's default).
+_MAX_JOINT_SPEED = 20.0
 
 _ROBOT_URDF = {
-    "panda_payload": ("panda.urdf", ("panda_finger_joint1", "panda_finger_joint2")),
-    "ur5_pose": ("ur5.urdf", ()),
+    "panda_payload": ("panda.urdf", ("panda_finger_joint1", "panda_finger_joint2"), "panda_link8"),
+    "ur5_pose": ("ur5.urdf", (), "tool0"),
 }
 
 
@@ -486,37 +506,81 @@ def urdf_inertia_only(path, locked_joints=()) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
+def _skew(c) -> np.ndarray:
+    return np.array([[0.0, -c[2], c[1]], [c[2], 0.0, -c[0]], [-c[1], c[0], 0.0]])
+
+
+def _params10(mass: float, com, R_c, I_diag) -> np.ndarray:
+    """rac's 10 parameters (m, m c, Ixx, Ixy, Iyy, Ixz, Iyz, Izz about the origin) of a
+    body of this mass, centre ``com`` and principal inertia ``I_diag`` along the axes ``R_c``."""
+    c = np.asarray(com, dtype=float)
+    I_o = R_c @ np.diag(I_diag) @ R_c.T + mass * _skew(c).T @ _skew(c)
+    return np.array([mass, *(mass * c), I_o[0, 0], I_o[0, 1], I_o[1, 1], I_o[0, 2], I_o[1, 2], I_o[2, 2]])
+
+
+def _principal(p) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+    """(mass, centre, iquat, principal moments) of 10 parameters (mass > 0)."""
+    p = np.asarray(p, dtype=float)
+    mass = float(p[0])
+    c = p[1:4] / mass
+    I_o = np.array([[p[4], p[5], p[7]], [p[5], p[6], p[8]], [p[7], p[8], p[9]]])
+    I_c = I_o - mass * _skew(c).T @ _skew(c)
+    w, V = np.linalg.eigh(0.5 * (I_c + I_c.T))
+    if np.linalg.det(V) < 0:
+        V[:, 0] = -V[:, 0]
+    quat = np.zeros(4)
+    _mujoco().mju_mat2Quat(quat, np.ascontiguousarray(V).reshape(-1))
+    return mass, c, quat, np.maximum(w, 0.0)
+
+
 class MujocoChainPlant:
     """MuJoCo's integration of a shipped URDF (the true arm of a task scenario).
 
     ``timestep = dt / substeps`` with ``integrator="RK4"``, no joint limits or contacts
     (``disableflags`` constraint and contact), the URDF's joint damping kept
-    (``dof_damping``), the scenario's extra friction (viscous + Coulomb tanh) and the
-    controller torque applied through ``qfrc_applied`` held over each step. The
-    payload is added to the last moving body by changing its mass, centre of mass and
-    inertia in flight (:meth:`attach_payload`).
+    (``dof_damping``), the controller torque held in ``qfrc_applied`` over the period,
+    and the friction of rac's plant (the scenario's viscous + Coulomb tanh, the URDF's
+    Coulomb sign) added to ``qfrc_passive`` at every RK4 stage by a ``mjcb_passive``
+    callback, installed only while :meth:`step` runs (MuJoCo's callback is
+    process-wide: do not step two plants from two threads at once). The payload is
+    given to the tip body (:meth:`attach_payload`).
+
+    Parameters
+    ----------
+    loop
+        ``rac._core.task_loop(name)``: the scenario (its friction, period, substeps).
+    friction_in_stages : bool
+        False: apply the friction once per MuJoCo step through ``qfrc_applied`` at the
+        step's starting velocity (the former adapter; kept to measure the difference).
     """
 
-    def __init__(self, loop):
+    def __init__(self, loop, friction_in_stages: bool = True):
         mj = _mujoco()
         self._mj = mj
         self.loop = loop
-        fname, locked = _ROBOT_URDF[loop.name]
+        fname, locked, tip = _ROBOT_URDF[loop.name]
         path = resources.files("rac").joinpath(f"data/robots/{fname}")
         self.model = mj.MjModel.from_xml_string(urdf_inertia_only(path, locked))
         m = self.model
         m.opt.timestep = loop.dt / loop.substeps
         m.opt.integrator = mj.mjtIntegrator.mjINT_RK4
         m.opt.disableflags |= int(mj.mjtDisableBit.mjDSBL_CONSTRAINT) | int(mj.mjtDisableBit.mjDSBL_CONTACT)
+        self._urdf_coulomb = m.dof_frictionloss.copy()  # rac: f sgn(qd), a force, not a constraint
+        m.dof_frictionloss[:] = 0.0
         self.data = mj.MjData(m)
         self.n = m.nv
         if self.n != len(loop.q0):
             raise ValueError(f"MuJoCo model of {fname} has {self.n} dofs, the scenario {len(loop.q0)}")
         self._last_body = int(m.jnt_bodyid[self.n - 1])
+        self.tip_body = mj.mj_name2id(m, mj.mjtObj.mjOBJ_BODY, tip)
+        if self.tip_body < 0:  # pragma: no cover - the shipped URDFs have it
+            raise ValueError(f"{fname} has no body '{tip}'")
         self._M = np.zeros((self.n, self.n))
-        self._visc = np.asarray(loop.friction_viscous)
-        self._coul = np.asarray(loop.friction_coulomb)
+        self._visc = np.asarray(loop.friction_viscous, dtype=float)
+        self._coul = np.asarray(loop.friction_coulomb, dtype=float)
         self._eps = float(loop.friction_eps)
+        self.friction_in_stages = bool(friction_in_stages)
+        self._addr = (m._address, self.data._address)
 
     def set_state(self, q, qd) -> None:
         self.data.qpos[:] = q
@@ -532,6 +596,20 @@ class MujocoChainPlant:
     def qd(self) -> np.ndarray:
         return self.data.qvel.copy()
 
+    def friction(self, qd) -> np.ndarray:
+        """rac's plant friction at qd (a torque on the joints, without the URDF damping
+        that MuJoCo applies as dof_damping) [N m], (N,)."""
+        qd = np.asarray(qd, dtype=float)
+        return -self._urdf_coulomb * np.sign(qd) - self._visc * qd - self._coul * np.tanh(qd / self._eps)
+
+    def tip_pose(self) -> np.ndarray:
+        """4 x 4 pose of MuJoCo's tip body at the current q (its own kinematics)."""
+        self._mj.mj_kinematics(self.model, self.data)
+        T = np.eye(4)
+        T[:3, :3] = self.data.xmat[self.tip_body].reshape(3, 3)
+        T[:3, 3] = self.data.xpos[self.tip_body]
+        return T
+
     def mass_matrix(self) -> np.ndarray:
         """mj_fullM at the current state, (N, N)."""
         self._mj.mj_forward(self.model, self.data)
@@ -546,41 +624,74 @@ class MujocoChainPlant:
         self._mj.mj_forward(self.model, self.data)
         return self.data.qfrc_bias.copy()
 
-    def attach_payload(self, link_params) -> None:
-        """Give the last moving body the 10 parameters ``link_params`` (F_N, rac's order):
-        mass, centre of mass and principal inertia about it."""
-        p = np.asarray(link_params, dtype=float)
-        mass, c = p[0], p[1:4] / p[0]
-        I_o = np.array([[p[4], p[5], p[7]], [p[5], p[6], p[8]], [p[7], p[8], p[9]]])
-        S = np.array([[0, -c[2], c[1]], [c[2], 0, -c[0]], [-c[1], c[0], 0]])
-        I_c = I_o - mass * S.T @ S
-        w, V = np.linalg.eigh(I_c)
-        if np.linalg.det(V) < 0:
-            V[:, 0] = -V[:, 0]
-        quat = np.zeros(4)
-        self._mj.mju_mat2Quat(quat, V.reshape(-1))
-        b, m = self._last_body, self.model
+    def subtree_parameters(self, body: int | None = None) -> np.ndarray:
+        """The 10 parameters (rac's order, about the body's origin, in its frame) of
+        ``body`` (default: the last moving body) with every body welded below it, as
+        MuJoCo holds them now: rac's chain merges the same bodies into its last link."""
+        mj, m, d = self._mj, self.model, self.data
+        b0 = self._last_body if body is None else int(body)
+        mj.mj_kinematics(m, d)
+        R0, p0 = d.xmat[b0].reshape(3, 3), d.xpos[b0]
+        total = np.zeros(10)
+        for b in range(m.nbody):
+            a = b
+            while a > 0 and a != b0:
+                a = int(m.body_parentid[a])
+            if a != b0 or m.body_mass[b] == 0.0:
+                continue
+            c = R0.T @ (d.xipos[b] - p0)
+            R_c = R0.T @ d.ximat[b].reshape(3, 3)
+            total += _params10(float(m.body_mass[b]), c, R_c, m.body_inertia[b])
+        return total
+
+    def attach_payload(self, payload) -> None:
+        """Weld the payload (10 parameters in the tip frame, about the tip origin: the
+        scenario's ``payload_true``) to the tip body: its inertia is added to what the
+        tip body already holds (nothing, for the shipped URDFs)."""
+        mj, m, b = self._mj, self.model, self.tip_body
+        R = np.zeros(9)
+        mj.mju_quat2Mat(R, m.body_iquat[b])
+        old = _params10(float(m.body_mass[b]), m.body_ipos[b], R.reshape(3, 3), m.body_inertia[b])
+        mass, c, quat, w = _principal(old + np.asarray(payload, dtype=float))
         m.body_mass[b] = mass
         m.body_ipos[b] = c
         m.body_iquat[b] = quat
-        m.body_inertia[b] = np.maximum(w, 0.0)
-        self._mj.mj_setConst(m, self._mj.MjData(m))
+        m.body_inertia[b] = w
+        mj.mj_setConst(m, mj.MjData(m))  # subtree masses etc.; a scratch MjData keeps the state
+
+    def _passive(self, m, d) -> None:
+        if (m._address, d._address) == self._addr:
+            d.qfrc_passive[:] += self.friction(d.qvel)
 
     def step(self, tau, n_steps: int) -> None:
+        """``n_steps`` MuJoCo RK4 steps with ``tau`` [N m] held."""
         mj, m, d = self._mj, self.model, self.data
-        for _ in range(n_steps):
-            qd = d.qvel
-            d.qfrc_applied[:] = tau - self._visc * qd - self._coul * np.tanh(qd / self._eps)
-            mj.mj_step(m, d)
+        tau = np.asarray(tau, dtype=float)
+        if not self.friction_in_stages:
+            for _ in range(n_steps):
+                d.qfrc_applied[:] = tau + self.friction(d.qvel)
+                mj.mj_step(m, d)
+            return
+        d.qfrc_applied[:] = tau
+        previous = mj.get_mjcb_passive()
+        mj.set_mjcb_passive(self._passive)
+        try:
+            for _ in range(n_steps):
+                mj.mj_step(m, d)
+        finally:
+            mj.set_mjcb_passive(previous)
 
 
 def check_chain_model(name: str = "panda_payload", samples: int = 20, seed: int = 0) -> dict:
-    """Cross-check MuJoCo's M and bias forces against rac's chain model on random
-    states of the scenario's arm; returns the largest relative differences."""
+    """Cross-check MuJoCo's model of the scenario's arm against rac's chain on random
+    states: largest relative differences of M and of the bias forces C qd + g, largest
+    tip-pose difference [m, and rotation-matrix entries], and the last link's 10
+    parameters (MuJoCo's subtree of the last moving body against rac's merged last
+    link) without and with the payload attached."""
     loop = _core.task_loop(name)
     plant = MujocoChainPlant(loop)
     rng = np.random.default_rng(seed)
-    worst_M = worst_b = 0.0
+    worst_M = worst_b = worst_p = worst_R = 0.0
     for _ in range(samples):
         q = np.asarray(loop.q0) + rng.uniform(-0.5, 0.5, plant.n)
         qd = rng.uniform(-1.0, 1.0, plant.n)
@@ -589,20 +700,47 @@ def check_chain_model(name: str = "panda_payload", samples: int = 20, seed: int 
         Mr, br = np.asarray(loop.mass_matrix(q)), np.asarray(loop.bias(q, qd))
         worst_M = max(worst_M, float(np.abs(M - Mr).max() / np.abs(Mr).max()))
         worst_b = max(worst_b, float(np.abs(b - br).max() / max(1.0, np.abs(br).max())))
-    return {"M_rel": worst_M, "bias_rel": worst_b}
+        T, Tr = plant.tip_pose(), np.asarray(loop.tip_pose(q))
+        worst_p = max(worst_p, float(np.abs(T[:3, 3] - Tr[:3, 3]).max()))
+        worst_R = max(worst_R, float(np.abs(T[:3, :3] - Tr[:3, :3]).max()))
+
+    def rel(a, b):
+        return float(np.abs(a - b).max() / np.abs(b).max())
+
+    link = rel(plant.subtree_parameters(), np.asarray(loop.last_link))
+    plant.attach_payload(loop.payload_true)
+    link_pay = rel(plant.subtree_parameters(), np.asarray(loop.last_link_with_payload))
+    return {"M_rel": worst_M, "bias_rel": worst_b, "tip_pos_m": worst_p, "tip_R": worst_R,
+            "last_link_rel": link, "last_link_payload_rel": link_pay}
 
 
-def simulate_task_mujoco(name: str = "panda_payload", duration: float | None = None):
+def simulate_task_mujoco(name: str = "panda_payload", duration: float | None = None,
+                         payload_time: float | None = None, friction_in_stages: bool = True):
     """Run a task scenario with rac's controller (stepped from Python) on MuJoCo's
     plant; returns a :class:`rac.task_scenarios.TaskResult` with the same arrays as
-    :func:`rac.simulate_task` (the payload is added to MuJoCo's last body at the
-    scenario's time)."""
+    :func:`rac.simulate_task` (same sampling: the controller sees the state at t = k dt
+    and its torque is held for dt). The tip position and orientation error come from
+    MuJoCo's own kinematics (its tip body).
+
+    Parameters
+    ----------
+    name : str
+        ``panda_payload`` or ``ur5_pose``.
+    duration : float, optional
+        Overrides the scenario's duration [s].
+    payload_time : float, optional
+        Overrides when the payload is attached [s] (as :func:`rac.simulate_task`'s).
+    friction_in_stages : bool
+        See :class:`MujocoChainPlant`.
+    """
     from .task_scenarios import TaskResult
 
     loop = _core.task_loop(name)
-    plant = MujocoChainPlant(loop)
+    plant = MujocoChainPlant(loop, friction_in_stages=friction_in_stages)
     n, dt = plant.n, float(loop.dt)
     T = float(loop.duration if duration is None else duration)
+    if not (math.isfinite(T) and T > 0.0):
+        raise ValueError("duration must be finite and > 0")
     steps = int(round(T / dt))
     rows = steps + 1
     A = {k: np.zeros((rows, c)) for k, c in (("q", n), ("qd", n), ("tau", n), ("p", 3), ("p_d", 3), ("e_p", 3),
@@ -611,20 +749,26 @@ def simulate_task_mujoco(name: str = "panda_payload", duration: float | None = N
     status = np.zeros(rows, dtype=np.uint32)
     plant.set_state(np.asarray(loop.q0), np.zeros(n))
     t_pay = float(loop.payload_time)
+    if payload_time is not None and t_pay >= 0.0:
+        if not math.isfinite(payload_time):
+            raise ValueError("payload_time must be finite")
+        t_pay = float(payload_time)
     attached = t_pay < 0
     with_o = bool(loop.orientation_logged)
     sub = int(loop.substeps)
+    diverged, t_div = False, math.nan
+    row = 0
     for k in range(rows):
         t = k * dt
         if not attached and t >= t_pay:
-            plant.attach_payload(loop.last_link_with_payload)
+            plant.attach_payload(loop.payload_true)
             attached = True
         q, qd = plant.q, plant.qd
         A["P_hat"][k] = loop.P_hat
         tau = np.asarray(loop.step(q, qd, t))
         status[k] = loop.status
         ref = loop.reference(t)
-        Tp = np.asarray(loop.tip_pose(q))
+        Tp = plant.tip_pose()
         A["q"][k], A["qd"][k], A["tau"][k] = q, qd, tau
         A["p"][k], A["p_d"][k] = Tp[:3, 3], ref["p"]
         A["e_p"][k] = ref["p"] - Tp[:3, 3]
@@ -634,10 +778,16 @@ def simulate_task_mujoco(name: str = "panda_payload", duration: float | None = N
             th = math.acos(c)
             w = np.array([Re[2, 1] - Re[1, 2], Re[0, 2] - Re[2, 0], Re[1, 0] - Re[0, 1]])
             A["e_o"][k] = (0.5 * th / math.sin(th) if th > 1e-9 else 0.5) * w
+        row = k + 1
         if k == steps:
             break
         plant.step(tau, sub)
-    d = {"name": name + "_mujoco", "t": t_arr, "status": status, "effort": np.asarray(loop.effort),
-         "payload_true": np.asarray(loop.payload_true), "payload_time": t_pay, "diverged": False,
-         "divergence_time": math.nan, "dt": dt, "dof": n, "plant": "mujoco", **A}
+        v = plant.data.qvel
+        if not (np.isfinite(plant.data.qpos).all() and np.isfinite(v).all()) or np.abs(v).max() > _MAX_JOINT_SPEED:
+            diverged, t_div = True, (k + 1) * dt
+            break
+    A = {k: v[:row] for k, v in A.items()}
+    d = {"name": name + "_mujoco", "t": t_arr[:row], "status": status[:row], "effort": np.asarray(loop.effort),
+         "payload_true": np.asarray(loop.payload_true), "payload_time": t_pay, "diverged": diverged,
+         "divergence_time": t_div, "dt": dt, "dof": n, "plant": "mujoco", **A}
     return TaskResult.from_core(d, name=name + "_mujoco")

@@ -1,8 +1,8 @@
 """Task-space scenarios on N-joint arms (issue 10) from Python: rac.simulate on
 panda_payload / ur5_pose (outcomes with the claim's bounds), save/load, the generated
 C++ robot headers against the URDF loader, bad input naming its field, and MuJoCo
-(M and bias forces against the chain model; one closed loop within 10 % of rac's
-plant)."""
+(M, bias forces, tip pose and last link against the chain model; both scenarios' metrics
+within 10 % of rac's plant; the trajectories equal sample by sample on a short run)."""
 
 import math
 
@@ -86,6 +86,18 @@ def test_laws_run():
 
 mujoco = pytest.importorskip("mujoco")
 
+# MuJoCo (rac.mujoco.MujocoChainPlant) against rac's chain plant, the same controller on
+# both. Measured (mujoco 4.0.1, docs/mujoco.md): every metric equal to 4 digits, the
+# trajectories equal to 2e-15 rad and the torques to 1e-11 N m over the 10 s runs.
+# The former adapter gave RMS 0.50 mm against 0.20 mm (panda_payload): it gave MuJoCo's
+# last moving body rac's merged last link (link 7 + hand + fingers) + payload while
+# MuJoCo keeps the hand and fingers as bodies of their own (0.76 kg counted twice).
+
+MUJOCO_METRICS = {  # metric -> absolute floor (the 10 % is relative to rac's figure)
+    "max_e_mm": 0.0, "rms_e_mm": 0.0, "torque_ratio": 0.0, "chattering": 0.0,
+    "recovery_s": 1e-3,  # one sample: the recovery time is counted in samples and may be 0
+}
+
 
 def test_mujoco_model_matches_chain():
     from rac.mujoco import check_chain_model
@@ -93,6 +105,10 @@ def test_mujoco_model_matches_chain():
     for name in ("panda_payload", "ur5_pose"):
         d = check_chain_model(name, samples=10)
         assert d["M_rel"] < 1e-9 and d["bias_rel"] < 1e-9, (name, d)
+        assert d["tip_pos_m"] < 1e-12 and d["tip_R"] < 1e-12, (name, d)
+        # MuJoCo's bodies from the last joint on == rac's merged last link, and again
+        # with the payload attached (the former adapter: 0.22, the hand counted twice)
+        assert d["last_link_rel"] < 1e-12 and d["last_link_payload_rel"] < 1e-12, (name, d)
 
 
 @pytest.fixture(scope="module")
@@ -102,15 +118,65 @@ def panda_mujoco():
     return simulate_task_mujoco("panda_payload")
 
 
+@pytest.fixture(scope="module")
+def ur5():
+    return rac.simulate("ur5_pose")
+
+
+@pytest.fixture(scope="module")
+def ur5_mujoco():
+    from rac.mujoco import simulate_task_mujoco
+
+    return simulate_task_mujoco("ur5_pose")
+
+
 def test_mujoco_panda_payload_meets_the_claim(panda_mujoco):
     b = panda_mujoco.metrics()
     assert b["max_e_mm"] < 1.0 and b["recovery_s"] <= 0.5 and b["torque_ratio"] <= 1.0 + 1e-12, b
     assert b["chattering"] <= 0.05, b
 
 
-@pytest.mark.xfail(strict=True, reason="measured: RMS error 0.50 mm on MuJoCo vs 0.20 mm on rac's plant "
-                   "(friction applied explicitly per MuJoCo step; not yet explained)")
-def test_mujoco_panda_payload_within_10_percent(panda, panda_mujoco):
-    a, b = panda.metrics(), panda_mujoco.metrics()
-    for k in ("rms_e_mm", "max_e_mm", "payload_mass_9s"):
-        assert b[k] == pytest.approx(a[k], rel=0.10), (k, a[k], b[k])
+@pytest.mark.parametrize("name", ["panda_payload", "ur5_pose"])
+def test_mujoco_metrics_within_10_percent_of_rac(name, request):
+    """Issue 10's agreement: each metric of the MuJoCo run within 10 % of rac's plant's."""
+    a = request.getfixturevalue("panda" if name == "panda_payload" else "ur5").metrics()
+    b = request.getfixturevalue(name.split("_")[0] + "_mujoco").metrics()
+    floors = dict(MUJOCO_METRICS)
+    if name == "panda_payload":
+        floors["max_e_after_event_mm"] = 0.0
+    else:
+        floors["max_e_deg"] = 0.0
+    assert not b["diverged"]
+    for k, floor in floors.items():
+        assert math.isfinite(a[k]), (k, a[k])
+        assert b[k] == pytest.approx(a[k], rel=0.10, abs=floor), (name, k, a[k], b[k])
+
+
+# Sample by sample, on a short run with the payload event inside it: the state, task
+# errors and torques of the two plants at every controller sample. Tolerances 1e-9 rad,
+# 1e-9 m, 1e-9 rad, 1e-6 N m: measured 2e-15, 7e-16, 1e-15, 1e-11; applying the friction
+# once per MuJoCo step instead of at each RK4 stage (the former adapter) gives 3e-5 rad
+# and 1e-6 m within 10 ms and fails it.
+SAMPLE_TOL = {"q": 1e-9, "qd": 1e-9, "e_p": 1e-9, "e_o": 1e-9, "tau": 1e-6}
+
+
+def _sample_differences(name, duration, payload_time, **kw):
+    from rac.mujoco import simulate_task_mujoco
+
+    a = simulate_task(name, duration=duration, payload_time=payload_time)
+    b = simulate_task_mujoco(name, duration=duration, payload_time=payload_time, **kw)
+    assert len(a.t) == len(b.t) == int(round(duration / a.dt)) + 1
+    np.testing.assert_array_equal(a.t, b.t)
+    return {k: float(np.abs(getattr(a, k) - getattr(b, k)).max()) for k in SAMPLE_TOL}
+
+
+@pytest.mark.parametrize("name, payload_time", [("panda_payload", 0.3), ("ur5_pose", 0.0)])
+def test_mujoco_trajectory_equals_rac_sample_by_sample(name, payload_time):
+    d = _sample_differences(name, 0.6, payload_time)
+    for k, tol in SAMPLE_TOL.items():
+        assert d[k] <= tol, (name, k, d[k], tol)
+
+
+def test_sample_check_catches_friction_applied_once_per_step():
+    d = _sample_differences("panda_payload", 0.05, 0.3, friction_in_stages=False)
+    assert d["q"] > 1e3 * SAMPLE_TOL["q"], d
