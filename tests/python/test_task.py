@@ -141,11 +141,9 @@ def test_mujoco_metrics_within_10_percent_of_rac(name, request):
     """Issue 10's agreement: each metric of the MuJoCo run within 10 % of rac's plant's."""
     a = request.getfixturevalue("panda" if name == "panda_payload" else "ur5").metrics()
     b = request.getfixturevalue(name.split("_")[0] + "_mujoco").metrics()
-    floors = dict(MUJOCO_METRICS)
-    if name == "panda_payload":
-        floors["max_e_after_event_mm"] = 0.0
-    else:
-        floors["max_e_deg"] = 0.0
+    floors = dict(MUJOCO_METRICS, max_e_after_event_mm=0.0)
+    if name == "ur5_pose":
+        floors["max_e_deg"] = 0.0  # the Panda's task is position only
     assert not b["diverged"]
     for k, floor in floors.items():
         assert math.isfinite(a[k]), (k, a[k])
