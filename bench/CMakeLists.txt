@@ -4,6 +4,8 @@
 #   rac_bench_latency         default flags of the build type (what users get)
 #   rac_bench_latency_native  the same with -march=native (RAC_BENCH_NATIVE, default ON)
 #   rac_bench_pinocchio       Pinocchio's M, C, G, regressor in C++ (only if pinocchio is found)
+#   rac_bench_task            the task controller step (Panda, UR5; Panda also from Pinocchio calls)
+#   rac_bench_task_two_link   the two-link step alone (and _ref against RAC_BENCH_REF_INCLUDE)
 #   target rac_bench_run      runs them and writes bench/results/cpp_*.json
 include(CheckCXXCompilerFlag)
 
@@ -96,6 +98,51 @@ if(RAC_BENCH_PINOCCHIO AND RAC_PINOCCHIO_INCLUDE AND RAC_BOOST_INCLUDE)
     list(APPEND _rac_run COMMAND rac_bench_chain --out ${_rac_results}/cpp_chain.json)
   else()
     message(STATUS "rac bench: rac_bench_chain skipped (needs pin and example-robot-data)")
+  endif()
+endif()
+
+# rac_bench_task: the controller step of the task scenarios (Panda, UR5) and the two-link
+# step (bench_task.cpp). With Pinocchio's headers and parser libraries (the pin wheel),
+# the Panda step is also assembled from Pinocchio calls on the shipped URDF.
+rac_bench_target(rac_bench_task bench_task.cpp "default" "")
+set(_rac_shipped_panda ${PROJECT_SOURCE_DIR}/python/rac/data/robots/panda.urdf)
+if(RAC_BENCH_PINOCCHIO AND RAC_PINOCCHIO_INCLUDE AND RAC_BOOST_INCLUDE)
+  find_path(RAC_URDFDOM_HEADERS urdf_model/model.h HINTS ${_rac_cmeel}/include/urdfdom_headers)
+  find_library(RAC_PINOCCHIO_PARSERS pinocchio_parsers HINTS ${_rac_cmeel}/lib)
+  find_library(RAC_PINOCCHIO_DEFAULT pinocchio_default HINTS ${_rac_cmeel}/lib)
+  find_library(RAC_URDFDOM_MODEL urdfdom_model HINTS ${_rac_cmeel}/lib)
+  if(RAC_URDFDOM_HEADERS AND RAC_PINOCCHIO_PARSERS AND RAC_PINOCCHIO_DEFAULT AND RAC_URDFDOM_MODEL)
+    message(STATUS "rac bench: rac_bench_task with the Pinocchio-assembled Panda step")
+    target_include_directories(rac_bench_task SYSTEM PRIVATE ${RAC_PINOCCHIO_INCLUDE} ${RAC_BOOST_INCLUDE}
+                               ${RAC_URDFDOM_HEADERS})
+    target_compile_definitions(rac_bench_task PRIVATE RAC_BENCH_WITH_PINOCCHIO BOOST_MPL_LIMIT_LIST_SIZE=30
+                               BOOST_MPL_LIMIT_VECTOR_SIZE=30 BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS
+                               BOOST_FUSION_INVOKE_MAX_ARITY=12 RAC_SHIPPED_PANDA_URDF="${_rac_shipped_panda}")
+    target_link_libraries(rac_bench_task PRIVATE ${RAC_PINOCCHIO_PARSERS} ${RAC_PINOCCHIO_DEFAULT} ${RAC_URDFDOM_MODEL})
+    get_filename_component(_rac_pin_libdir ${RAC_PINOCCHIO_PARSERS} DIRECTORY)
+    set_target_properties(rac_bench_task PROPERTIES BUILD_RPATH ${_rac_pin_libdir})
+  endif()
+endif()
+list(APPEND _rac_run COMMAND rac_bench_task --calls 262144 --out ${_rac_results}/cpp_task.json)
+
+# The two-link group alone, against today's headers and (RAC_BENCH_REF_INCLUDE, a
+# cpp/include folder of another commit, e.g. extracted by `git archive e990982
+# cpp/include`) against those: same source, same flags. bench/report.py --interleave
+# runs the two A B A B ... (bench/README.md, "Two-link step before and after").
+rac_bench_target(rac_bench_task_two_link bench_task.cpp "two-link, this tree" "")
+target_compile_definitions(rac_bench_task_two_link PRIVATE RAC_BENCH_TWO_LINK_ONLY)
+set(RAC_BENCH_REF_INCLUDE "" CACHE PATH "cpp/include of a reference commit for rac_bench_task_two_link_ref")
+if(RAC_BENCH_REF_INCLUDE)
+  add_executable(rac_bench_task_two_link_ref bench_task.cpp)
+  target_include_directories(rac_bench_task_two_link_ref BEFORE PRIVATE ${RAC_BENCH_REF_INCLUDE})
+  target_include_directories(rac_bench_task_two_link_ref PRIVATE ${PROJECT_SOURCE_DIR}/tests/cpp)
+  target_link_libraries(rac_bench_task_two_link_ref PRIVATE Eigen3::Eigen)
+  target_compile_features(rac_bench_task_two_link_ref PRIVATE cxx_std_17)
+  target_compile_definitions(rac_bench_task_two_link_ref PRIVATE RAC_BENCH_TWO_LINK_ONLY
+                             RAC_BENCH_FLAGS="${_rac_bench_flags}" RAC_BENCH_VARIANT="two-link, reference headers")
+  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(rac_bench_task_two_link_ref PRIVATE -fno-builtin-malloc -fno-builtin-calloc
+                           -fno-builtin-realloc -fno-builtin-free)
   endif()
 endif()
 

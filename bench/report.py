@@ -4,6 +4,10 @@
     python bench/report.py --update   # rewrite the blocks between the BENCH markers
                                       # of bench/README.md (full) and README.md (summary),
                                       # and draw docs/figures/bench.png
+    python bench/report.py --update-task   # only the BENCH-TASK block of bench/README.md
+    python bench/report.py --interleave REF NEW [--rounds 6] [--calls N]
+        # run two builds of rac_bench_task_two_link A B A B ... and write
+        # results/cpp_task_two_link.json (medians per round, ratios of adjacent runs)
 
 Every figure comes from one of the JSON files (cpp_latency.json, cpp_latency_native.json,
 cpp_pinocchio.json, python.json); nothing is typed by hand. Ratios of the Python table
@@ -14,9 +18,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import pathlib
 import re
+import subprocess
 import sys
+import tempfile
 
 HERE = pathlib.Path(__file__).resolve().parent
 RESULTS = HERE / "results"
@@ -242,11 +249,159 @@ def figure(path: pathlib.Path) -> None:
     print(f"wrote {path}")
 
 
-def _replace(path: pathlib.Path, text: str) -> None:
+# ---- task scenarios (bench_task.cpp) ---------------------------------------------------------
+
+
+def _med(xs: list[float]) -> float:
+    xs = sorted(xs)
+    n = len(xs)
+    return xs[n // 2] if n % 2 else 0.5 * (xs[n // 2 - 1] + xs[n // 2])
+
+
+#: The two-link pairs compared across builds: (label, row of the new build, row of the reference).
+TWO_LINK_PAIRS = [
+    ("Controller paper, V on: this tree / reference", "two_link/Controller", "paper (V diagnostic on)",
+     "paper (V diagnostic on)"),
+    ("Controller paper, no V: this tree / reference", "two_link/Controller", "paper, no V diagnostic",
+     "paper, no V diagnostic"),
+    ("Controller boundary layer, no V: this tree / reference", "two_link/Controller", "paper, boundary layer, no V",
+     "paper, boundary layer, no V"),
+    ("TaskController paper / reference Controller paper, V on", "two_link/TaskController", "paper",
+     "paper (V diagnostic on)"),
+    ("TaskController paper / reference Controller paper, no V", "two_link/TaskController", "paper",
+     "paper, no V diagnostic"),
+    ("TaskController boundary layer / reference Controller boundary layer, no V", "two_link/TaskController",
+     "paper, boundary layer", "paper, boundary layer, no V"),
+]
+
+
+def interleave(ref_exe: str, new_exe: str, rounds: int, calls: int, out: pathlib.Path,
+               ref_label: str = "reference", new_label: str = "this tree") -> dict:
+    """Run the two binaries A B A B ... (`rounds` each) and merge their JSON."""
+    runs: dict[str, list[dict]] = {ref_label: [], new_label: []}
+    with tempfile.TemporaryDirectory() as tmp:
+        for k in range(rounds):
+            for lab, exe in ((ref_label, ref_exe), (new_label, new_exe)):
+                path = os.path.join(tmp, f"{lab.replace(' ', '_')}_{k}.json")
+                subprocess.run([exe, "--calls", str(calls), "--out", path], check=True, stdout=subprocess.DEVNULL)
+                runs[lab].append(json.loads(pathlib.Path(path).read_text()))
+                print(f"round {k + 1}/{rounds}: {lab} done", flush=True)
+    rows = []
+    for lab, rs in runs.items():
+        keys = [(r["group"], r["name"]) for r in rs[0]["results"]]
+        for g, n in keys:
+            per = [next(r for r in run["results"] if (r["group"], r["name"]) == (g, n)) for run in rs]
+            rows.append({"build": lab, "group": g, "name": n, "allocations": max(r["allocations"] for r in per),
+                         "median_per_round": [r["batch"]["median"] for r in per],
+                         "median": _med([r["batch"]["median"] for r in per]),
+                         "p99_per_round": [r["single"]["p99"] for r in per],
+                         "p99_9_per_round": [r["single"]["p99_9"] for r in per],
+                         "max_per_round": [r["single"]["max"] for r in per]})
+
+    def row(build, g, n):
+        return next((r for r in rows if r["build"] == build and r["group"] == g and r["name"] == n), None)
+
+    ratios = []
+    for label, g, n_new, n_ref in TWO_LINK_PAIRS:
+        a, b = row(new_label, g, n_new), row(ref_label, "two_link/Controller", n_ref)
+        if not (a and b):
+            continue
+        per_round = [x / y for x, y in zip(a["median_per_round"], b["median_per_round"])]
+        ratios.append({"name": label, "ratio_of_medians": a["median"] / b["median"],
+                       "median_of_round_ratios": _med(per_round), "round_ratios": per_round})
+    first = runs[new_label][0]
+    report = {"benchmark": "two-link step, two builds interleaved", "rounds": rounds, "calls": calls,
+              "order": f"{ref_label}, {new_label}, repeated {rounds} times",
+              "binaries": {ref_label: runs[ref_label][0]["variant"], new_label: first["variant"]},
+              "command": " ".join(sys.argv), "machine": first["machine"], "compiler": first["compiler"],
+              "flags": first["flags"], "rows": rows, "ratios": ratios}
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(report, indent=2) + "\n")
+    print(f"wrote {out}")
+    return report
+
+
+def task_table(t: dict) -> str:
+    """cpp_task.json: every row, with the Panda step against its Pinocchio-assembled peer."""
+    head = ["| group | benchmark | median | p99 | p99.9 | max | allocs |", "|---|---|---:|---:|---:|---:|---:|"]
+    rows = []
+    for r in t["results"]:
+        b, s = r["batch"], r["single"]
+        rows.append(f"| {r['group']} | {r['name']} | {_ns(b['median'])} | {_ns(s['p99'])} | {_ns(s['p99_9'])} | "
+                    f"{_ns(s['max'])} | {r['allocations']} |")
+    return "\n".join(head + rows)
+
+
+def task_targets(t: dict, tl: dict | None, py: dict | None) -> str:
+    out = ["| target (issue 10) | measured | verdict |", "|---|---|---|"]
+    rac = _find(t, "panda_payload/rac", "TaskController::step")
+    pin = _find(t, "panda_payload/pinocchio", "step from Pinocchio calls")
+    if rac:
+        m = rac["batch"]["median"]
+        out.append(f"| Panda step median <= 3 µs | {_ns(m)} (p99 {_ns(rac['single']['p99'])}, "
+                   f"p99.9 {_ns(rac['single']['p99_9'])}) | {_verdict(m <= 3000)} |")
+        if pin:
+            ratio = m / pin["batch"]["median"]
+            out.append(f"| Panda step <= 0.5x the step from Pinocchio calls (same run) | {ratio:.2f}x "
+                       f"({_ns(m)} vs {_ns(pin['batch']['median'])}) | {_verdict(ratio <= 0.5)} |")
+        allocs = sum(max(r["allocations"], 0) for r in t["results"] if r["group"].endswith("/rac"))
+        out.append(f"| 0 allocations in the step (Panda, UR5) | {allocs} | {_verdict(allocs == 0)} |")
+    ur5 = _find(t, "ur5_pose/rac", "TaskController::step")
+    if ur5:
+        out.append(f"| UR5 pose step (for the record) | {_ns(ur5['batch']['median'])} | - |")
+    if tl:
+        for r in tl["ratios"]:
+            if r["name"].startswith("TaskController paper / reference Controller paper, V on") or \
+               r["name"].startswith("Controller paper, V on") or r["name"].startswith("TaskController paper / "
+                                                                                       "reference Controller paper, no V"):
+                v = r["median_of_round_ratios"]
+                out.append(f"| two-link: {r['name']} <= 1.0 | {v:.2f}x (median of {tl['rounds']} round ratios) | "
+                           f"{_verdict(v <= 1.0)} |")
+    if py:
+        loop = _py(py, "rac.simulate('panda_payload') 10 s")
+        ratio = _py(py, "rac.simulate('panda_payload') / MuJoCo rollout (10 000 mj_step)")
+        if loop:
+            out.append(f"| Python: 10 s Panda closed loop <= 100 ms | {loop['value']:.1f} ms | "
+                       f"{_verdict(loop['value'] <= 100)} |")
+        if ratio and ratio["value"] is not None:
+            out.append(f"| ... and faster than MuJoCo's rollout of the bare plant | {ratio['value']:.2f}x | "
+                       f"{_verdict(ratio['value'] < 1.0)} |")
+    return "\n".join(out)
+
+
+def two_link_table(tl: dict) -> str:
+    out = [f"Builds: {'; '.join(f'{k}: {v}' for k, v in tl['binaries'].items())}. Order: {tl['order']}; "
+           f"{tl['calls']} calls per benchmark per run.", "",
+           "| build | benchmark | median of rounds | per-round medians | worst p99.9 | allocs |",
+           "|---|---|---:|---|---:|---:|"]
+    for r in tl["rows"]:
+        out.append(f"| {r['build']} | {r['group']}/{r['name']} | {_ns(r['median'])} | "
+                   f"{', '.join(f'{x:.0f}' for x in r['median_per_round'])} | {_ns(max(r['p99_9_per_round']))} | "
+                   f"{r['allocations']} |")
+    out += ["", "| ratio | of the medians | median of the per-round ratios |", "|---|---:|---:|"]
+    for r in tl["ratios"]:
+        out.append(f"| {r['name']} | {r['ratio_of_medians']:.2f}x | {r['median_of_round_ratios']:.2f}x |")
+    return "\n".join(out)
+
+
+def task_full() -> str:
+    t, tl, y = _load("cpp_task.json"), _load("cpp_task_two_link.json"), _load("python.json")
+    if t is None:
+        raise SystemExit("bench/results/cpp_task.json not found: run rac_bench_task first")
+    parts = ["### Targets", "", task_targets(t, tl, y), "",
+             "### Task controller step (`bench/results/cpp_task.json`, one run)", "",
+             f"{t['variant']}.", "", task_table(t)]
+    if tl:
+        parts += ["", "### Two-link step before and after the generic controller (`bench/results/cpp_task_two_link.json`)",
+                  "", two_link_table(tl)]
+    return "\n".join(parts)
+
+
+def _replace(path: pathlib.Path, text: str, tag: str = "BENCH") -> None:
     src = path.read_text()
-    pat = re.compile(r"(<!-- BENCH:BEGIN -->\n).*?(<!-- BENCH:END -->)", re.S)
+    pat = re.compile(rf"(<!-- {tag}:BEGIN -->\n).*?(<!-- {tag}:END -->)", re.S)
     if not pat.search(src):
-        raise SystemExit(f"{path}: no <!-- BENCH:BEGIN --> ... <!-- BENCH:END --> block")
+        raise SystemExit(f"{path}: no <!-- {tag}:BEGIN --> ... <!-- {tag}:END --> block")
     path.write_text(pat.sub(lambda m: m.group(1) + text + "\n" + m.group(2), src))
     print(f"updated {path}")
 
@@ -254,7 +409,25 @@ def _replace(path: pathlib.Path, text: str) -> None:
 def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--update", action="store_true", help="rewrite the BENCH blocks of bench/README.md and README.md")
+    ap.add_argument("--update-task", action="store_true", help="rewrite only the BENCH-TASK block of bench/README.md")
+    ap.add_argument("--task", action="store_true", help="print the task-step tables")
+    ap.add_argument("--interleave", nargs=2, metavar=("REF", "NEW"),
+                    help="two rac_bench_task_two_link binaries to run A B A B ...")
+    ap.add_argument("--rounds", type=int, default=6)
+    ap.add_argument("--calls", type=int, default=1 << 20)
+    ap.add_argument("--ref-label", default="reference")
+    ap.add_argument("--out", default=str(RESULTS / "cpp_task_two_link.json"))
     a = ap.parse_args(argv)
+    if a.interleave:
+        rep = interleave(a.interleave[0], a.interleave[1], a.rounds, a.calls, pathlib.Path(a.out), a.ref_label)
+        print(two_link_table(rep))
+        return 0
+    if a.update_task:
+        _replace(HERE / "README.md", task_full(), "BENCH-TASK")
+        return 0
+    if a.task:
+        print(task_full())
+        return 0
     if a.update:
         _replace(HERE / "README.md", full())
         _replace(HERE.parent / "README.md", summary())

@@ -16,3 +16,7 @@ endif()
 add_executable(rt_loop rt_loop.cpp)
 target_link_libraries(rt_loop PRIVATE rac::rac)
 target_compile_features(rt_loop PRIVATE cxx_std_17)
+
+add_executable(panda_loop panda_loop.cpp)
+target_link_libraries(panda_loop PRIVATE rac::rac)
+target_compile_features(panda_loop PRIVATE cxx_std_17)

@@ -9,6 +9,11 @@
   sampled by psutil, and the bytes of the returned arrays), with every sample
   logged and with ``log_every=100``;
 - a batch of independent runs through ``_core.simulate_batch`` on 1 and 2 threads;
+- ``task``: the 10 s Panda closed loop ``rac.simulate("panda_payload")`` (10 000
+  controller steps at 1 kHz, 2 RK4 plant substeps each) against MuJoCo's rollout of
+  the bare Panda plant (the same URDF as ``rac.mujoco`` loads it, RK4 at
+  ``dt / substeps``, no controller) in the same process, plus where the time of the
+  Python call goes (scenario set-up, the C++ loop, the wrapping into TaskResult);
 - peers, when the ``bench/`` folder of a source checkout is found (``--bench-dir``):
   plain NumPy (``bench/numpy_peer.py``), MuJoCo (``bench/mujoco_peer.py``) and
   Pinocchio (``bench/pinocchio_peer.py``); ratios are of figures of the same run.
@@ -35,7 +40,11 @@ import numpy as np
 
 from . import _core
 
-__all__ = ["cli_main", "run", "per_call_ns", "bench_controller", "bench_simulate", "bench_batch", "bench_peers", "machine"]
+__all__ = ["cli_main", "run", "per_call_ns", "bench_controller", "bench_simulate", "bench_batch", "bench_task",
+           "bench_peers", "machine"]
+
+#: The groups of ``rac bench`` (``--only``), in the order they run.
+GROUPS = ("controller", "simulate", "batch", "task", "peers")
 
 
 def _median(xs):
@@ -228,6 +237,95 @@ def _loadavg() -> str:
         return "n/a"
 
 
+# ---- task scenarios (N-joint arms) ------------------------------------------------------------------
+
+
+def _mujoco_panda_rollout(steps: int, repeat: int) -> tuple[list[float], dict]:
+    """mujoco.rollout of the bare Panda plant for `steps` mj_step: the model of
+    rac.mujoco.MujocoChainPlant (same URDF, timestep dt / substeps, RK4, constraints and
+    contacts off), from the scenario's q0 at rest, no actuator and no control."""
+    import mujoco
+    from mujoco import rollout
+
+    from .mujoco import MujocoChainPlant
+
+    loop = _core.task_loop("panda_payload")
+    plant = MujocoChainPlant(loop)
+    plant.set_state(np.asarray(loop.q0), np.zeros(plant.n))
+    m, d = plant.model, plant.data
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    x0 = np.empty(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, d, x0, spec)
+    ctrl = np.zeros((1, steps, m.nu))
+    ts = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        rollout.rollout(m, d, x0[None, :], ctrl)
+        ts.append(time.perf_counter() - t0)
+    info = {"timestep_s": float(m.opt.timestep), "integrator": "RK4", "nv": int(m.nv), "nu": int(m.nu),
+            "simulated_s": steps * float(m.opt.timestep)}
+    return ts, info
+
+
+def bench_task(repeat: int = 21, duration: float = 10.0, progress: Callable[[], None] | None = None) -> list[dict]:
+    """rac.simulate('panda_payload') against MuJoCo's rollout of the bare Panda, same process."""
+    from .results import simulate
+    from .task_scenarios import TaskResult
+
+    rows = []
+    steps = int(round(duration / 1e-3))
+    # Interleaved: each repeat times every piece once, so that load hits them alike.
+    full, core, setup, wrap = [], [], [], []
+    for _ in range(repeat):
+        gc.collect()
+        full.append(_timed(lambda: simulate("panda_payload", duration=duration)))
+        t0 = time.perf_counter()
+        d = _core.simulate_task("panda_payload", duration=duration)
+        core.append(time.perf_counter() - t0)
+        wrap.append(_timed(lambda: TaskResult.from_core(d, name="panda_payload")))
+        del d
+        setup.append(_timed(lambda: _core.simulate_task("panda_payload", duration=1e-3)))
+    if progress:
+        progress()
+    f, c, s, w = (_median(x) * 1e3 for x in (full, core, setup, wrap))
+    rows.append(_row("task", f"rac.simulate('panda_payload') {duration:g} s", f, "ms",
+                     f"{steps} controller steps at 1 kHz (TaskController<ChainModel<7>, Position3>), 2 RK4 plant "
+                     f"substeps each, every sample logged, TaskResult; min {min(full) * 1e3:.3g} ms of {repeat}; "
+                     "target <= 100 ms", repeats=repeat, per_step_us=f / steps * 1e3))
+    rows.append(_row("task", "  of which _core.simulate_task (C++: set-up + loop + arrays)", c, "ms"))
+    rows.append(_row("task", "  of which set-up (simulate_task of 1 ms: scenario IK, log allocation, arrays)", s, "ms",
+                     "panda_payload_scenario() solves the start by IK and walks the path by IK continuation "
+                     "(201 solves) every call"))
+    rows.append(_row("task", "  of which the C++ loop (simulate_task - set-up)", c - s, "ms",
+                     f"{(c - s) / steps * 1e3:.2f} us per period: controller step + 2 RK4 substeps (8 ABA) + log"))
+    rows.append(_row("task", "  of which TaskResult.from_core (Python wrapping)", w, "ms"))
+    mj = None
+    try:
+        import mujoco  # noqa: F401
+        from mujoco import rollout  # noqa: F401
+    except ImportError as exc:
+        rows.append(_row("task", "MuJoCo rollout of the bare Panda", float("nan"), "", f"skipped: {exc}"))
+    else:
+        # 10 000 mj_step (the issue's count) and as many as rac's plant substeps (10 s simulated).
+        loop = _core.task_loop("panda_payload")
+        per_period = int(loop.substeps)
+        for n in (steps, steps * per_period):
+            ts, info = _mujoco_panda_rollout(n, max(3, repeat // 3))
+            mj = mj if mj is not None else _median(ts) * 1e3
+            rows.append(_row("task", f"MuJoCo rollout, bare Panda, {n} mj_step", _median(ts) * 1e3, "ms",
+                             f"timestep {info['timestep_s'] * 1e3:g} ms RK4 ({info['simulated_s']:g} s simulated), "
+                             f"constraints off, nu {info['nu']}, no controller; min {min(ts) * 1e3:.3g} ms",
+                             mj_steps=n, **info))
+        rows.append(_row("task", f"rac.simulate('panda_payload') / MuJoCo rollout ({steps:,} mj_step)".replace(",", " "),
+                         f / mj, "ratio", "target < 1 (faster than MuJoCo's rollout of the bare plant)"))
+        two = rows[-2]["value"]
+        rows.append(_row("task", f"rac.simulate('panda_payload') / MuJoCo rollout ({steps * per_period} mj_step, "
+                         "the same simulated 10 s)", f / two, "ratio"))
+    if progress:
+        progress()
+    return rows
+
+
 # ---- peers ------------------------------------------------------------------------------------------
 
 
@@ -316,13 +414,13 @@ def bench_peers(bench_dir: pathlib.Path, quick: bool = False, progress: Callable
 # ---- driver --------------------------------------------------------------------------------------------
 
 
-def run(quick: bool = False, only: tuple[str, ...] = ("controller", "simulate", "batch", "peers"),
-        bench_dir: str | None = None, progress: bool = True) -> dict:
+def run(quick: bool = False, only: tuple[str, ...] = GROUPS, bench_dir: str | None = None,
+        progress: bool = True) -> dict:
     """Run the selected benchmarks; returns the report (machine, results)."""
     durations = (1.0, 10.0) if quick else (1.0, 10.0, 100.0, 1000.0)
     bdir = find_bench_dir(bench_dir) if "peers" in only else None
     total = (("controller" in only) + ("simulate" in only) * 2 * len(durations) + ("batch" in only)
-             + (3 if bdir else 0))
+             + ("task" in only) * 2 + (3 if bdir else 0))
     bar = None
     if progress:
         from tqdm.auto import tqdm
@@ -339,6 +437,8 @@ def run(quick: bool = False, only: tuple[str, ...] = ("controller", "simulate", 
         if "batch" in only:
             rows += bench_batch(*((4, 1.0, 1) if quick else (16, 10.0, 15)))
             tick and tick()
+        if "task" in only:
+            rows += bench_task(*((1, 1.0) if quick else (21, 10.0)), progress=tick)
         if "peers" in only:
             if bdir is None:
                 rows.append(_row("peers", "peers", float("nan"), "", "skipped: bench/ not found (use --bench-dir)"))
@@ -377,15 +477,15 @@ def cli_main(argv: list[str]) -> int:
     ap = _Parser(prog="rac bench", description="Timing benchmarks of rac from Python against NumPy, "
                                  "MuJoCo and Pinocchio, measured in the same run (see bench/README.md).")
     ap.add_argument("--quick", action="store_true", help="tiny counts (a smoke run, figures not meaningful)")
-    ap.add_argument("--only", default="controller,simulate,batch,peers",
-                    help="comma-separated subset of controller, simulate, batch, peers (default: all)")
+    ap.add_argument("--only", default=",".join(GROUPS),
+                    help=f"comma-separated subset of {', '.join(GROUPS)} (default: all)")
     ap.add_argument("--bench-dir", default=None, help="the bench/ folder of a source checkout (for the peers)")
     ap.add_argument("--out", type=_cli_args.out_file_of(".json"), default=None,
                     help="write the raw report as JSON to this file (checked before the benchmarks run)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     a = ap.parse_args(argv)
     only = tuple(s.strip() for s in a.only.split(",") if s.strip())
-    bad = [s for s in only if s not in ("controller", "simulate", "batch", "peers")]
+    bad = [s for s in only if s not in GROUPS]
     if bad:
         ap.error(f"unknown benchmark(s): {', '.join(bad)}")
     report = run(quick=a.quick, only=only, bench_dir=a.bench_dir, progress=not a.no_progress)

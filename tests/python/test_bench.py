@@ -43,3 +43,30 @@ def test_cli_main_help_and_bad_subset(capsys):
     with pytest.raises(SystemExit) as e:
         rac_bench.cli_main(["--only", "nonsense"])
     assert e.value.code == 2
+
+
+def test_task_rows():
+    """The task group: the Panda loop's rows, its breakdown, and (with MuJoCo) the rollout ratio."""
+    rows = rac_bench.bench_task(repeat=1, duration=0.05)
+    by = {r["name"]: r for r in rows}
+    loop = by["rac.simulate('panda_payload') 0.05 s"]
+    assert loop["unit"] == "ms" and loop["value"] > 0 and loop["per_step_us"] > 0
+    assert any(n.strip().startswith("of which the C++ loop") for n in by)
+    try:
+        import mujoco  # noqa: F401
+        from mujoco import rollout  # noqa: F401
+    except ImportError:
+        assert any(r["note"].startswith("skipped") for r in rows)
+        return
+    mj = [r for r in rows if r["name"].startswith("MuJoCo rollout, bare Panda")]
+    assert [r["mj_steps"] for r in mj] == [50, 100]  # the loop's steps, and x substeps (2)
+    assert all(r["value"] > 0 and r["timestep_s"] == 5e-4 for r in mj)
+    ratio = [r for r in rows if r["unit"] == "ratio"]
+    assert len(ratio) == 2 and all(math.isfinite(r["value"]) and r["value"] > 0 for r in ratio)
+
+
+def test_cli_only_task_is_accepted(capsys):
+    with pytest.raises(SystemExit) as e:
+        rac_bench.cli_main(["--only", "task,nonsense"])
+    assert e.value.code == 2
+    assert "task" in rac_bench.GROUPS

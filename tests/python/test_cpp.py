@@ -5,6 +5,7 @@ Uses cmake and ninja from the `test` extra and Eigen from cmeel-eigen (or the
 system). The build tree is kept in build/cpp-tests so reruns are incremental."""
 
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -60,3 +61,23 @@ def test_example_builds_against_installed_wheel(tmp_path):
     exe = tmp_path / "rt_loop"
     p = _run([exe, "200"], timeout=120)
     assert "jitter" in p.stdout and "overruns" in p.stdout, p.stdout
+    _check_panda_loop(tmp_path / "panda_loop")
+
+
+def _check_panda_loop(exe):
+    """examples/panda_loop.cpp: 0.3 s of the Panda at 1 kHz (--duration), exit 0, the
+    step's timing and the status printed; a bad option exits 2."""
+    p = _run([exe, "--duration", "0.3"], timeout=120)
+    out = p.stdout
+    assert "300 periods" in out, out
+    m = re.search(r"step compute time \[us\]: median ([0-9.]+)\s+p99 ([0-9.]+)\s+max ([0-9.]+)", out)
+    assert m, out
+    median, p99, worst = map(float, m.groups())
+    assert 0.0 < median <= p99 <= worst, out
+    assert "(no fault)" in out and "jitter" in out and "overruns" in out, out
+    # The final task error of the true tip: from the 20 mm initial error the loop converges
+    # (alpha = 40 1/s: e^-12 of it after 0.3 s, plus the tracking error of the circle).
+    e = float(re.search(r"final \|e\| = ([0-9.]+) mm", out).group(1))
+    assert e < 5.0, out
+    bad = subprocess.run([exe, "--duration", "abc"], capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "usage" in bad.stderr, (bad.returncode, bad.stderr)
