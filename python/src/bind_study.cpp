@@ -2,23 +2,412 @@
 // bindings.cpp through bind_study(m), after Scenario and SensorModel exist.
 //   XFilterKind, XFilterConfig, SensorModel.x_filter   (rac/filters.hpp)
 //   study_run_metrics(scenarios, threads, ...)        (rac/study.hpp)
+//   study_task_run_metrics(specs, threads, ...)       the study on the task scenarios on chains
+//   study_task_simulate(specs, threads, ...)          (the same runs with their full logs)
+//
+// The study on the task scenarios (panda_payload, ur5_pose of rac/task/scenarios.hpp)
+// lives in this file, not in rac/study.hpp: that header is included by every binding
+// (support.hpp), and the chain closed loop would recompile all of them.
+//   TaskStudySpec          the law and the conditions that make sense on a chain
+//   task_study_scenario()  the scenario with them applied (pd_gravity: pd_gains_matched())
+//   TaskStudyRun           ChainTaskSimulation's loop plus an optional noisy tip sensor
+//   run_task_metrics_batch std::thread pool (run_batch of rac/study.hpp), metrics only
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <exception>
+#include <limits>
+#include <random>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "rac/filters.hpp"
 #include "rac/study.hpp"
+#include "rac/task/scenarios.hpp"
 #include "support.hpp"
 
 namespace py = pybind11;
+
+namespace rac {
+
+// ---------------------------------------------------------------------------------------
+// The study on the chain task scenarios
+// ---------------------------------------------------------------------------------------
+
+/// One run of the study on a task scenario: the law and the conditions that make sense
+/// on a chain. NaN means "the scenario's own value". Validated by validate()
+/// (std::invalid_argument naming the field).
+struct TaskStudySpec {
+  std::string scenario = "panda_payload";  ///< panda_payload or ur5_pose
+  Law law = Law::proposed;
+  double duration = NAN;         ///< [s]
+  double model_scale = 1.0;      ///< nominal masses and inertias x this, on top of the scenario's stated error
+  double link_mass_scale = 1.0;  ///< true link masses and inertias x this (Monte Carlo draw); the nominal model is kept
+  double payload_mass = NAN;     ///< payload mass [kg] (its inertia scaled with it); 0: no payload
+  double payload_scale = 1.0;    ///< payload mass and inertia x this (Monte Carlo draw), after payload_mass
+  double payload_time = NAN;     ///< when the payload is attached [s]
+  double friction_scale = 1.0;   ///< true joint friction (the scenario's and the URDF's <dynamics>) x this
+  double effort_scale = 1.0;     ///< torque limit tau_max = URDF effort x this
+  double torque_limit = NAN;     ///< tau_max = min(tau_max, this) per joint [N m]
+  double x_noise_std = 0.0;      ///< Gaussian noise on the measured tip position, per axis [m]
+  double rate_hz = NAN;          ///< controller rate (controller.dt = 1 / rate) [Hz]
+  double alpha = NAN;            ///< eq. (11) [1/s]
+  double boundary_layer = NAN;   ///< eps of the robust boundary layer [rad/s]
+  std::uint64_t seed = 1;        ///< noise seed
+
+  void validate() const {
+    auto need = [&](bool ok, const char* field, const std::string& rule) {
+      if (!ok) throw std::invalid_argument(std::string("TaskStudySpec.") + field + " " + rule);
+    };
+    auto pos = [](double v) { return std::isfinite(v) && v > 0.0; };
+    auto opt = [](double v, bool ok) { return std::isnan(v) || ok; };
+    need(scenario == "panda_payload" || scenario == "ur5_pose", "scenario",
+         "must be panda_payload or ur5_pose (got '" + scenario + "')");
+    const int lw = static_cast<int>(law);
+    need(lw >= 0 && lw <= 4, "law", "must be one of proposed, computed_torque, adaptive, robust, pd_gravity");
+    need(opt(duration, pos(duration) && duration <= 1e5), "duration", "must be finite, > 0 and <= 1e5 s");
+    need(pos(model_scale), "model_scale", "must be finite and > 0");
+    need(pos(link_mass_scale), "link_mass_scale", "must be finite and > 0");
+    need(opt(payload_mass, std::isfinite(payload_mass) && payload_mass >= 0.0), "payload_mass",
+         "must be finite and >= 0 kg");
+    need(std::isfinite(payload_scale) && payload_scale >= 0.0, "payload_scale", "must be finite and >= 0");
+    need(opt(payload_time, std::isfinite(payload_time) && payload_time >= 0.0), "payload_time",
+         "must be finite and >= 0 s");
+    need(std::isfinite(friction_scale) && friction_scale >= 0.0, "friction_scale", "must be finite and >= 0");
+    need(pos(effort_scale), "effort_scale", "must be finite and > 0");
+    need(opt(torque_limit, pos(torque_limit)), "torque_limit", "must be finite and > 0 N m");
+    need(std::isfinite(x_noise_std) && x_noise_std >= 0.0, "x_noise_std", "must be finite and >= 0 m");
+    need(opt(rate_hz, pos(rate_hz) && rate_hz >= 1.0), "rate_hz", "must be finite and >= 1 Hz");
+    need(opt(alpha, pos(alpha)), "alpha", "must be finite and > 0");
+    need(opt(boundary_layer, pos(boundary_layer)), "boundary_layer", "must be finite and > 0");
+  }
+};
+
+/// Task-space Kp, Kd of pd_gravity matched to the proposed law's linearised impedance
+/// at q0 (the chain analogue of rac.study.pd_gains_matched): inside the boundary layer
+/// the law acts like tau ~ K_eff Z_q, K_eff = K (K_matrix if K_full) + rho/eps I, with
+/// Z_q = J^+ (alpha e + e_dot) along the task; in task space this is a damping
+/// D = J^+T K_eff J^+ and a stiffness alpha D. Kd = diag(D), Kp = alpha Kd. J is the
+/// task Jacobian of the nominal model (the kinematics are not uncertain; the masses
+/// do not enter); K, rho, eps and alpha are the scenario's, set from the nominal model.
+template <int N, template <class> class TaskT>
+inline void pd_gains_matched(ChainTaskScenario<N, TaskT>& sc) {
+  using Ctrl = typename ChainTaskScenario<N, TaskT>::Controller;
+  constexpr int M = Ctrl::M;
+  auto& c = sc.controller;
+  ChainModel<N> model(SerialChain<N>(sc.arm).scaled(sc.nominal_scale), sc.unknown);
+  model.update(sc.q0, JointVec<N>(JointVec<N>::Zero()));
+  const Eigen::Matrix<double, M, N> J = model.tip_jacobian().template topRows<M>();
+  const Eigen::Matrix<double, M, M> A = J * J.transpose();
+  const Eigen::Matrix<double, N, M> Jp = J.transpose() * A.inverse();
+  JointMat<N> K_eff = c.K_full ? JointMat<N>(c.K_matrix) : JointMat<N>(c.K.asDiagonal());
+  if (c.robust_mode == RobustMode::boundary_layer) K_eff += (c.rho / c.boundary_layer) * JointMat<N>::Identity();
+  const Eigen::Matrix<double, M, M> D = Jp.transpose() * K_eff * Jp;
+  c.Kd = D.diagonal();
+  c.Kp = c.alpha * c.Kd;
+}
+
+/// The scenario `s.scenario` with the spec applied (validates the spec). The law's
+/// gains: proposed, computed_torque, adaptive and robust keep every gain of the
+/// scenario (set from the nominal model and the stated priors, scenarios.hpp);
+/// pd_gravity gets pd_gains_matched() before the gain conditions (alpha,
+/// boundary_layer) change anything, as in the two-link study.
+template <class Sc>
+inline Sc task_study_scenario(Sc sc, const TaskStudySpec& s) {
+  s.validate();
+  auto& c = sc.controller;
+  c.law = s.law;
+  if (s.law == Law::pd_gravity) pd_gains_matched(sc);
+  if (std::isfinite(s.duration)) sc.duration = s.duration;
+  if (s.link_mass_scale != 1.0)
+    for (auto& j : sc.arm.joints) j.inertia *= s.link_mass_scale;
+  sc.nominal_scale *= s.model_scale / s.link_mass_scale;  // nominal = truth x this: the stated nominal x model_scale
+  if (std::isfinite(s.payload_mass)) {
+    const double m0 = sc.payload[0];
+    if (s.payload_mass == 0.0) sc.payload_enabled = false;
+    else if (m0 > 0.0) sc.payload *= s.payload_mass / m0;
+    else throw std::invalid_argument("TaskStudySpec.payload_mass: scenario " + s.scenario + " has no payload to scale");
+  }
+  if (s.payload_scale == 0.0) sc.payload_enabled = false;
+  else sc.payload *= s.payload_scale;
+  if (std::isfinite(s.payload_time)) sc.payload_time = s.payload_time;
+  if (s.friction_scale != 1.0) {
+    sc.friction.viscous *= s.friction_scale;
+    sc.friction.coulomb *= s.friction_scale;
+    for (auto& j : sc.arm.joints) {
+      j.damping *= s.friction_scale;
+      j.friction *= s.friction_scale;
+    }
+  }
+  if (s.effort_scale != 1.0 || std::isfinite(s.torque_limit)) {
+    c.torque_limit = true;
+    const SerialChain<Sc::Controller::N> urdf(sc.arm);
+    c.tau_max = s.effort_scale * effort_or_default(urdf);
+    if (std::isfinite(s.torque_limit)) c.tau_max = c.tau_max.cwiseMin(s.torque_limit);
+  }
+  if (std::isfinite(s.rate_hz)) c.dt = 1.0 / s.rate_hz;
+  if (std::isfinite(s.alpha)) c.alpha = s.alpha;
+  if (std::isfinite(s.boundary_layer)) c.boundary_layer = s.boundary_layer;
+  sc.validate();
+  return sc;
+}
+
+/// The closed loop of ChainTaskSimulation (the same plant, payload event, divergence
+/// rule and log, to the bit without noise: tested) with one addition: with
+/// x_noise_std > 0 the controller is handed the measured tip position
+/// p_true + N(0, x_noise_std^2 I) (Measurement::has_position) instead of its own
+/// forward kinematics, seeded by `seed` (std::mt19937_64). The logged e_p, e_o are
+/// the true errors.
+template <int N, template <class> class TaskT>
+class TaskStudyRun {
+ public:
+  using Scenario = ChainTaskScenario<N, TaskT>;
+  using Controller = typename Scenario::Controller;
+
+  TaskStudyRun(const Scenario& sc, double x_noise_std, std::uint64_t seed)
+      : sc_((sc.validate(), sc)),
+        truth_(sc.arm),
+        ctrl_(ChainModel<N>(truth_.scaled(sc.nominal_scale), sc.unknown), sc.controller),
+        noise_std_(x_noise_std),
+        rng_(seed) {
+    if (!(std::isfinite(x_noise_std) && x_noise_std >= 0.0))
+      throw std::invalid_argument("TaskStudySpec.x_noise_std must be finite and >= 0 m");
+    theta_ = truth_.parameters();
+    theta_payload_ = sc_.payload_enabled ? truth_.parameters_with_payload(sc_.payload) : theta_;
+    steps_ = sc_.steps();
+    const std::size_t rows = steps_ + 1, P = static_cast<std::size_t>(ctrl_.num_parameters());
+    L_.dof = N;
+    L_.num_parameters = ctrl_.num_parameters();
+    L_.t.resize(rows);
+    L_.q.resize(N * rows);
+    L_.qd.resize(N * rows);
+    L_.tau.resize(N * rows);
+    L_.p.resize(3 * rows);
+    L_.p_d.resize(3 * rows);
+    L_.e_p.resize(3 * rows);
+    L_.e_o.resize(3 * rows);
+    L_.P_hat.resize(P * rows);
+    L_.status.resize(rows);
+  }
+
+  /// Run from the initial state (rows 0..n-1 of the log written); ends early once
+  /// *stop is true. noexcept, no allocation.
+  const ChainTaskLog& run(const std::atomic<bool>* stop = nullptr) noexcept {
+    const double dt = sc_.controller.dt;
+    ctrl_.reset();
+    q_ = sc_.q0;
+    qd_ = sc_.qd0;
+    const ChainParams<N>* theta = &theta_;
+    bool payload_done = !sc_.payload_enabled;
+    ChainTaskLog& L = L_;
+    L.diverged = false;
+    L.divergence_time = std::numeric_limits<double>::quiet_NaN();
+    L.status_union = 0;
+    L.dt = dt;
+    const int P = L.num_parameters;
+    std::normal_distribution<double> gauss(0.0, 1.0);
+    std::size_t row = 0;
+    typename Controller::Measurement m;
+    for (std::size_t k = 0;; ++k) {
+      const double t = static_cast<double>(k) * dt;
+      if (!payload_done && t >= sc_.payload_time) {
+        theta = &theta_payload_;
+        payload_done = true;
+      }
+      forward_kinematics(truth_, data_, q_);
+      const Transform X = data_.oMtip;
+      m.q = q_;
+      m.qd = qd_;
+      if (noise_std_ > 0.0) {
+        m.has_position = true;
+        for (int i = 0; i < 3; ++i) m.position[i] = X.p[i] + noise_std_ * gauss(rng_);
+      }
+      const TaskReference ref = sc_.path(t);
+      for (int i = 0; i < P; ++i) L.P_hat[P * row + i] = ctrl_.P_hat()[i];
+      const auto& out = ctrl_.step(m, ref);
+      L.status_union |= out.status;
+      L.t[row] = t;
+      for (int i = 0; i < N; ++i) {
+        L.q[N * row + i] = q_[i];
+        L.qd[N * row + i] = qd_[i];
+        L.tau[N * row + i] = out.tau[i];
+      }
+      const Eigen::Vector3d e = ref.p - X.p;
+      const Eigen::Vector3d eo =
+          sc_.orientation_logged ? Eigen::Vector3d(so3::log(ref.R * X.R.transpose())) : Eigen::Vector3d::Zero();
+      for (int i = 0; i < 3; ++i) {
+        L.p[3 * row + i] = X.p[i];
+        L.p_d[3 * row + i] = ref.p[i];
+        L.e_p[3 * row + i] = e[i];
+        L.e_o[3 * row + i] = eo[i];
+      }
+      L.status[row] = out.status;
+      ++row;
+      if (k >= steps_ || (stop && stop->load(std::memory_order_relaxed))) break;
+      step_plant(out.tau, *theta, dt);
+      if (!(q_.allFinite() && qd_.allFinite()) || qd_.cwiseAbs().maxCoeff() > sc_.max_joint_speed) {
+        L.diverged = true;
+        L.divergence_time = static_cast<double>(k + 1) * dt;
+        break;
+      }
+    }
+    L.n = row;
+    return L;
+  }
+
+  const ChainTaskLog& log() const noexcept { return L_; }
+  const Scenario& scenario() const noexcept { return sc_; }
+  const SerialChain<N>& truth() const noexcept { return truth_; }
+
+ private:
+  JointVec<N> accel(const JointVec<N>& q, const JointVec<N>& qd, const JointVec<N>& tau,
+                    const ChainParams<N>& theta) noexcept {
+    JointVec<N> tf = tau + friction_torque(truth_, qd, 0.0);
+    for (int i = 0; i < N; ++i)
+      tf[i] -= sc_.friction.viscous[i] * qd[i] + sc_.friction.coulomb[i] * std::tanh(qd[i] / sc_.friction.eps);
+    return aba(truth_, data_, theta, q, qd, tf);
+  }
+  void step_plant(const JointVec<N>& tau, const ChainParams<N>& theta, double dt) noexcept {
+    const double h = dt / sc_.substeps;
+    for (int s = 0; s < sc_.substeps; ++s) {
+      const JointVec<N> q = q_, v = qd_;
+      const JointVec<N> a1 = accel(q, v, tau, theta);
+      const JointVec<N> v2 = v + 0.5 * h * a1;
+      const JointVec<N> a2 = accel(q + 0.5 * h * v, v2, tau, theta);
+      const JointVec<N> v3 = v + 0.5 * h * a2;
+      const JointVec<N> a3 = accel(q + 0.5 * h * v2, v3, tau, theta);
+      const JointVec<N> v4 = v + h * a3;
+      const JointVec<N> a4 = accel(q + h * v3, v4, tau, theta);
+      q_ = q + (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4);
+      qd_ = v + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+    }
+  }
+
+  Scenario sc_;
+  SerialChain<N> truth_;
+  ChainData<N> data_;
+  Controller ctrl_;
+  double noise_std_ = 0.0;
+  std::mt19937_64 rng_;
+  ChainParams<N> theta_, theta_payload_;
+  JointVec<N> q_ = JointVec<N>::Zero(), qd_ = JointVec<N>::Zero();
+  std::size_t steps_ = 0;
+  ChainTaskLog L_;
+};
+
+/// Thresholds of the task scenarios' claim (tests/cpp/test_task_scenarios.cpp).
+struct TaskStudyOptions {
+  double t_from_s = 1.0;            ///< errors counted from here [s]
+  double recovery_window_s = 0.5;   ///< excluded after the payload event; recovery must be within it [s]
+  double bound_mm = 1.0;            ///< |e_p| bound [mm]
+  double bound_deg = 0.1;           ///< |e_o| bound (pose tasks) [deg]
+  double chattering_max = 0.05;     ///< mean |dtau| per sample bound [N m]
+};
+
+/// The figures of one task-scenario run (rac::task_metrics) and the claim's verdicts.
+struct TaskRunMetrics {
+  TaskMetrics m;                 ///< max/RMS error, recovery, torque ratio, chattering
+  double rms_e_outside_mm = NAN; ///< RMS |e_p| over the samples of max_e_mm (from t_from, outside the event window)
+  double peak_tau_Nm = NAN;      ///< max |tau_i| over joints and time [N m]
+  double payload_mass_end = NAN; ///< estimated payload mass at the end [kg] (P_hat[0])
+  bool event = false;            ///< a payload event inside the run
+  bool orientation = false;      ///< a pose task (e_o counted)
+  bool diverged = false;
+  double divergence_time_s = NAN;
+  std::int64_t fault_samples = 0;
+  std::uint32_t status_union = 0;
+  double duration_s = 0.0;       ///< last logged t
+  bool tracking_met = false;     ///< max_e_mm < bound (and max_e_deg < bound_deg for a pose task)
+  bool recovery_met = false;     ///< recovery_s <= window (true without an event)
+  bool torque_met = false;       ///< torque_ratio <= 1
+  bool chattering_met = false;   ///< chattering <= chattering_max
+  bool success = false;          ///< all four, not diverged, no fault sample
+};
+
+inline TaskRunMetrics task_run_metrics(const ChainTaskLog& L, const Eigen::Ref<const Eigen::VectorXd>& effort,
+                                       double payload_time, bool payload_enabled, bool orientation,
+                                       const TaskStudyOptions& o) {
+  TaskRunMetrics r;
+  const double dur = L.n ? L.t[L.n - 1] : 0.0;
+  r.event = payload_enabled && payload_time <= dur;
+  r.orientation = orientation;
+  r.m = task_metrics(L, effort, o.t_from_s, r.event ? payload_time : -1.0, o.recovery_window_s, o.bound_mm);
+  r.diverged = L.diverged;
+  r.divergence_time_s = L.divergence_time;
+  r.status_union = L.status_union;
+  r.duration_s = dur;
+  double pk = 0.0, ss = 0.0;
+  std::size_t cnt = 0;
+  for (std::size_t k = 0; k < L.n * static_cast<std::size_t>(L.dof); ++k) pk = std::max(pk, std::abs(L.tau[k]));
+  for (std::size_t k = 0; k < L.n; ++k) {
+    const double t = L.t[k];
+    const bool in_event = r.event && t >= payload_time && t < payload_time + o.recovery_window_s;
+    if (t < o.t_from_s || in_event) continue;
+    const double* e = &L.e_p[3 * k];
+    ss += 1e6 * (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+    ++cnt;
+  }
+  r.rms_e_outside_mm = cnt ? std::sqrt(ss / static_cast<double>(cnt)) : NAN;
+  r.peak_tau_Nm = L.n ? pk : NAN;
+  for (std::size_t k = 0; k < L.n; ++k)
+    if (status::is_fault(L.status[k])) ++r.fault_samples;
+  if (L.n && L.num_parameters > 0) r.payload_mass_end = L.P_hat[static_cast<std::size_t>(L.num_parameters) * (L.n - 1)];
+  r.tracking_met = r.m.max_e_mm < o.bound_mm && (!orientation || r.m.max_e_deg < o.bound_deg);
+  r.recovery_met = !r.event || r.m.recovery_s <= o.recovery_window_s;
+  r.torque_met = r.m.torque_ratio <= 1.0 + 1e-12;
+  r.chattering_met = r.m.chattering <= o.chattering_max;
+  r.success = !r.diverged && r.fault_samples == 0 && dur >= o.t_from_s && r.tracking_met && r.recovery_met &&
+              r.torque_met && r.chattering_met;
+  return r;
+}
+
+/// Call f(run) with the TaskStudyRun of spec `s` (built, not yet run).
+template <class F>
+inline void with_task_study_run(const TaskStudySpec& s, F&& f) {
+  s.validate();
+  if (s.scenario == "panda_payload") {
+    TaskStudyRun<7, Position3> run(task_study_scenario(panda_payload_scenario(), s), s.x_noise_std, s.seed);
+    f(run);
+  } else {
+    TaskStudyRun<6, Pose6> run(task_study_scenario(ur5_pose_scenario(), s), s.x_noise_std, s.seed);
+    f(run);
+  }
+}
+
+/// Run one spec and return its metrics (the log is freed on return).
+inline TaskRunMetrics run_task_metrics(const TaskStudySpec& s, const TaskStudyOptions& o,
+                                       const std::atomic<bool>* stop = nullptr) {
+  TaskRunMetrics r;
+  with_task_study_run(s, [&](auto& run) {
+    const ChainTaskLog& L = run.run(stop);
+    const auto& sc = run.scenario();
+    const Eigen::VectorXd eff = effort_or_default(run.truth());
+    r = task_run_metrics(L, eff, sc.payload_time, sc.payload_enabled, sc.orientation_logged, o);
+  });
+  return r;
+}
+
+/// Run specs on a pool of `threads` std::threads; out[i] = metrics of specs[i] (run_batch).
+inline void run_task_metrics_batch(const std::vector<TaskStudySpec>& specs, const TaskStudyOptions& o, int threads,
+                                   std::vector<TaskRunMetrics>& out, std::atomic<std::size_t>* done = nullptr,
+                                   std::atomic<bool>* stop = nullptr) {
+  out.assign(specs.size(), TaskRunMetrics{});
+  std::atomic<bool> own_stop{false};
+  std::atomic<bool>& s = stop ? *stop : own_stop;
+  run_batch(specs.size(), threads, s, [&](std::size_t i) { out[i] = run_task_metrics(specs[i], o, &s); }, done);
+}
+
+}  // namespace rac
+
 using namespace rac;
 
 namespace {
@@ -30,6 +419,164 @@ py::array column(const std::vector<RunMetrics>& r, T (*get)(const RunMetrics&)) 
   T* p = a.mutable_data();
   for (std::size_t i = 0; i < r.size(); ++i) p[i] = get(r[i]);
   return a;
+}
+
+template <typename T>
+py::array task_column(const std::vector<TaskRunMetrics>& r, T (*get)(const TaskRunMetrics&)) {
+  py::array_t<T> a(static_cast<py::ssize_t>(r.size()));
+  T* p = a.mutable_data();
+  for (std::size_t i = 0; i < r.size(); ++i) p[i] = get(r[i]);
+  return a;
+}
+
+const char* const kSpecFields =
+    "scenario, law, duration, model_scale, link_mass_scale, payload_mass, payload_scale, payload_time, "
+    "friction_scale, effort_scale, torque_limit, x_noise_std, rate_hz, alpha, boundary_layer, seed";
+
+/// A TaskStudySpec from a dict of its fields (None: the scenario's value); an unknown
+/// key is a ValueError naming it, a bad value one naming the field.
+TaskStudySpec spec_from(const py::handle& obj, const std::string& where) {
+  if (!PyDict_Check(obj.ptr())) racpy::raise(PyExc_TypeError, where + " must be a dict; got " + racpy::describe(obj));
+  TaskStudySpec s;
+  for (auto item : py::reinterpret_borrow<py::dict>(obj)) {
+    if (!PyUnicode_Check(item.first.ptr())) racpy::raise(PyExc_TypeError, where + " keys must be str");
+    const std::string k = item.first.cast<std::string>();
+    const py::handle v = item.second;
+    const std::string name = where + "." + k;
+    auto real = [&](double& f) { f = v.is_none() ? NAN : racpy::to_real(v, name); };
+    if (k == "scenario") {
+      if (!PyUnicode_Check(v.ptr())) racpy::raise(PyExc_TypeError, name + " must be a str; got " + racpy::describe(v));
+      s.scenario = v.cast<std::string>();
+    } else if (k == "law") s.law = racpy::to_enum<Law>(v, name);
+    else if (k == "duration") real(s.duration);
+    else if (k == "model_scale") real(s.model_scale);
+    else if (k == "link_mass_scale") real(s.link_mass_scale);
+    else if (k == "payload_mass") real(s.payload_mass);
+    else if (k == "payload_scale") real(s.payload_scale);
+    else if (k == "payload_time") real(s.payload_time);
+    else if (k == "friction_scale") real(s.friction_scale);
+    else if (k == "effort_scale") real(s.effort_scale);
+    else if (k == "torque_limit") real(s.torque_limit);
+    else if (k == "x_noise_std") real(s.x_noise_std);
+    else if (k == "rate_hz") real(s.rate_hz);
+    else if (k == "alpha") real(s.alpha);
+    else if (k == "boundary_layer") real(s.boundary_layer);
+    else if (k == "seed") s.seed = racpy::to_uint64(v, name);
+    else racpy::raise(PyExc_ValueError, where + " has no field '" + k + "' (fields: " + kSpecFields + ")");
+  }
+  try {
+    s.validate();
+  } catch (const std::invalid_argument& e) {
+    racpy::raise(PyExc_ValueError, where + ": " + e.what());
+  }
+  return s;
+}
+
+std::vector<TaskStudySpec> specs_from(const py::handle& seq, const std::string& fn) {
+  if (PyUnicode_Check(seq.ptr()) || PyDict_Check(seq.ptr()) || !PySequence_Check(seq.ptr()))
+    racpy::raise(PyExc_TypeError, fn + ": specs must be a sequence of dicts; got " + racpy::describe(seq));
+  py::sequence sq = py::reinterpret_borrow<py::sequence>(seq);
+  std::vector<TaskStudySpec> out;
+  out.reserve(sq.size());
+  for (std::size_t i = 0; i < sq.size(); ++i)
+    out.push_back(spec_from(sq[i], fn + ": run " + std::to_string(i) + " of " + std::to_string(sq.size())));
+  return out;
+}
+
+TaskStudyOptions options_from(const py::handle& t_from, const py::handle& window, const py::handle& bound_mm,
+                              const py::handle& bound_deg, const py::handle& chattering_max) {
+  TaskStudyOptions o;
+  o.t_from_s = racpy::to_real(t_from, "t_from_s");
+  o.recovery_window_s = racpy::to_real(window, "recovery_window_s");
+  o.bound_mm = racpy::to_real(bound_mm, "bound_mm");
+  o.bound_deg = racpy::to_real(bound_deg, "bound_deg");
+  o.chattering_max = racpy::to_real(chattering_max, "chattering_max");
+  return o;
+}
+
+/// The full log of one task-study run with what TaskResult needs.
+struct TaskRunLog {
+  ChainTaskLog L;
+  std::string name, task;
+  int dof = 0, law = 0;
+  Eigen::VectorXd effort, tau_max, Kp, Kd, payload_true;
+  double payload_time = -1.0, nominal_scale = 1.0;
+  TaskRunMetrics metrics;
+};
+
+py::array_t<double> rows_of(const std::vector<double>& v, std::size_t n, std::size_t cols) {
+  py::array_t<double> a({n, cols});
+  if (n * cols) std::memcpy(a.mutable_data(), v.data(), sizeof(double) * n * cols);
+  return a;
+}
+py::array_t<double> vec_of(const Eigen::VectorXd& v) {
+  py::array_t<double> a(v.size());
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.mutable_data()[i] = v[i];
+  return a;
+}
+
+py::dict metrics_dict(const TaskRunMetrics& r) {
+  py::dict d;
+  d["success"] = r.success;
+  d["tracking_met"] = r.tracking_met;
+  d["recovery_met"] = r.recovery_met;
+  d["torque_met"] = r.torque_met;
+  d["chattering_met"] = r.chattering_met;
+  d["max_e_mm"] = r.m.max_e_mm;
+  d["rms_e_outside_mm"] = r.rms_e_outside_mm;
+  d["rms_e_mm"] = r.m.rms_e_mm;
+  d["max_e_deg"] = r.orientation ? r.m.max_e_deg : NAN;
+  d["max_e_after_event_mm"] = r.m.max_e_after_event_mm;
+  d["recovery_s"] = r.m.recovery_s;
+  d["torque_ratio"] = r.m.torque_ratio;
+  d["peak_tau_Nm"] = r.peak_tau_Nm;
+  d["chattering_Nm"] = r.m.chattering;
+  d["payload_mass_end_kg"] = r.payload_mass_end;
+  d["event"] = r.event;
+  d["diverged"] = r.diverged;
+  d["divergence_time_s"] = r.divergence_time_s;
+  d["fault_samples"] = r.fault_samples;
+  d["status_union"] = r.status_union;
+  d["duration_s"] = r.duration_s;
+  return d;
+}
+
+py::dict log_dict(const TaskRunLog& g) {
+  const ChainTaskLog& L = g.L;
+  const std::size_t n = L.n, N = static_cast<std::size_t>(g.dof), P = static_cast<std::size_t>(L.num_parameters);
+  py::dict d;
+  d["name"] = g.name;
+  d["dof"] = g.dof;
+  d["task"] = g.task;
+  py::array_t<double> t(n);
+  if (n) std::memcpy(t.mutable_data(), L.t.data(), sizeof(double) * n);
+  d["t"] = t;
+  d["q"] = rows_of(L.q, n, N);
+  d["qd"] = rows_of(L.qd, n, N);
+  d["tau"] = rows_of(L.tau, n, N);
+  d["p"] = rows_of(L.p, n, 3);
+  d["p_d"] = rows_of(L.p_d, n, 3);
+  d["e_p"] = rows_of(L.e_p, n, 3);
+  d["e_o"] = rows_of(L.e_o, n, 3);
+  d["P_hat"] = rows_of(L.P_hat, n, P);
+  py::array_t<std::uint32_t> st(n);
+  if (n) std::memcpy(st.mutable_data(), L.status.data(), sizeof(std::uint32_t) * n);
+  d["status"] = st;
+  d["effort"] = vec_of(g.effort);
+  d["payload_true"] = vec_of(g.payload_true);
+  d["payload_time"] = g.payload_time;
+  d["diverged"] = L.diverged;
+  d["divergence_time"] = L.divergence_time;
+  d["status_union"] = L.status_union;
+  d["dt"] = L.dt;
+  d["law"] = g.law;
+  d["nominal_scale"] = g.nominal_scale;
+  d["unknown"] = "payload";
+  d["tau_max"] = vec_of(g.tau_max);
+  d["Kp"] = vec_of(g.Kp);
+  d["Kd"] = vec_of(g.Kd);
+  d["study_metrics"] = metrics_dict(g.metrics);
+  return d;
 }
 
 }  // namespace
@@ -117,4 +664,93 @@ void bind_study(py::module_& m) {
       "Run scenarios on a std::thread pool (GIL released) keeping only their metrics (rac/study.hpp); "
       "returns a dict of numpy columns, one entry per scenario. progress(n) is called with the number of "
       "newly finished runs.");
+
+  m.def(
+      "study_task_run_metrics",
+      [](const py::handle& specs_, const py::handle& threads_, const py::handle& t_from_s,
+         const py::handle& recovery_window_s, const py::handle& bound_mm, const py::handle& bound_deg,
+         const py::handle& chattering_max, const py::object& progress) {
+        const std::vector<TaskStudySpec> specs = specs_from(specs_, "study_task_run_metrics");
+        const int threads = static_cast<int>(racpy::to_integer(threads_, "threads", 1, 4096));
+        const TaskStudyOptions o = options_from(t_from_s, recovery_window_s, bound_mm, bound_deg, chattering_max);
+        if (!progress.is_none() && !PyCallable_Check(progress.ptr()))
+          racpy::raise(PyExc_TypeError, "progress must be callable or None; got " + racpy::describe(progress));
+        std::vector<TaskRunMetrics> out;
+        racpy::watch([&](std::atomic<bool>& stop, std::atomic<std::size_t>& done) {
+          run_task_metrics_batch(specs, o, threads, out, &done, &stop);
+        }, specs.size(), progress, "study_task_run_metrics:");
+        using R = TaskRunMetrics;
+        py::dict d;
+        d["success"] = task_column<bool>(out, [](const R& r) { return r.success; });
+        d["tracking_met"] = task_column<bool>(out, [](const R& r) { return r.tracking_met; });
+        d["recovery_met"] = task_column<bool>(out, [](const R& r) { return r.recovery_met; });
+        d["torque_met"] = task_column<bool>(out, [](const R& r) { return r.torque_met; });
+        d["chattering_met"] = task_column<bool>(out, [](const R& r) { return r.chattering_met; });
+        d["max_e_mm"] = task_column<double>(out, [](const R& r) { return r.m.max_e_mm; });
+        d["rms_e_outside_mm"] = task_column<double>(out, [](const R& r) { return r.rms_e_outside_mm; });
+        d["rms_e_mm"] = task_column<double>(out, [](const R& r) { return r.m.rms_e_mm; });
+        d["max_e_deg"] = task_column<double>(out, [](const R& r) { return r.orientation ? r.m.max_e_deg : NAN; });
+        d["max_e_after_event_mm"] = task_column<double>(out, [](const R& r) { return r.m.max_e_after_event_mm; });
+        d["recovery_s"] = task_column<double>(out, [](const R& r) { return r.m.recovery_s; });
+        d["torque_ratio"] = task_column<double>(out, [](const R& r) { return r.m.torque_ratio; });
+        d["peak_tau_Nm"] = task_column<double>(out, [](const R& r) { return r.peak_tau_Nm; });
+        d["chattering_Nm"] = task_column<double>(out, [](const R& r) { return r.m.chattering; });
+        d["payload_mass_end_kg"] = task_column<double>(out, [](const R& r) { return r.payload_mass_end; });
+        d["event"] = task_column<bool>(out, [](const R& r) { return r.event; });
+        d["diverged"] = task_column<bool>(out, [](const R& r) { return r.diverged; });
+        d["divergence_time_s"] = task_column<double>(out, [](const R& r) { return r.divergence_time_s; });
+        d["fault_samples"] = task_column<std::int64_t>(out, [](const R& r) { return r.fault_samples; });
+        d["status_union"] = task_column<std::uint32_t>(out, [](const R& r) { return r.status_union; });
+        d["duration_s"] = task_column<double>(out, [](const R& r) { return r.duration_s; });
+        return d;
+      },
+      py::arg("specs"), py::arg("threads") = 2, py::arg("t_from_s") = 1.0, py::arg("recovery_window_s") = 0.5,
+      py::arg("bound_mm") = 1.0, py::arg("bound_deg") = 0.1, py::arg("chattering_max") = 0.05,
+      py::arg("progress") = py::none(),
+      "Run task-scenario specs (dicts of TaskStudySpec fields: scenario, law, conditions) on a std::thread pool "
+      "(GIL released) keeping only the claim's metrics (rac/study.hpp); returns a dict of numpy columns.");
+
+  m.def(
+      "study_task_simulate",
+      [](const py::handle& specs_, const py::handle& threads_, const py::handle& t_from_s,
+         const py::handle& recovery_window_s, const py::handle& bound_mm, const py::handle& bound_deg,
+         const py::handle& chattering_max, const py::object& progress) {
+        const std::vector<TaskStudySpec> specs = specs_from(specs_, "study_task_simulate");
+        const int threads = static_cast<int>(racpy::to_integer(threads_, "threads", 1, 4096));
+        const TaskStudyOptions o = options_from(t_from_s, recovery_window_s, bound_mm, bound_deg, chattering_max);
+        if (!progress.is_none() && !PyCallable_Check(progress.ptr()))
+          racpy::raise(PyExc_TypeError, "progress must be callable or None; got " + racpy::describe(progress));
+        std::vector<TaskRunLog> logs(specs.size());
+        racpy::watch([&](std::atomic<bool>& stop, std::atomic<std::size_t>& done) {
+          run_batch(specs.size(), threads, stop, [&](std::size_t i) {
+            with_task_study_run(specs[i], [&](auto& run) {
+              run.run(&stop);
+              const auto& sc = run.scenario();
+              TaskRunLog& g = logs[i];
+              g.L = run.log();
+              g.name = sc.name;
+              g.dof = static_cast<int>(sc.q0.size());
+              g.task = sc.orientation_logged ? "pose" : "position";
+              g.law = static_cast<int>(sc.controller.law);
+              g.effort = effort_or_default(run.truth());
+              g.tau_max = sc.controller.tau_max;
+              g.Kp = sc.controller.Kp;
+              g.Kd = sc.controller.Kd;
+              g.payload_true = sc.payload_enabled ? Params10(sc.payload) : Params10(Params10::Zero());
+              g.payload_time = sc.payload_enabled ? sc.payload_time : -1.0;
+              g.nominal_scale = sc.nominal_scale;
+              g.metrics = task_run_metrics(g.L, g.effort, sc.payload_time, sc.payload_enabled, sc.orientation_logged, o);
+            });
+          }, &done);
+        }, specs.size(), progress, "study_task_simulate:");
+        py::list out;
+        for (const TaskRunLog& g : logs) out.append(log_dict(g));
+        return out;
+      },
+      py::arg("specs"), py::arg("threads") = 2, py::arg("t_from_s") = 1.0, py::arg("recovery_window_s") = 0.5,
+      py::arg("bound_mm") = 1.0, py::arg("bound_deg") = 0.1, py::arg("chattering_max") = 0.05,
+      py::arg("progress") = py::none(),
+      "The runs of study_task_run_metrics with their full logs: a list of dicts with the arrays of "
+      "simulate_task (rac.task_scenarios.TaskResult.from_core), the gains Kp, Kd, tau_max used and the "
+      "metrics (study_metrics).");
 }
