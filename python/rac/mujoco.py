@@ -714,6 +714,17 @@ def check_chain_model(name: str = "panda_payload", samples: int = 20, seed: int 
             "last_link_rel": link, "last_link_payload_rel": link_pay}
 
 
+def _identifies(name: str, loop) -> bool:
+    """Whether the scenario's controller loop runs the load identifier (builds without
+    one: False)."""
+    if not hasattr(loop, "payload_identified"):
+        return False
+    for attr in ("identify", "identified"):
+        if hasattr(loop, attr):
+            return bool(getattr(loop, attr))
+    return bool(_core.simulate_task(name, duration=float(loop.dt)).get("identified", False))
+
+
 def simulate_task_mujoco(name: str = "panda_payload", duration: float | None = None,
                          payload_time: float | None = None, friction_in_stages: bool = True):
     """Run a task scenario with rac's controller (stepped from Python) on MuJoCo's
@@ -743,8 +754,9 @@ def simulate_task_mujoco(name: str = "panda_payload", duration: float | None = N
         raise ValueError("duration must be finite and > 0")
     steps = int(round(T / dt))
     rows = steps + 1
+    n_par = len(np.asarray(loop.P_hat))  # the controller's unknowns (10 for the payload alone)
     A = {k: np.zeros((rows, c)) for k, c in (("q", n), ("qd", n), ("tau", n), ("p", 3), ("p_d", 3), ("e_p", 3),
-                                               ("e_o", 3), ("P_hat", 10))}
+                                               ("e_o", 3), ("P_hat", n_par))}
     t_arr = np.arange(rows) * dt
     status = np.zeros(rows, dtype=np.uint32)
     plant.set_state(np.asarray(loop.q0), np.zeros(n))
@@ -756,6 +768,9 @@ def simulate_task_mujoco(name: str = "panda_payload", duration: float | None = N
     attached = t_pay < 0
     with_o = bool(loop.orientation_logged)
     sub = int(loop.substeps)
+    identified = _identifies(name, loop)
+    if identified:  # the load identifier runs inside loop.step, beside the controller
+        A["payload_id"] = np.zeros((rows, 10))
     diverged, t_div = False, math.nan
     row = 0
     for k in range(rows):
@@ -770,6 +785,8 @@ def simulate_task_mujoco(name: str = "panda_payload", duration: float | None = N
         ref = loop.reference(t)
         Tp = plant.tip_pose()
         A["q"][k], A["qd"][k], A["tau"][k] = q, qd, tau
+        if identified:
+            A["payload_id"][k] = loop.payload_identified
         A["p"][k], A["p_d"][k] = Tp[:3, 3], ref["p"]
         A["e_p"][k] = ref["p"] - Tp[:3, 3]
         if with_o:
@@ -790,4 +807,7 @@ def simulate_task_mujoco(name: str = "panda_payload", duration: float | None = N
     d = {"name": name + "_mujoco", "t": t_arr[:row], "status": status[:row], "effort": np.asarray(loop.effort),
          "payload_true": np.asarray(loop.payload_true), "payload_time": t_pay, "diverged": diverged,
          "divergence_time": t_div, "dt": dt, "dof": n, "plant": "mujoco", **A}
+    if identified:
+        d["load_events"] = np.asarray(loop.load_events, dtype=float)
+        d["identified"] = True
     return TaskResult.from_core(d, name=name + "_mujoco")

@@ -145,6 +145,7 @@ def test_mujoco_metrics_within_10_percent_of_rac(name, request):
     if name == "ur5_pose":
         floors["max_e_deg"] = 0.0  # the Panda's task is position only
     assert not b["diverged"]
+    floors["payload_mass_9s"] = 0.0  # the estimate the result reports (the load identifier's where it runs)
     for k, floor in floors.items():
         assert math.isfinite(a[k]), (k, a[k])
         assert b[k] == pytest.approx(a[k], rel=0.10, abs=floor), (name, k, a[k], b[k])
@@ -178,3 +179,24 @@ def test_mujoco_trajectory_equals_rac_sample_by_sample(name, payload_time):
 def test_sample_check_catches_friction_applied_once_per_step():
     d = _sample_differences("panda_payload", 0.05, 0.3, friction_in_stages=False)
     assert d["q"] > 1e3 * SAMPLE_TOL["q"], d
+
+
+def test_mujoco_passive_callback_is_restored_after_a_step():
+    # MuJoCo's mjcb_passive is process-wide: the chain plant installs its friction only
+    # while it steps and puts back whatever was there.
+    from rac.mujoco import MujocoChainPlant
+
+    def other(m, d):
+        pass
+
+    loop = _core.task_loop("ur5_pose")
+    plant = MujocoChainPlant(loop)
+    plant.set_state(np.asarray(loop.q0), np.full(6, 0.1))
+    mujoco.set_mjcb_passive(other)
+    try:
+        plant.step(np.zeros(6), 2)
+        assert mujoco.get_mjcb_passive() is other
+    finally:
+        mujoco.set_mjcb_passive(None)
+    plant.step(np.zeros(6), 1)
+    assert mujoco.get_mjcb_passive() is None
