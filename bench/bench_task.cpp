@@ -16,6 +16,8 @@
 //    pseudo-inverse, null-space term, sliding variable, robust term, adaptation update,
 //    projection, torque clip). Checked against rac's step before timing.
 //  - panda_payload/pieces: the parts of rac's step timed alone (where the time goes).
+//  - panda_payload/plant, closed_loop_10s: the plant's aba and friction per RK4 stage, and
+//    the whole 10 s loop ChainTaskSimulation::run (what rac.simulate('panda_payload') runs).
 //  - ur5_pose/rac: TaskController<ChainModel<6>, Pose6> from rac::ur5_pose_scenario().
 //  - two_link: rac::Controller (paper configuration, with and without the V diagnostic,
 //    boundary layer) and, when the headers have it, TaskController<TwoLinkModel,
@@ -291,16 +293,55 @@ void bench_panda_pieces(const rac::PandaPayloadScenario& sc, const ChainInputs<7
     fb = W(0, 0) * 1e-300;
     do_not_optimize(W);
   });
-  bench("ChainModel::dynamics (after update)", "tau_nominal and W (the model part of the step)",
+  typename ChainModel<7>::Regressor Wd(7, model.num_parameters());
+  bench("ChainModel update + dynamics", "update, then tau_nominal and W (the model part of the step)",
         [&](const JointVec<7>& qd) {
           model.update(q, qd);
           JointVec<7> tn;
-          typename ChainModel<7>::Regressor Wd(7, model.num_parameters());
           model.dynamics(qd, qd, tn, &Wd);
           fb = tn[0];
           do_not_optimize(tn);
           do_not_optimize(Wd);
         });
+}
+
+/// Where the time of the closed loop goes (rac.simulate('panda_payload') from Python
+/// is this loop plus set-up and array copies): the plant's forward dynamics and friction
+/// per RK4 stage, and the whole 10 s loop (ChainTaskSimulation::run, the shipped scenario).
+void bench_panda_loop(const rac::PandaPayloadScenario& sc, const ChainInputs<7>& in, Harness& h,
+                      std::vector<Result>& rs, long calls, long warmup, long loops) {
+  using namespace rac;
+  const SerialChain<7> truth(sc.arm);
+  ChainData<7> d;
+  const ChainParams<7> theta = truth.parameters();
+  std::size_t i = 0;
+  double fb = 0.0;
+  auto f = [&] {
+    JointVec<7> q = in.m[i & kMask].q;
+    q[0] += 0.0 * fb;
+    const JointVec<7> qdd = aba(truth, d, theta, q, in.m[i & kMask].qd, JointVec<7>(JointVec<7>::Constant(1.0)));
+    fb = qdd[0];
+    do_not_optimize(qdd);
+    ++i;
+  };
+  rs.push_back(h.run("panda_payload/plant", "aba (one RK4 stage; 4 per substep)", f, calls, warmup,
+                     "rac::aba on the true arm, 7 joints"));
+  i = 0;
+  auto g = [&] {
+    const JointVec<7>& qd = in.m[i & kMask].qd;
+    JointVec<7> tf = friction_torque(truth, qd, 0.0);
+    for (int j = 0; j < 7; ++j)
+      tf[j] -= sc.friction.viscous[j] * qd[j] + sc.friction.coulomb[j] * std::tanh((qd[j] + 0.0 * fb) / sc.friction.eps);
+    fb = tf[0] * 1e-300;
+    do_not_optimize(tf);
+    ++i;
+  };
+  rs.push_back(h.run("panda_payload/plant", "friction (one RK4 stage: 7 tanh)", g, calls, warmup,
+                     "the scenario's viscous + Coulomb tanh friction, as chain_simulation.hpp's accel()"));
+  ChainTaskSimulation<7, Position3> sim(sc);  // allocates the log; run() does not
+  auto r = [&] { do_not_optimize(sim.run()); };
+  rs.push_back(h.run_long("panda_payload/closed_loop_10s", "ChainTaskSimulation::run", r, std::min(loops, 30L), 2,
+                          "10 s at 1 kHz: 10001 controller steps, 10000 x 2 RK4 substeps (8 aba), every sample logged"));
 }
 
 #if defined(RAC_BENCH_WITH_PINOCCHIO)
@@ -529,6 +570,7 @@ int main(int argc, char** argv) {
     bench_panda_pinocchio(sc, in, h, rs, opt.calls, opt.warmup, notes);
 #endif
     bench_panda_pieces(sc, in, h, rs, opt.calls, opt.warmup);
+    bench_panda_loop(sc, in, h, rs, opt.calls, opt.warmup, opt.loops);
   }
   {
     const rac::Ur5PoseScenario sc = rac::ur5_pose_scenario();
