@@ -4,8 +4,12 @@
 // the SO(3) error rate against differences of log(R_d R^T); X_ddot_p and qdd_p are
 // the time derivatives of X_dot_p and qd_p (central differences along a trajectory,
 // posture term included); the posture term does not move the task (J (I - J^+ J) = 0);
-// zero allocations in step(); bad inputs name their field. Closed-loop outcomes of
-// panda_payload and ur5_pose are in test_task_scenarios.cpp.
+// zero allocations in step(); bad inputs name their field. Unknown::payload_and_link_scales:
+// W P = rnea(scaled links + payload) - rnea(nominal), and the last link's scale column lies
+// in the span of the payload columns (why a payload and the last link's error cannot be
+// told apart). The consistent body of the controller stays physically consistent and the
+// posture excitation stays out of the task. Closed-loop outcomes of panda_payload and
+// ur5_pose (and the load identifier) are in test_task_scenarios.cpp.
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -181,6 +185,124 @@ void test_derivatives(const ChainDescription& d, const TaskPath& path, const Joi
   CHECK_MSG(wn < 1e-10, "null space %g%g%g", wn, 0.0, 0.0);
 }
 
+
+template <int N>
+void test_scales_regressor(const ChainDescription& d) {
+  const SerialChain<N> c(d);
+  const SerialChain<N> nominal = c.scaled(0.8);
+  ChainModel<N> model(nominal, Unknown::payload_and_link_scales);
+  CHECK(model.num_parameters() == 10 + N - 1);
+  ChainData<N> data;
+  std::mt19937_64 g(5);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  // a truth: every link but the last scaled by 1 + d_i, a payload (with the last link's own error in it)
+  Eigen::Matrix<double, N - 1, 1> dsc;
+  for (int i = 0; i < N - 1; ++i) dsc[i] = 0.3 * U(g);
+  const Params10 pay = box_payload(1.3, Eigen::Vector3d(-0.01, 0.04, 0.03), Eigen::Vector3d(0.05, 0.08, 0.1));
+  ChainParams<N> th = nominal.parameters();
+  for (int i = 0; i < N - 1; ++i) th.template segment<10>(10 * i) *= 1.0 + dsc[i];
+  th.template segment<10>(10 * (N - 1)) += nominal.payload_in_last_frame(pay);
+  typename ChainModel<N>::ParamVector P(10 + N - 1);
+  P << pay, dsc;
+  double worst = 0.0, worst_rank = 0.0;
+  for (int k = 0; k < 50; ++k) {
+    const JointVec<N> q = random_q(c, g);
+    JointVec<N> qd, v, a;
+    for (int i = 0; i < N; ++i) qd[i] = 2 * U(g), v[i] = 2 * U(g), a[i] = 3 * U(g);
+    model.update(q, qd);
+    JointVec<N> tau_nom;
+    typename ChainModel<N>::Regressor W(N, 10 + N - 1);
+    model.dynamics(v, a, tau_nom, &W);
+    const JointVec<N> t0 = rnea_slotine_li(nominal, data, q, qd, v, a);
+    const JointVec<N> t1 = rnea_slotine_li(nominal, data, th, q, qd, v, a);
+    const double s = 1.0 + t1.cwiseAbs().maxCoeff();
+    worst = std::max(worst, ((t1 - t0) - W * P).cwiseAbs().maxCoeff() / s);
+    worst = std::max(worst, (tau_nom - t0).cwiseAbs().maxCoeff() / s);
+    // the last link's scale column Y_N theta_k,N = (Y_N T) (T^-1 theta_k,N): in the payload columns' span
+    ChainRegressor<N> Y;
+    regressor_slotine_li(nominal, data, q, qd, v, a, Y);
+    const JointVec<N> col = Y.template rightCols<10>() * nominal.parameters().template tail<10>();
+    const JointVec<N> via = W.leftCols(10) * model.tip_body_nominal();
+    worst_rank = std::max(worst_rank, (col - via).cwiseAbs().maxCoeff() / (1.0 + col.cwiseAbs().maxCoeff()));
+  }
+  std::printf("%s: payload_and_link_scales W P = rnea difference to %.2g; last link's scale column = payload "
+              "columns x T^-1 theta_k,N to %.2g\n", d.name.c_str(), worst, worst_rank);
+  CHECK_MSG(worst < 1e-12, "scales regressor %g%g%g", worst, 0.0, 0.0);
+  CHECK_MSG(worst_rank < 1e-12, "collinearity %g%g%g", worst_rank, 0.0, 0.0);
+}
+
+// The controller's consistent body (natural gradient and projection) stays a physical body
+// along a closed-loop run; with projection the tracking claim holds (the natural gradient
+// from a light start body is slow to take the payload up: printed, bounded); the posture
+// excitation turns the wrist without disturbing the task.
+void test_consistent_body_and_excitation() {
+  for (int mode = 0; mode < 2; ++mode) {
+    PandaPayloadScenario sc = panda_payload_scenario();
+    sc.duration = 6.0;
+    auto& c = sc.controller;
+    ChainModel<7> cm(SerialChain<7>(sc.arm).scaled(sc.nominal_scale), Unknown::payload);
+    c.consistent_block = 0;
+    c.consistent_mode = mode == 0 ? adaptation::ConsistentMode::bregman : adaptation::ConsistentMode::projected;
+    c.consistent_gain = 10.0;
+    // the payload block is a body of its own here (prior from the rated payload, not the truth)
+    c.consistent_offset = adaptation::pseudo_inertia_ball(0.05, Eigen::Vector3d::Zero(), 0.05);
+    c.consistent_prior.mass_lo = 0.0;
+    c.consistent_prior.mass_hi = 3.05;
+    c.consistent_prior.com_lo.setConstant(-0.15);
+    c.consistent_prior.com_hi.setConstant(0.15);
+    ChainTaskSimulation<7, Position3> sim(sc);
+    const ChainTaskLog& L = sim.run();
+    double min_eig = 1e300;
+    for (std::size_t k = 0; k < L.n; k += 10) {
+      Params10 b = c.consistent_offset;
+      for (int i = 0; i < 10; ++i) b[i] += L.P_hat[10 * k + i];
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> es(adaptation::pseudo_inertia(b), Eigen::EigenvaluesOnly);
+      min_eig = std::min(min_eig, es.eigenvalues()[0] / std::max(b[0], 1e-12));
+    }
+    const TaskMetrics m = task_metrics(L, effort_or_default(sim.truth()), 1.0, sc.payload_time, 0.5, 1.0);
+    std::printf("panda_payload with the consistent body (%s): min eig J / m %.3g over the run, max |e| %.3f mm, "
+                "recovery %.3f s, chattering %.4f\n", mode == 0 ? "natural gradient" : "projection", min_eig,
+                m.max_e_mm, m.recovery_s, m.chattering);
+    CHECK(!L.diverged);
+    CHECK_MSG(min_eig >= -1e-9, "pseudo-inertia %g%g%g", min_eig, 0.0, 0.0);
+    if (mode == 1) {  // projection: the claim holds
+      CHECK_MSG(m.max_e_mm < 1.0, "max e %g mm%g%g", m.max_e_mm, 0.0, 0.0);
+      CHECK_MSG(m.recovery_s <= 0.5, "recovery %g%g%g", m.recovery_s, 0.0, 0.0);
+    } else {
+      // natural gradient from a light start body: its rate scales with the body (J S J), so it
+      // picks the 2 kg up slowly (measured 1.77 mm after the event, recovery 1.5 s): bounded only
+      CHECK_MSG(m.max_e_mm < 5.0, "max e %g mm%g%g", m.max_e_mm, 0.0, 0.0);
+    }
+  }
+  {
+    PandaPayloadScenario sc = panda_payload_scenario();
+    sc.duration = 6.0;
+    sc.controller.posture_amplitude << 0, 0, 0, 0, 0.3, 0.3, 0.3;
+    sc.controller.posture_omega << 0, 0, 0, 0, 1.3, 1.7, 2.3;
+    ChainTaskSimulation<7, Position3> sim(sc);
+    const ChainTaskLog& L = sim.run();
+    const TaskMetrics m = task_metrics(L, effort_or_default(sim.truth()), 1.0, sc.payload_time, 0.5, 1.0);
+    double lo = 1e9, hi = -1e9;
+    for (std::size_t k = 1000; k < L.n; ++k) lo = std::min(lo, L.q[7 * k + 6]), hi = std::max(hi, L.q[7 * k + 6]);
+    std::printf("panda_payload with null-space excitation (0.3 rad on joints 5-7): joint 7 swings %.3f rad, "
+                "max |e| %.3f mm, recovery %.3f s, chattering %.4f\n", hi - lo, m.max_e_mm, m.recovery_s,
+                m.chattering);
+    CHECK(!L.diverged);
+    CHECK_MSG(hi - lo > 0.3, "joint 7 swing %g%g%g", hi - lo, 0.0, 0.0);
+    CHECK_MSG(m.max_e_mm < 1.0, "max e %g mm%g%g", m.max_e_mm, 0.0, 0.0);
+  }
+  PandaPayloadScenario bad = panda_payload_scenario();
+  bad.controller.consistent_block = 5;  // 5 + 10 > 10 parameters
+  CHECK_THROWS_WITH((ChainTaskSimulation<7, Position3>(bad)), "TaskControllerConfig.consistent_block");
+  bad = panda_payload_scenario();
+  bad.controller.consistent_block = 0;  // offset 0 + P_hat0 0: no body to start the natural gradient from
+  bad.controller.consistent_prior.mass_hi = 3.0;
+  CHECK_THROWS_WITH((ChainTaskSimulation<7, Position3>(bad)), "TaskControllerConfig.consistent_offset");
+  bad = panda_payload_scenario();
+  bad.identifier.detect_factor = 0.5;
+  CHECK_THROWS_WITH((ChainTaskSimulation<7, Position3>(bad)), "LoadIdentifierConfig.detect_factor");
+}
+
 void test_no_allocation_and_bad_input() {
   PandaPayloadScenario sc = panda_payload_scenario();
   const SerialChain<7> c(sc.arm);
@@ -232,6 +354,8 @@ int main() {
   test_jacobian_dot<6>(robots::ur5());
   test_payload_regressor<7>(robots::panda());
   test_payload_regressor<6>(robots::ur5());
+  test_scales_regressor<7>(robots::panda());
+  test_scales_regressor<6>(robots::ur5());
   test_so3();
   {
     const PandaPayloadScenario p = panda_payload_scenario();
@@ -241,5 +365,6 @@ int main() {
     test_derivatives<6, Pose6>(u.arm, u.path, u.q0, 0.0);
   }
   test_no_allocation_and_bad_input();
+  test_consistent_body_and_excitation();
   return rac_test::finish("test_task_chain");
 }

@@ -2,15 +2,23 @@
 // rac's chain plant (RK4 on ABA, friction, payload event), with the claim's bounds:
 //  panda_payload: |e_p| < 1 mm from 1 s to 10 s except the 0.5 s after the payload
 //    event, back below 1 mm within 0.5 s of it, |tau_i| <= effort_i, chattering
-//    (mean |dtau| per sample) <= 0.05 N m; with the exact nominal arm the payload
-//    mass estimate at 9 s within 5 % of 2 kg (with the stated 20 % arm error the
-//    payload estimate absorbs the arm's error: printed, not asserted).
+//    (mean |dtau| per sample) <= 0.05 N m; with the exact nominal arm the control
+//    law's payload estimate at 9 s within 5 % of 2 kg (with the stated 20 % arm error
+//    it absorbs the arm's error: printed, not asserted).
+//  the load identifier (rac/adaptation/load_identifier.hpp) on panda_payload, with the
+//    stated 20 % arm error: one load event, within 50 ms of the attachment; the payload
+//    mass within 5 % and its centre of mass within 1 cm by 9 s; nothing reported
+//    before the event. On cases the scenario does not name: no payload (no event, zero
+//    payload), another payload (0.8 kg, CoM (3, -2, 8) cm, attached at 5.5 s, judged
+//    4 s later), a load released again (a second event, the estimate back near 0),
+//    an exciting null-space motion, and another nominal error (x 1.15).
 //  ur5_pose: |e_p| < 1 mm and |e_o| < 0.1 deg from 1 s on; the same torque and
 //    chattering rules.
 // The second run of a simulation allocates nothing. The payload regressor's
 // excitation along the circle is printed (condition number of sum W^T W).
 #include <cmath>
 #include <cstdio>
+#include <random>
 
 #include <Eigen/Eigenvalues>
 
@@ -103,10 +111,117 @@ void test_ur5() {
   CHECK_MSG(m.chattering <= 0.05, "chattering %g%g%g", m.chattering, 0.0, 0.0);
 }
 
+
+double com_error(const Params10& est, const Params10& truth) {
+  if (est[0] <= 1e-9) return INFINITY;
+  return (est.segment<3>(1) / est[0] - truth.segment<3>(1) / truth[0]).norm();
+}
+Params10 payload_at(const ChainTaskLog& L, double t) {
+  const std::size_t k = std::min<std::size_t>(L.n - 1, static_cast<std::size_t>(std::llround(t / L.dt)));
+  Params10 p;
+  for (int i = 0; i < 10; ++i) p[i] = L.payload_id[10 * k + i];
+  return p;
+}
+
+void identify_case(const char* what, PandaPayloadScenario sc, double t_judge, int events_expected) {
+  ChainTaskSimulation<7, Position3> sim(sc);
+  const ChainTaskLog& L = sim.run();
+  CHECK(!L.diverged);
+  const Params10 est = payload_at(L, t_judge);
+  const Params10 before = payload_at(L, sc.payload_time - 0.05);
+  const double mt = sc.payload_enabled ? sc.payload[0] : 0.0;
+  std::printf("load identifier, %s: %zu load event(s)", what, L.load_events.size());
+  for (double te : L.load_events) std::printf(" at %.3f s", te);
+  std::printf("; payload at %.1f s: m %.4f kg (truth %.3f)", t_judge, est[0], mt);
+  if (mt > 0.0)
+    std::printf(", c (%.4f, %.4f, %.4f) m, %.2f mm from the truth", est[1] / est[0], est[2] / est[0], est[3] / est[0],
+                1e3 * com_error(est, sc.payload));
+  std::printf("; before the event m %.4f kg\n", before[0]);
+  CHECK_MSG(static_cast<int>(L.load_events.size()) == events_expected, "%g events (expected %g)%g",
+            static_cast<double>(L.load_events.size()), static_cast<double>(events_expected), 0.0);
+  CHECK(before.cwiseAbs().maxCoeff() == 0.0);
+  if (sc.payload_enabled && events_expected >= 1) {
+    CHECK_MSG(L.load_events[0] >= sc.payload_time && L.load_events[0] <= sc.payload_time + 0.05, "event at %g s%g%g",
+              L.load_events[0], 0.0, 0.0);
+  }
+  if (events_expected == 1 && sc.payload_enabled) {
+    CHECK_MSG(std::abs(est[0] - mt) <= 0.05 * mt, "mass %g kg (truth %g)%g", est[0], mt, 0.0);
+    CHECK_MSG(com_error(est, sc.payload) <= 0.01, "CoM error %g m%g%g", com_error(est, sc.payload), 0.0, 0.0);
+  }
+  if (events_expected == 0) CHECK(est.cwiseAbs().maxCoeff() == 0.0);
+}
+
+void test_load_identifier() {
+  const PandaPayloadScenario sc = panda_payload_scenario();
+  CHECK(sc.identify);
+  identify_case("panda_payload", sc, 9.0, 1);
+  PandaPayloadScenario none = sc;
+  none.payload_enabled = false;
+  identify_case("no payload", none, 9.0, 0);
+  PandaPayloadScenario other = sc;
+  other.payload = box_payload(0.8, Eigen::Vector3d(0.03, -0.02, 0.08), Eigen::Vector3d(0.1, 0.04, 0.06));
+  other.payload_time = 5.5;
+  identify_case("0.8 kg at 5.5 s", other, 10.0, 1);
+  PandaPayloadScenario excited = sc;
+  excited.controller.posture_amplitude << 0, 0, 0, 0, 0.3, 0.3, 0.3;
+  excited.controller.posture_omega << 0, 0, 0, 0, 1.3, 1.7, 2.3;
+  identify_case("with null-space excitation", excited, 9.0, 1);
+  PandaPayloadScenario heavy = sc;
+  heavy.nominal_scale = 1.15;
+  identify_case("nominal arm x 1.15", heavy, 9.0, 1);
+  // a nominal model whose error is not a per-link scale: masses +-20 % at random, centres
+  // of mass moved by up to 1 cm, rotational inertias +-20 % (the identifier's arm model is
+  // then only approximate): printed, and the mass judged against a looser 10 %
+  {
+    PandaPayloadScenario cad = sc;
+    ChainDescription d = sc.arm;
+    std::mt19937_64 g(11);
+    std::uniform_real_distribution<double> U(-1.0, 1.0);
+    for (auto& j : d.joints) {
+      spatial::Inertia I = spatial::from_parameters(j.inertia);
+      const double m = I.m * (1.0 + 0.2 * U(g));
+      const Eigen::Vector3d c = I.h / I.m + 0.01 * Eigen::Vector3d(U(g), U(g), U(g));
+      const Eigen::Matrix3d Sc = spatial::skew(I.h / I.m);
+      const Eigen::Matrix3d Ic = (I.I - I.m * Sc.transpose() * Sc) * (1.0 + 0.2 * U(g));
+      const Eigen::Matrix3d Sn = spatial::skew(c);
+      spatial::Inertia J;
+      J.m = m;
+      J.h = m * c;
+      J.I = Ic + m * Sn.transpose() * Sn;
+      j.inertia = spatial::to_parameters(J);
+    }
+    cad.nominal_arm = d;
+    ChainTaskSimulation<7, Position3> sim(cad);
+    const ChainTaskLog& L = sim.run();
+    const Params10 est = payload_at(L, 9.0);
+    std::printf("load identifier, nominal with random per-parameter errors (not a scale): %zu event(s); payload at "
+                "9 s m %.4f kg, CoM %.2f mm from the truth\n", L.load_events.size(), est[0],
+                1e3 * com_error(est, sc.payload));
+    CHECK(!L.diverged);
+    CHECK(L.load_events.size() == 1);
+    CHECK_MSG(std::abs(est[0] - 2.0) <= 0.2, "random nominal: mass %g%g%g", est[0], 0.0, 0.0);
+  }
+
+  // released again: the plant drops the payload at 7 s (a second event), the estimate returns
+  PandaPayloadScenario drop = sc;
+  drop.duration = 10.0;
+  drop.payload_release_time = 7.0;
+  ChainTaskSimulation<7, Position3> sim(drop);
+  const ChainTaskLog& L = sim.run();
+  const Params10 after = payload_at(L, 9.5);
+  std::printf("load identifier, payload released at 7 s: %zu events", L.load_events.size());
+  for (double te : L.load_events) std::printf(" at %.3f s", te);
+  std::printf("; payload at 9.5 s m %.4f kg\n", after[0]);
+  CHECK(L.load_events.size() == 2);
+  if (L.load_events.size() == 2) CHECK(L.load_events[1] >= 7.0 && L.load_events[1] <= 7.05);
+  CHECK_MSG(std::abs(after[0]) <= 0.1, "after release %g kg%g%g", after[0], 0.0, 0.0);
+}
+
 }  // namespace
 
 int main() {
   test_panda();
   test_ur5();
+  test_load_identifier();
   return rac_test::finish("test_task_scenarios");
 }

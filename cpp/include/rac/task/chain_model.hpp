@@ -11,6 +11,16 @@
 //    Only the last block column of Y_sl is formed (one pass, N motion transforms).
 //  - Unknown::all_links (P = 10N): every link's parameters, W = Y_sl (N x 10N); the
 //    nominal torque is then Y_sl theta_k (one pass for both).
+//  - Unknown::payload_and_link_scales (P = 10 + N - 1): the stated error form "masses
+//    and inertias scaled" on links 1 .. N-1, theta_i = (1 + d_i) theta_k,i, plus the 10
+//    parameters of the tip body's deviation (payload and the last link's own error):
+//        W = [ Y_sl[:, block N] T,  Y_sl[:, block 1] theta_k,1, ...,
+//              Y_sl[:, block N-1] theta_k,N-1 ]                  (one pass, Y_sl).
+//    The last link gets no scale of its own: a payload rigidly attached at the tip
+//    changes only link N's 10 parameters, so any error of link N is exactly a payload
+//    (its column Y_N theta_k,N lies in the span of Y_N T: no data can tell them apart,
+//    test_task_chain.cpp). The payload is therefore estimated as the tip body's change
+//    at a load event (docs/task.md, "Weighing a payload").
 // The nominal torque M_k a + C_k(q, qd) v + g_k is rnea_slotine_li (Christoffel C),
 // the same factorisation as the regressor, so the proof's identity holds.
 // Parameter vectors are bounded dynamic-size Eigen types (storage for 10N inline, no
@@ -29,6 +39,7 @@ namespace rac {
 enum class Unknown : int {
   payload = 0,    ///< the payload's 10 parameters at the tip
   all_links = 1,  ///< all 10N link parameters
+  payload_and_link_scales = 2,  ///< the tip body's 10 parameters + one scale per link 1 .. N-1
 };
 
 namespace task_detail {
@@ -100,17 +111,24 @@ class ChainModel {
 
   ChainModel(const SerialChain<N>& nominal, Unknown unknown) : model_(nominal), data_(), unknown_(unknown) {
     const int u = static_cast<int>(unknown);
-    if (u != 0 && u != 1) throw std::invalid_argument("ChainModel.unknown must be payload or all_links");
+    if (u < 0 || u > 2)
+      throw std::invalid_argument("ChainModel.unknown must be payload, all_links or payload_and_link_scales");
     for (int k = 0; k < 10; ++k) T_.col(k) = model_.payload_in_last_frame(Params10::Unit(k));
     theta_k_ = model_.parameters();
+    tip_body_ = T_.fullPivLu().solve(Params10(theta_k_.template tail<10>()));
     rac::forward_kinematics(model_, data_, VecN(VecN::Zero()));
   }
 
-  int num_parameters() const noexcept { return unknown_ == Unknown::payload ? 10 : 10 * N; }
+  int num_parameters() const noexcept {
+    return unknown_ == Unknown::payload ? 10 : unknown_ == Unknown::all_links ? 10 * N : 10 + N - 1;
+  }
   Unknown unknown() const noexcept { return unknown_; }
   const SerialChain<N>& chain() const noexcept { return model_; }
   /// T: payload parameters (tip frame) -> link N parameters (F_N).
   const Eigen::Matrix<double, 10, 10>& payload_map() const noexcept { return T_; }
+  /// The nominal last link's 10 parameters in the tip frame (T^-1 theta_k,N): the tip
+  /// body of the nominal model, to which the payload block's estimate adds.
+  const Params10& tip_body_nominal() const noexcept { return tip_body_; }
 
   void update(const VecN& q, const VecN& qd) noexcept {
     q_ = q;
@@ -139,6 +157,17 @@ class ChainModel {
       *W = Y_;
       return;
     }
+    if (unknown_ == Unknown::payload_and_link_scales && W) {
+      regressor_slotine_li(model_, data_, q_, qd_, v, a, Y_);
+      tau_nominal.setZero();
+      for (int i = 0; i < N; ++i) {
+        const VecN col = Y_.template middleCols<10>(10 * i) * theta_k_.template segment<10>(10 * i);
+        tau_nominal += col;
+        if (i < N - 1) W->col(10 + i) = col;
+      }
+      W->template leftCols<10>().noalias() = Y_.template rightCols<10>() * T_;
+      return;
+    }
     tau_nominal = rnea_slotine_li(model_, data_, theta_k_, q_, qd_, v, a);  // leaves data.v, w, a
     if (W) {
       task_detail::regressor_block(model_, data_, N - 1, Yb_);
@@ -157,6 +186,7 @@ class ChainModel {
   ChainData<N> data_;
   Unknown unknown_;
   Eigen::Matrix<double, 10, 10> T_;
+  Params10 tip_body_ = Params10::Zero();
   ChainParams<N> theta_k_;
   VecN q_ = VecN::Zero(), qd_ = VecN::Zero();
   ChainJacobian<N> J_ = ChainJacobian<N>::Zero(), Jd_ = ChainJacobian<N>::Zero();

@@ -12,10 +12,12 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "rac/adaptation/load_identifier.hpp"
 #include "rac/chain/chain.hpp"
 #include "rac/task/chain_model.hpp"
 #include "rac/task/controller.hpp"
@@ -41,6 +43,9 @@ struct ChainTaskScenario {
   std::string name;
   ChainDescription arm;                 ///< the true arm (URDF)
   double nominal_scale = 0.8;           ///< nominal model = true masses and inertias x this (the stated error)
+  /// A nominal model of its own (e.g. a CAD-derived URDF) instead of the true arm scaled:
+  /// the same chain of joints; nominal_scale is then unused.
+  std::optional<ChainDescription> nominal_arm;
   Unknown unknown = Unknown::payload;   ///< what the controller adapts
   Config controller = Config(10);
   TaskPath path;
@@ -48,11 +53,21 @@ struct ChainTaskScenario {
   ChainFriction<N> friction;
   bool payload_enabled = false;
   double payload_time = 4.0;            ///< [s]
+  double payload_release_time = std::numeric_limits<double>::infinity();  ///< the payload is let go [s] (inf: never)
   Params10 payload = Params10::Zero();  ///< tip frame, about the tip origin (spatial.hpp order)
   double duration = 10.0;               ///< [s]
   int substeps = 2;                     ///< RK4 steps per controller period
   double max_joint_speed = 20.0;        ///< |qd| beyond this counts as divergence [rad/s]
   bool orientation_logged = false;      ///< log log(R_d R^T) of the true tip (pose tasks)
+  /// Run rac/adaptation/load_identifier.hpp beside the controller (it reads q, qd and the
+  /// applied torque, never changes the torque) and log its payload estimate.
+  bool identify = false;
+  adaptation::LoadIdentifierConfig identifier;
+
+  /// The controller's (and the identifier's) model of the arm.
+  SerialChain<N> nominal_model() const {
+    return nominal_arm ? SerialChain<N>(*nominal_arm) : SerialChain<N>(arm).scaled(nominal_scale);
+  }
 
   std::size_t steps() const noexcept { return static_cast<std::size_t>(std::llround(duration / controller.dt)); }
 
@@ -69,6 +84,8 @@ struct ChainTaskScenario {
          "must be finite and >= 0");
     need(std::isfinite(friction.eps) && friction.eps > 0.0, "friction.eps", "must be finite and > 0");
     need(std::isfinite(payload_time), "payload_time", "must be finite");
+    need(!std::isnan(payload_release_time) && payload_release_time > payload_time, "payload_release_time",
+         "must be after payload_time (inf: never)");
     if (payload_enabled) {
       try {
         chain_detail::check_inertia(payload, "ChainTaskScenario.payload");
@@ -87,6 +104,8 @@ struct ChainTaskLog {
   int dof = 0, num_parameters = 0;
   std::size_t n = 0;
   std::vector<double> t, q, qd, tau, p, p_d, e_p, e_o, P_hat;  ///< [s], N, N, N, 3, 3, 3, 3, P per row
+  std::vector<double> payload_id;  ///< 10 per row: the load identifier's payload (empty if not run)
+  std::vector<double> load_events; ///< times of its load events [s] (capacity reserved up front)
   std::vector<std::uint32_t> status;
   bool diverged = false;
   double divergence_time = std::numeric_limits<double>::quiet_NaN();
@@ -104,7 +123,7 @@ class ChainTaskSimulation {
   explicit ChainTaskSimulation(const Scenario& sc)
       : sc_((sc.validate(), sc)),
         truth_(sc.arm),
-        ctrl_(ChainModel<N>(truth_.scaled(sc.nominal_scale), sc.unknown), sc.controller) {
+        ctrl_(ChainModel<N>(sc.nominal_model(), sc.unknown), sc.controller) {
     theta_ = truth_.parameters();
     theta_payload_ = sc_.payload_enabled ? truth_.parameters_with_payload(sc_.payload) : theta_;
     steps_ = sc_.steps();
@@ -122,6 +141,11 @@ class ChainTaskSimulation {
     L_.e_o.resize(3 * rows);
     L_.P_hat.resize(P * rows);
     L_.status.resize(rows);
+    if (sc_.identify) {
+      id_.emplace(sc_.nominal_model(), sc_.identifier);
+      L_.payload_id.resize(10 * rows);
+      L_.load_events.reserve(adaptation::LoadIdentifier<N>::kMaxEvents);
+    }
   }
 
   /// Run from the initial state; returns the log (rows 0..n-1 written). noexcept, no allocation.
@@ -140,12 +164,16 @@ class ChainTaskSimulation {
     const int P = L.num_parameters;
     std::size_t row = 0;
     typename Controller::Measurement m;
+    JointVec<N> tau_prev = JointVec<N>::Zero();
+    if (id_) id_->reset();
+    L.load_events.clear();
     for (std::size_t k = 0;; ++k) {
       const double t = static_cast<double>(k) * dt;
       if (!payload_done && t >= sc_.payload_time) {
         theta = &theta_payload_;
         payload_done = true;
       }
+      if (sc_.payload_enabled && t >= sc_.payload_release_time) theta = &theta_;
       m.q = q_;
       m.qd = qd_;
       const TaskReference ref = sc_.path(t);
@@ -170,6 +198,14 @@ class ChainTaskSimulation {
         L.e_o[3 * row + i] = eo[i];
       }
       L.status[row] = out.status;
+      if (id_) {
+        // the identifier sees what a real one would: (q_k, qd_k) and the torque held since t_{k-1}
+        if (id_->update(m.q, m.qd, tau_prev) && L.load_events.size() < L.load_events.capacity())
+          L.load_events.push_back(t);
+        const Params10 pl = id_->payload();
+        for (int i = 0; i < 10; ++i) L.payload_id[10 * row + i] = pl[i];
+        tau_prev = out.tau;
+      }
       ++row;
       if (k >= steps_) break;
       step_plant(out.tau, *theta, dt);
@@ -191,6 +227,8 @@ class ChainTaskSimulation {
   const Scenario& scenario() const noexcept { return sc_; }
   const SerialChain<N>& truth() const noexcept { return truth_; }
   Controller& controller() noexcept { return ctrl_; }
+  /// The load identifier (null unless the scenario sets identify).
+  const adaptation::LoadIdentifier<N>* identifier() const noexcept { return id_ ? &*id_ : nullptr; }
 
  private:
   JointVec<N> accel(const JointVec<N>& q, const JointVec<N>& qd, const JointVec<N>& tau,
@@ -220,6 +258,7 @@ class ChainTaskSimulation {
   SerialChain<N> truth_;
   ChainData<N> data_;
   Controller ctrl_;
+  std::optional<adaptation::LoadIdentifier<N>> id_;
   ChainParams<N> theta_, theta_payload_;
   JointVec<N> q_ = JointVec<N>::Zero(), qd_ = JointVec<N>::Zero();
   std::size_t steps_ = 0;

@@ -20,6 +20,14 @@
 //   rho      = constant or xi_f0 + xi_f1 |qd| + xi_t                         (eq. 33)
 //   P_hat'   = Gamma W^T Z_q, explicit Euler at the controller rate, optional box
 //              projection
+//   optionally one block of 10 parameters as a physically consistent rigid body
+//   (rac/adaptation/consistent.hpp): pi = pi_0 + P_hat[b, b+10) with the drive
+//   y = W_b^T Z_q, by the natural gradient on the log-det Bregman divergence
+//   (J(pi)' = gamma J(pi) S(y) J(pi)) or by the gradient step with Gamma's block and
+//   projection onto {J(pi) >= 0, mass interval, centre-of-mass box}; the other
+//   parameters as above.
+//   In V the block's Gamma^-1 term becomes the divergence D(J || J_hat) / gamma,
+//   whose rate cancels the same tracking term -y^T pi~.
 //
 // How the proof carries over to a redundant arm (docs/task.md). With an undamped
 // J^+ (full row rank), J J^+ = I and J (I - J^+ J) = 0, so J qd_p = X_dot_p and
@@ -48,6 +56,7 @@
 
 #include <Eigen/Cholesky>
 
+#include "rac/adaptation/consistent.hpp"
 #include "rac/controller.hpp"  // Law, RhoMode, RobustMode (shared with the two-link controller)
 #include "rac/fault_policy.hpp"
 #include "rac/task/damped_inverse.hpp"
@@ -100,6 +109,20 @@ struct TaskControllerConfig {
   double fault_hold_time = 0.05;                    ///< hold: the last good torque is held this long [s]
   double posture_gain = 0.0;               ///< k_0 of the null-space posture term [1/s] (N > M)
   VecN q_posture = VecN::Zero();           ///< posture the null space is pulled towards
+  /// Null-space excitation (N > M): the posture reference moves as
+  /// q_posture + posture_amplitude .* sin(posture_omega_i t + posture_phase_i), t = k dt
+  /// counted by the controller from reset(); J (I - J^+ J) = 0 keeps it out of the task
+  /// while it turns the tip, which is what lets a payload's centre of mass be seen.
+  VecN posture_amplitude = VecN::Zero();   ///< [rad]
+  VecN posture_omega = VecN::Zero();       ///< [rad/s] per joint
+  VecN posture_phase = VecN::Zero();       ///< [rad]
+  /// Physically consistent rigid body (header): first index of its 10 parameters in
+  /// P_hat, or -1 (none). The body is consistent_offset + P_hat[block, block + 10).
+  int consistent_block = -1;
+  adaptation::ConsistentMode consistent_mode = adaptation::ConsistentMode::bregman;
+  double consistent_gain = 1.0;  ///< bregman: gamma of the block (its Gamma entries unused); projected: Gamma's block
+  adaptation::RigidBodyPrior consistent_prior;         ///< mass interval, CoM box of the whole body
+  Eigen::Matrix<double, 10, 1> consistent_offset = Eigen::Matrix<double, 10, 1>::Zero();  ///< pi_0
 
   explicit TaskControllerConfig(int num_parameters = ParamVector::RowsAtCompileTime > 0
                                                          ? int(ParamVector::RowsAtCompileTime)
@@ -168,6 +191,25 @@ struct TaskControllerConfig {
     validate_fault_policy(fault_policy, fault_damping, fault_hold_time, w.substr(0, w.size() - 1));
     need(std::isfinite(posture_gain) && posture_gain >= 0.0, "posture_gain", "must be finite and >= 0");
     need(all_finite(q_posture), "q_posture", "must be finite");
+    need(all_finite(posture_amplitude) && all_finite(posture_omega) && all_finite(posture_phase),
+         "posture_amplitude", "posture_omega and posture_phase must be finite");
+    need(consistent_block == -1 || (consistent_block >= 0 && consistent_block + 10 <= P), "consistent_block",
+         "must be -1 or the first of 10 parameters inside the " + ps + " of the model");
+    if (consistent_block >= 0) {
+      const int cm = static_cast<int>(consistent_mode);
+      need(cm == 0 || cm == 1, "consistent_mode", "must be bregman or projected");
+      need(std::isfinite(consistent_gain) && consistent_gain > 0.0, "consistent_gain", "must be finite and > 0");
+      consistent_prior.validate(w + "consistent_prior.");
+      need(all_finite(consistent_offset), "consistent_offset", "must be finite");
+      const Eigen::Matrix<double, 10, 1> body =
+          consistent_offset + P_hat0.template segment<10>(consistent_block);
+      const double m = body[0];
+      need(m >= consistent_prior.mass_lo && m <= consistent_prior.mass_hi, "P_hat0",
+           "must give the consistent body a mass inside consistent_prior (" + std::to_string(m) + " kg)");
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> es(adaptation::pseudo_inertia(body), Eigen::EigenvaluesOnly);
+      need(es.eigenvalues()[0] > 0.0, "consistent_offset",
+           "+ P_hat0 must be a body with a positive definite pseudo-inertia (the natural gradient starts inside)");
+    }
   }
 };
 
@@ -220,13 +262,16 @@ class TaskController {
     Gamma_diag_ = cfg_.Gamma.diagonal();
     W_ = Regressor::Zero(N, np_);
     P_dot_ = ParamVector::Zero(np_);
+    drive_ = ParamVector::Zero(np_);
     P_next_ = ParamVector::Zero(np_);
+    excite_ = (cfg_.posture_amplitude.array() != 0.0).any();
     reset();
   }
 
   /// Restore the initial state (P_hat = P_hat0). No allocation.
   void reset() noexcept {
     P_hat_ = cfg_.P_hat0;
+    k_ = 0;
     fault_.reset();
     have_safe_ = false;
     q_safe_.setZero();
@@ -235,6 +280,8 @@ class TaskController {
 
   /// One control period. Returns the output (valid until the next call).
   const Output& step(const Measurement& m, const TaskReference& r) noexcept {
+    const double t_now = static_cast<double>(k_++) * cfg_.dt;  // every period counts, faulted or not
+    (void)t_now;
     Output& o = out_;
     o.saturated = o.projected = false;
     o.status = status::kOk;
@@ -265,10 +312,22 @@ class TaskController {
       o.manipulability = inv_.w;
       if constexpr (N > M) {
         // Redundant: posture velocity in the null space, exact derivative (header).
-        const VecN qd0 = cfg_.posture_gain * (cfg_.q_posture - m.q);
+        // qd_0 = qd_r + k_0 (q_r - q), d/dt qd_0 = qdd_r + k_0 (qd_r - qd), q_r the posture.
+        VecN q_r = cfg_.q_posture, qd_r = VecN::Zero(), qdd_r = VecN::Zero();
+        if (excite_) {
+          const double t = t_now;
+          for (int i = 0; i < N; ++i) {
+            const double a = cfg_.posture_amplitude[i], om = cfg_.posture_omega[i];
+            const double ph = om * t + cfg_.posture_phase[i];
+            q_r[i] += a * std::sin(ph);
+            qd_r[i] = a * om * std::cos(ph);
+            qdd_r[i] = -a * om * om * std::sin(ph);
+          }
+        }
+        const VecN qd0 = qd_r + cfg_.posture_gain * (q_r - m.q);
         const VecM w = tt_.X_dot_p - tt_.J * qd0;
         o.q_dot_p = inv_.Jp * w + qd0;  // eq. (14) with the null-space term
-        const VecN y = tt_.J_dot.transpose() * (inv_.A_inv * w) - cfg_.posture_gain * m.qd;
+        const VecN y = tt_.J_dot.transpose() * (inv_.A_inv * w) + qdd_r + cfg_.posture_gain * (qd_r - m.qd);
         o.q_ddot_p = inv_.Jp * (tt_.X_ddot_p - tt_.J_dot * o.q_dot_p) + (y - inv_.Jp * (tt_.J * y));
       } else {
         o.q_dot_p = inv_.Jp * tt_.X_dot_p;                                   // eq. (14)
@@ -283,7 +342,8 @@ class TaskController {
 
       if (adapt) {
         o.u_a = W_ * P_hat_;
-        P_dot_ = gamma_times(W_.transpose() * o.Z_q);
+        drive_.noalias() = W_.transpose() * o.Z_q;
+        P_dot_ = gamma_times(drive_);
         tau += o.u_a;
       } else {
         o.u_a.setZero();
@@ -316,9 +376,29 @@ class TaskController {
     P_next_ = P_hat_;
     if (adapt && !(o.saturated && cfg_.freeze_adaptation_when_saturated)) {
       P_next_ += cfg_.dt * P_dot_;
+      const int b0 = cfg_.consistent_block;
+      if (b0 >= 0) {
+        // The consistent body (header): pi = pi_0 + P_hat[b0 .. b0 + 10).
+        Params10 pi = cfg_.consistent_offset + P_hat_.template segment<10>(b0);
+        const Params10 y = drive_.template segment<10>(b0);
+        bool acted = false;
+        if (cfg_.consistent_mode == adaptation::ConsistentMode::bregman) {
+          if (!adaptation::bregman_step(pi, y, cfg_.consistent_gain, cfg_.dt)) acted = true;
+          acted |= adaptation::project_consistent(pi, cfg_.consistent_prior);
+        } else {
+          pi += cfg_.dt * P_dot_.template segment<10>(b0);  // the gradient step with Gamma's block
+          acted |= adaptation::project_consistent(pi, cfg_.consistent_prior);
+        }
+        P_next_.template segment<10>(b0) = pi - cfg_.consistent_offset;
+        if (acted) {
+          o.projected = true;
+          st |= status::kProjected;
+        }
+      }
       if (cfg_.projection) {
         bool moved = false;
         for (int i = 0; i < np_; ++i) {
+          if (b0 >= 0 && i >= b0 && i < b0 + 10) continue;  // the consistent body has its own set
           const double c = std::min(std::max(P_next_[i], cfg_.P_min[i]), cfg_.P_max[i]);
           moved |= c != P_next_[i];
           P_next_[i] = c;
@@ -425,7 +505,10 @@ class TaskController {
   ParamMatrix Gamma_inv_;
   ParamVector Gamma_diag_;
   bool Gamma_diagonal_ = true;
-  ParamVector P_hat_, P_dot_, P_next_;
+  ParamVector P_hat_, P_dot_, P_next_, drive_;
+  std::uint64_t k_ = 0;   // periods since reset() (the clock of the posture excitation)
+  bool excite_ = false;
+  using Params10 = Eigen::Matrix<double, 10, 1>;
   Regressor W_;
   TaskTerms<M, N> tt_;
   DampedInverse<M, N> inv_;

@@ -8,7 +8,10 @@
 //    0.2 N m s/rad, Coulomb 0.3 N m, plus the URDF's damping); a 2 kg payload, centre
 //    of mass 5 cm out of the flange, attached at t = 4 s without telling the
 //    controller, which adapts the payload's 10 parameters. 1 kHz, 10 s, 3-D position
-//    task with a null-space posture term.
+//    task with a null-space posture term. The load identifier
+//    (rac/adaptation/load_identifier.hpp) runs beside it and weighs the payload: it
+//    learns the arm's link scales and joint friction while the arm is empty, detects the
+//    load event from its own prediction error, and estimates the payload from then on.
 //  - ur5_pose: the UR5 (tip tool0) tracks the pose path (a 0.1 m circle, 1 rad/s,
 //    plus +-15 degrees about a horizontal axis at 1 rad/s, tool pointing down) with
 //    an unknown 1.5 kg tool (CoM 4 cm out) attached from the start; nominal = URDF
@@ -19,6 +22,9 @@
 //   diagonal), time constant 1/kappa
 //   payload prior: m in [0, 3 kg] (the Panda's rated payload; UR5: 5 kg), |c| box 0.15 m,
 //   inertia box; P_hat(0) = 0 (no payload assumed).
+//   load identifier priors (panda_payload): link scale errors std 0.5 (the stated 20 %,
+//   x 2.5), friction std 1 N m s/rad and 1 N m, payload mass std 3 kg with the same
+//   [0, 3 kg] interval and 0.15 m CoM box, torque residual std 0.1 N m.
 // torque limit = the URDF effort limits (a missing limit: 1e3 N m, rac::kDefaultEffort).
 #pragma once
 
@@ -163,6 +169,14 @@ inline PandaPayloadScenario panda_payload_scenario() {
   c.damping = 0.02;
   c.posture_gain = 2.0;
   c.q_posture = sc.q0;
+
+  sc.identify = true;
+  auto& id = sc.identifier;
+  id.dt = c.dt;
+  id.payload_prior.mass_lo = 0.0;
+  id.payload_prior.mass_hi = 3.0;
+  id.payload_prior.com_lo.setConstant(-0.15);
+  id.payload_prior.com_hi.setConstant(0.15);
   return sc;
 }
 

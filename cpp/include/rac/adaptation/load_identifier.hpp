@@ -1,0 +1,261 @@
+// rac/adaptation/load_identifier.hpp: weighing a payload that nobody announced.
+//
+// Why a separate estimator. A payload rigidly attached at the tip changes only the
+// last link's 10 parameters, so from motion data alone a payload and an error in the
+// last link's nominal model are the same thing (rac/task/chain_model.hpp). With the
+// stated 20 % error on the Panda's last link (1.2 kg with the hand) no estimator can
+// tell a 2 kg payload from 2.3 kg; what tells them apart is time: the arm does not
+// change, the load does. LoadIdentifier therefore learns the arm while it is empty,
+// watches its own prediction error for a load change, and weighs the change.
+//
+// The model (linear in the unknowns x, from the nominal chain theta_k):
+//   tau = Y_sl(q, qd, qd, qdd) theta_k                     (nominal, rac/chain/regressor.hpp)
+//       + sum_i d_i Y_i theta_k,i                          (link i scaled by 1 + d_i: the
+//                                                           stated "masses and inertias" error)
+//       + F_v qd + F_c sign(qd)                            (joint friction, per joint)
+//       + Y_N T pi_p                                       (payload pi_p, tip frame; T of
+//                                                           SerialChain::payload_in_last_frame)
+//   x = [d_1 .. d_N, F_v,1 .. F_v,N, F_c,1 .. F_c,N, pi_p]  (P = 3N + 10)
+// sampled per period k with the torque tau_{k-1} held over [t_{k-1}, t_k] (zero-order
+// hold), the state at the midpoint and the mean acceleration of that period:
+//   q_m = (q_{k-1} + q_k) / 2,  v_m = (qd_{k-1} + qd_k) / 2,  a_m = (qd_k - qd_{k-1}) / dt
+//   y_k = tau_{k-1} - Y_sl(q_m, v_m, v_m, a_m) theta_k = Phi_k x + noise
+// Recursive least squares with the prior as the initial covariance (a Kalman filter on a
+// constant x):
+//   r = y - Phi x,  S = sigma^2 I + Phi Pc Phi^T,  K = Pc Phi^T S^-1,
+//   x += K r,  Pc -= K Phi Pc,   chi2 = r^T S^-1 r.
+// The payload block starts closed (its covariance 0: the arm starts empty, stated by
+// `start_unloaded`), so the first seconds identify the arm alone. Load change: once the
+// identifier has settled (after `arm_time` and `detect_samples` quiet samples), a
+// sample whose a-priori residual power |r|^2 / N exceeds `detect_factor` times its
+// running mean (floor sigma^2) is withheld from the update; `detect_samples` of them in
+// a row are a load event: the payload block's covariance is opened to its prior and the
+// withheld data are explained from then on by the payload (the arm's covariance, small
+// by then, keeps the arm where it is). A later event (the load released or changed)
+// reopens it again. The reported payload is the estimate projected onto the physically
+// consistent set with the payload prior (pseudo-inertia >= 0, mass interval, CoM box;
+// rac/adaptation/consistent.hpp): projection onto the consistent set.
+//
+// Not a control law: it reads (q, qd, tau) and never changes the torque. noexcept,
+// allocation-free (fixed-size matrices, P <= 31 for N = 7); cost about one Slotine-Li
+// regressor and a rank-N update of a P x P covariance per period (`decimation` thins it).
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Cholesky>
+
+#include "rac/adaptation/bounds.hpp"
+#include "rac/adaptation/consistent.hpp"
+#include "rac/chain/chain.hpp"
+
+namespace rac {
+namespace adaptation {
+
+/// Configuration of LoadIdentifier; every prior is a stated uncertainty, never the truth.
+struct LoadIdentifierConfig {
+  double dt = 1e-3;              ///< sampling period [s]
+  int decimation = 1;            ///< use every k-th period
+  double scale_sigma = 0.5;      ///< prior std of each link's scale error d_i (stated 20 %, x 2.5)
+  double viscous_sigma = 1.0;    ///< prior std of F_v [N m s/rad]
+  double coulomb_sigma = 1.0;    ///< prior std of F_c [N m]
+  double payload_mass_sigma = 3.0;       ///< prior std of the payload mass [kg]
+  double payload_com_sigma = 0.15;       ///< prior std of its centre of mass [m] (first moment: m_sigma x this)
+  double payload_inertia_sigma = 0.05;   ///< prior std of its inertia entries [kg m^2]
+  double torque_sigma = 0.1;     ///< std of the torque model's residual [N m]
+  bool start_unloaded = true;    ///< payload block closed until the first load event
+  double arm_time = 1.0;         ///< no load event is declared before this [s]
+  double detect_factor = 100.0;  ///< residual power above this x its running mean: a suspect sample
+  int detect_samples = 10;       ///< suspect samples in a row that make a load event
+  double noise_time = 0.5;       ///< time constant of the running mean of the residual power [s]
+  RigidBodyPrior payload_prior;  ///< mass interval and CoM box of the reported payload (tip frame)
+
+  void validate(const std::string& w = "LoadIdentifierConfig.") const {
+    auto need = [&](bool ok, const char* name, const char* rule) {
+      if (!ok) throw std::invalid_argument(w + name + " " + rule);
+    };
+    need(std::isfinite(dt) && dt > 0.0 && dt <= 1.0, "dt", "must be finite, > 0 and <= 1 s");
+    need(decimation >= 1 && decimation <= 1000, "decimation", "must be in [1, 1000]");
+    for (double s : {scale_sigma, viscous_sigma, coulomb_sigma, payload_mass_sigma, payload_com_sigma,
+                     payload_inertia_sigma})
+      need(std::isfinite(s) && s >= 0.0, "scale_sigma", "and the other prior deviations must be finite and >= 0");
+    need(std::isfinite(torque_sigma) && torque_sigma > 0.0, "torque_sigma", "must be finite and > 0");
+    need(std::isfinite(arm_time) && arm_time >= 0.0, "arm_time", "must be finite and >= 0");
+    need(std::isfinite(detect_factor) && detect_factor > 1.0, "detect_factor", "must be finite and > 1");
+    need(detect_samples >= 1 && detect_samples <= 10000, "detect_samples", "must be in [1, 10000]");
+    need(std::isfinite(noise_time) && noise_time > 0.0, "noise_time", "must be finite and > 0");
+    payload_prior.validate(w + "payload_prior.");
+  }
+};
+
+template <int N>
+class LoadIdentifier {
+ public:
+  static constexpr int P = 3 * N + 10;
+  static constexpr int kPayload = 3 * N;  ///< first index of the payload block in x
+  using VecN = JointVec<N>;
+  using VecP = Eigen::Matrix<double, P, 1>;
+  using MatP = Eigen::Matrix<double, P, P>;
+  using Phi = Eigen::Matrix<double, N, P>;
+  static constexpr int kMaxEvents = 16;
+
+  LoadIdentifier(const SerialChain<N>& nominal, const LoadIdentifierConfig& cfg) : model_(nominal), cfg_(cfg) {
+    cfg_.validate();
+    theta_k_ = model_.parameters();
+    for (int k = 0; k < 10; ++k) T_.col(k) = model_.payload_in_last_frame(Params10::Unit(k));
+    P0_.setZero();
+    for (int i = 0; i < N; ++i) {
+      P0_(i) = cfg_.scale_sigma * cfg_.scale_sigma;
+      P0_(N + i) = cfg_.viscous_sigma * cfg_.viscous_sigma;
+      P0_(2 * N + i) = cfg_.coulomb_sigma * cfg_.coulomb_sigma;
+    }
+    const double sm = cfg_.payload_mass_sigma, sh = cfg_.payload_mass_sigma * cfg_.payload_com_sigma,
+                 sI = cfg_.payload_inertia_sigma;
+    P0_.template segment<10>(kPayload) << sm * sm, sh * sh, sh * sh, sh * sh, sI * sI, sI * sI, sI * sI, sI * sI,
+        sI * sI, sI * sI;
+    reset();
+  }
+
+  void reset() noexcept {
+    x_.setZero();
+    Pc_ = P0_.asDiagonal();
+    if (cfg_.start_unloaded) close_payload();
+    have_prev_ = false;
+    k_ = 0;
+    suspect_ = 0;
+    quiet_ = 0;
+    noise_ = cfg_.torque_sigma * cfg_.torque_sigma;
+    events_ = 0;
+    last_chi2_ = 0.0;
+    payload_open_ = !cfg_.start_unloaded;
+  }
+
+  /// One period: the measured (q_k, qd_k) and the torque applied over the period that
+  /// ended at t_k. Returns true when this sample declared a load event.
+  bool update(const VecN& q, const VecN& qd, const VecN& tau_applied) noexcept {
+    bool event = false;
+    if (!(q.allFinite() && qd.allFinite() && tau_applied.allFinite())) {
+      have_prev_ = false;  // a gap: the next sample starts a new difference
+      ++k_;
+      return false;
+    }
+    if (have_prev_ && (k_ % static_cast<std::uint64_t>(cfg_.decimation)) == 0) {
+      const VecN qm = 0.5 * (q_prev_ + q), vm = 0.5 * (qd_prev_ + qd);
+      const VecN am = (qd - qd_prev_) / cfg_.dt;
+      regressor_slotine_li(model_, data_, qm, vm, vm, am, Y_);
+      VecN y = tau_applied - Y_ * theta_k_;
+      for (int i = 0; i < N; ++i) {
+        phi_.col(i) = Y_.template middleCols<10>(10 * i) * theta_k_.template segment<10>(10 * i);
+        phi_.col(N + i).setZero();
+        phi_(i, N + i) = vm[i];
+        phi_.col(2 * N + i).setZero();
+        phi_(i, 2 * N + i) = vm[i] > 0.0 ? 1.0 : (vm[i] < 0.0 ? -1.0 : 0.0);
+      }
+      phi_.template rightCols<10>().noalias() = Y_.template rightCols<10>() * T_;
+      const VecN r = y - phi_ * x_;
+      const double power = r.squaredNorm() / N;
+      const double t = static_cast<double>(k_) * cfg_.dt;
+      bool use = true;
+      const double level = std::max(noise_, cfg_.torque_sigma * cfg_.torque_sigma);
+      const bool armed = t >= cfg_.arm_time && quiet_ >= cfg_.detect_samples;
+      if (armed && power > cfg_.detect_factor * level) {
+        ++suspect_;
+        use = false;
+        if (suspect_ >= cfg_.detect_samples) {
+          open_payload();
+          if (events_ < kMaxEvents) event_time_[events_] = t;
+          ++events_;
+          event = true;
+          suspect_ = 0;
+          quiet_ = 0;
+          use = true;
+        }
+      } else {
+        suspect_ = 0;
+      }
+      if (use) {
+        PhiPc_.noalias() = phi_ * Pc_;  // N x P
+        S_.noalias() = PhiPc_ * phi_.transpose();
+        S_.diagonal().array() += cfg_.torque_sigma * cfg_.torque_sigma;
+        llt_.compute(S_);
+        if (llt_.info() == Eigen::Success) {
+          last_chi2_ = r.dot(llt_.solve(r));
+          K_.noalias() = llt_.solve(PhiPc_).transpose();  // P x N = Pc Phi^T S^-1
+          const VecP xn = x_ + K_ * r;
+          MatP Pn = Pc_;
+          Pn.noalias() -= K_ * PhiPc_;
+          Pn = 0.5 * (Pn + Pn.transpose()).eval();
+          if (xn.allFinite() && Pn.allFinite()) {
+            x_ = xn;
+            Pc_ = Pn;
+          }
+        }
+        if (!event) {
+          const double a = std::min(1.0, cfg_.dt * cfg_.decimation / cfg_.noise_time);
+          noise_ += a * (power - noise_);
+          if (power <= cfg_.detect_factor * level) ++quiet_;
+        }
+      }
+    }
+    q_prev_ = q;
+    qd_prev_ = qd;
+    have_prev_ = true;
+    ++k_;
+    return event;
+  }
+
+  /// The payload's 10 parameters (tip frame, about its origin), projected onto the
+  /// consistent set of the prior; zero while no load event has been seen (start_unloaded).
+  Params10 payload() const noexcept {
+    if (!payload_open_) return Params10::Zero();
+    Params10 p = x_.template segment<10>(kPayload);
+    project_consistent(p, cfg_.payload_prior);
+    return p;
+  }
+  /// The raw estimate x (header order): link scale errors, friction, payload (unprojected).
+  const VecP& estimate() const noexcept { return x_; }
+  const MatP& covariance() const noexcept { return Pc_; }
+  int events() const noexcept { return events_; }
+  /// Time of event i (i < min(events(), kMaxEvents)) [s], from the first update.
+  double event_time(int i) const noexcept { return (i >= 0 && i < events_ && i < kMaxEvents) ? event_time_[i] : NAN; }
+  double chi2() const noexcept { return last_chi2_; }
+  double residual_power() const noexcept { return noise_; }
+  const LoadIdentifierConfig& config() const noexcept { return cfg_; }
+
+ private:
+  void close_payload() noexcept {
+    Pc_.template middleRows<10>(kPayload).setZero();
+    Pc_.template middleCols<10>(kPayload).setZero();
+  }
+  void open_payload() noexcept {
+    close_payload();
+    Pc_.template block<10, 10>(kPayload, kPayload) = P0_.template segment<10>(kPayload).asDiagonal();
+    payload_open_ = true;
+  }
+
+  SerialChain<N> model_;
+  ChainData<N> data_;
+  LoadIdentifierConfig cfg_;
+  ChainParams<N> theta_k_;
+  Eigen::Matrix<double, 10, 10> T_;
+  VecP P0_, x_;
+  MatP Pc_;
+  ChainRegressor<N> Y_ = ChainRegressor<N>::Zero();
+  Phi phi_ = Phi::Zero();
+  Phi PhiPc_ = Phi::Zero();
+  Eigen::Matrix<double, P, N> K_ = Eigen::Matrix<double, P, N>::Zero();
+  JointMat<N> S_ = JointMat<N>::Zero();
+  Eigen::LLT<JointMat<N>> llt_{N};
+  VecN q_prev_ = VecN::Zero(), qd_prev_ = VecN::Zero();
+  bool have_prev_ = false, payload_open_ = false;
+  std::uint64_t k_ = 0;
+  int suspect_ = 0, quiet_ = 0, events_ = 0;
+  double noise_ = 0.0, last_chi2_ = 0.0;
+  double event_time_[kMaxEvents] = {};
+};
+
+}  // namespace adaptation
+}  // namespace rac
