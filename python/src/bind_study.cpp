@@ -162,8 +162,9 @@ inline Sc task_study_scenario(Sc sc, const TaskStudySpec& s) {
 }
 
 /// The closed loop of ChainTaskSimulation (the same plant, payload event, divergence
-/// rule and log, to the bit without noise: tested) with one addition: with
-/// x_noise_std > 0 the controller is handed the measured tip position
+/// rule and log; tests/python/test_study_task.py checks it to the bit against
+/// ChainTaskSimulation with a noise too small to move a coordinate) with one
+/// addition: with x_noise_std > 0 the controller is handed the measured tip position
 /// p_true + N(0, x_noise_std^2 I) (Measurement::has_position) instead of its own
 /// forward kinematics, seeded by `seed` (std::mt19937_64). The logged e_p, e_o are
 /// the true errors.
@@ -370,27 +371,38 @@ inline TaskRunMetrics task_run_metrics(const ChainTaskLog& L, const Eigen::Ref<c
   return r;
 }
 
-/// Call f(run) with the TaskStudyRun of spec `s` (built, not yet run).
-template <class F>
-inline void with_task_study_run(const TaskStudySpec& s, F&& f) {
-  s.validate();
-  if (s.scenario == "panda_payload") {
-    TaskStudyRun<7, Position3> run(task_study_scenario(panda_payload_scenario(), s), s.x_noise_std, s.seed);
-    f(run);
+/// Run the scenario of spec `s` and call f(log, scenario, truth): without noise on
+/// ChainTaskSimulation itself (the scenario's own loop, whatever it logs besides),
+/// with noise on TaskStudyRun (tested equal to it to the bit for a noise too small to
+/// move a coordinate). The stop flag is read by TaskStudyRun at every period; a
+/// ChainTaskSimulation run (at most a few tenths of a second) finishes first.
+template <int N, template <class> class TaskT, class F>
+inline void run_task_scenario(const ChainTaskScenario<N, TaskT>& sc, const TaskStudySpec& s,
+                              const std::atomic<bool>* stop, F&& f) {
+  if (s.x_noise_std > 0.0) {
+    TaskStudyRun<N, TaskT> run(sc, s.x_noise_std, s.seed);
+    const ChainTaskLog& L = run.run(stop);
+    f(L, run.scenario(), run.truth());
   } else {
-    TaskStudyRun<6, Pose6> run(task_study_scenario(ur5_pose_scenario(), s), s.x_noise_std, s.seed);
-    f(run);
+    ChainTaskSimulation<N, TaskT> sim(sc);
+    const ChainTaskLog& L = sim.run();
+    f(L, sim.scenario(), sim.truth());
   }
+}
+
+template <class F>
+inline void with_task_study_run(const TaskStudySpec& s, const std::atomic<bool>* stop, F&& f) {
+  s.validate();
+  if (s.scenario == "panda_payload") run_task_scenario(task_study_scenario(panda_payload_scenario(), s), s, stop, f);
+  else run_task_scenario(task_study_scenario(ur5_pose_scenario(), s), s, stop, f);
 }
 
 /// Run one spec and return its metrics (the log is freed on return).
 inline TaskRunMetrics run_task_metrics(const TaskStudySpec& s, const TaskStudyOptions& o,
                                        const std::atomic<bool>* stop = nullptr) {
   TaskRunMetrics r;
-  with_task_study_run(s, [&](auto& run) {
-    const ChainTaskLog& L = run.run(stop);
-    const auto& sc = run.scenario();
-    const Eigen::VectorXd eff = effort_or_default(run.truth());
+  with_task_study_run(s, stop, [&](const ChainTaskLog& L, const auto& sc, const auto& truth) {
+    const Eigen::VectorXd eff = effort_or_default(truth);
     r = task_run_metrics(L, eff, sc.payload_time, sc.payload_enabled, sc.orientation_logged, o);
   });
   return r;
@@ -723,16 +735,14 @@ void bind_study(py::module_& m) {
         std::vector<TaskRunLog> logs(specs.size());
         racpy::watch([&](std::atomic<bool>& stop, std::atomic<std::size_t>& done) {
           run_batch(specs.size(), threads, stop, [&](std::size_t i) {
-            with_task_study_run(specs[i], [&](auto& run) {
-              run.run(&stop);
-              const auto& sc = run.scenario();
+            with_task_study_run(specs[i], &stop, [&](const ChainTaskLog& L, const auto& sc, const auto& truth) {
               TaskRunLog& g = logs[i];
-              g.L = run.log();
+              g.L = L;
               g.name = sc.name;
               g.dof = static_cast<int>(sc.q0.size());
               g.task = sc.orientation_logged ? "pose" : "position";
               g.law = static_cast<int>(sc.controller.law);
-              g.effort = effort_or_default(run.truth());
+              g.effort = effort_or_default(truth);
               g.tau_max = sc.controller.tau_max;
               g.Kp = sc.controller.Kp;
               g.Kd = sc.controller.Kd;
