@@ -320,7 +320,7 @@ struct TaskRunMetrics {
   double rms_e_outside_mm = NAN; ///< RMS |e_p| over the samples of max_e_mm (from t_from, outside the event window)
   double peak_tau_Nm = NAN;      ///< max |tau_i| over joints and time [N m]
   double payload_mass_end = NAN; ///< estimated payload mass at the end [kg] (P_hat[0])
-  bool event = false;            ///< a payload event inside the run
+  bool event = false;            ///< a payload event inside the run (attached at 0 < t <= the end)
   bool orientation = false;      ///< a pose task (e_o counted)
   bool diverged = false;
   double divergence_time_s = NAN;
@@ -339,7 +339,9 @@ inline TaskRunMetrics task_run_metrics(const ChainTaskLog& L, const Eigen::Ref<c
                                        const TaskStudyOptions& o) {
   TaskRunMetrics r;
   const double dur = L.n ? L.t[L.n - 1] : 0.0;
-  r.event = payload_enabled && payload_time <= dur;
+  // A payload attached at t = 0 is part of the plant from the start (ur5_pose's tool),
+  // not an event: no window is excluded and no recovery is asked for.
+  r.event = payload_enabled && payload_time > 0.0 && payload_time <= dur;
   r.orientation = orientation;
   r.m = task_metrics(L, effort, o.t_from_s, r.event ? payload_time : -1.0, o.recovery_window_s, o.bound_mm);
   r.diverged = L.diverged;
@@ -358,6 +360,7 @@ inline TaskRunMetrics task_run_metrics(const ChainTaskLog& L, const Eigen::Ref<c
     ++cnt;
   }
   r.rms_e_outside_mm = cnt ? std::sqrt(ss / static_cast<double>(cnt)) : NAN;
+  if (!cnt) r.m.max_e_mm = r.m.max_e_deg = NAN;  // no sample from t_from on (a run that ended early)
   r.peak_tau_Nm = L.n ? pk : NAN;
   for (std::size_t k = 0; k < L.n; ++k)
     if (status::is_fault(L.status[k])) ++r.fault_samples;

@@ -148,8 +148,9 @@ def test_ur5_pose_orientation_error_and_draws():
     assert (df.groupby("seed")["link_mass_scale"].nunique() == 1).all()
     p = df[df["law"] == "proposed"]
     assert (p["max_error_deg"] < 0.1).all() and (p["max_error_mm"] < 1.0).all() and p["tracking_met"].all()
-    # The tool is there from t = 0: its "event" window [0, 0.5 s) lies before 1 s, where errors count.
-    assert df["event"].all() and p["recovery_met"].all()
+    # The tool is there from t = 0: part of the plant, no event, no recovery asked for.
+    assert not df["event"].any() and df["recovery_s"].isna().all() and df["recovery_met"].all()
+    assert df["max_error_after_event_mm"].isna().all()
     summ = study.summarize(df)
     assert list(summ["law"]) == ["proposed", "pd_gravity"] and (summ["runs"] == 2).all()
     assert "max_error_deg_max" in summ and "torque_ratio_max" in summ

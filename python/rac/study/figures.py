@@ -35,7 +35,10 @@ def _plt():
 
 
 def _save(fig, path) -> Path:
-    fig.tight_layout()
+    if fig._suptitle is not None:  # keep the figure title clear of the panel titles
+        fig.tight_layout(rect=(0, 0, 1, 1 - 0.45 / fig.get_figheight()))
+    else:
+        fig.tight_layout()
     fig.savefig(path, dpi=110)
     import matplotlib.pyplot as plt
 
@@ -196,6 +199,10 @@ def plot_task_metrics(table, path, title: str | None = None) -> Path:
                 continue
             vals = np.array([float(sub[col].get(c, np.nan)) for c in conds])
             ax.bar(x + (j - 2) * width, vals, width, label=law_label(law))
+            if col == "recovery_s" and "event" in sub:
+                never = np.array([bool(sub["event"].get(c, False)) for c in conds]) & np.isnan(vals)
+                ax.plot((x + (j - 2) * width)[never], np.full(never.sum(), bound), "kx", ms=5,
+                        label="never back below 1 mm" if j == 0 else None)
         ax.axhline(bound, color="k", lw=0.7, ls="--")
         if log:
             ax.set_yscale("log")
@@ -203,7 +210,8 @@ def plot_task_metrics(table, path, title: str | None = None) -> Path:
         ax.grid(True, axis="y", which="both", alpha=0.3)
     axes[-1, 0].set_xticks(x)
     axes[-1, 0].set_xticklabels([condition_label(c) for c in conds], rotation=20, fontsize=8, ha="right")
-    axes[-1, 0].set_xlabel("condition (dashed: the claim's bound; recovery: no bar = never back below 1 mm)")
+    axes[-1, 0].set_xlabel("condition (dashed: the claim's bound; recovery: x = never back below 1 mm, "
+                           "no mark = never above it or no payload event)")
     axes[0, 0].legend(fontsize=7, ncol=5)
     scen = f" on {table['scenario'].iloc[0]}" if "scenario" in table else ""
     fig.suptitle(title or f"the task scenario's claim, per condition and controller{scen}", fontsize=11)
