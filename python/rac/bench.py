@@ -482,6 +482,9 @@ def cli_main(argv: list[str]) -> int:
     ap.add_argument("--bench-dir", default=None, help="the bench/ folder of a source checkout (for the peers)")
     ap.add_argument("--out", type=_cli_args.out_file_of(".json"), default=None,
                     help="write the raw report as JSON to this file (checked before the benchmarks run)")
+    ap.add_argument("--merge", action="store_true",
+                    help="with --out FILE that exists: replace only the rows of the groups run now (the rest of "
+                         "FILE is kept; the run is listed under 'merged_runs' with its command and load average)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     a = ap.parse_args(argv)
     only = tuple(s.strip() for s in a.only.split(",") if s.strip())
@@ -506,6 +509,13 @@ def cli_main(argv: list[str]) -> int:
                 return [clean(v) for v in o]
             return o
 
+        if a.merge and pathlib.Path(a.out).is_file():
+            base = json.loads(pathlib.Path(a.out).read_text())
+            base["results"] = [r for r in base["results"] if r["group"] not in only] + report["results"]
+            base.setdefault("merged_runs", []).append(
+                {"command": report["command"], "groups": list(only), "load_average": _loadavg(),
+                 "time_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "machine": report["machine"]})
+            report = base
         pathlib.Path(a.out).write_text(json.dumps(clean(report), indent=2) + "\n")
         print(f"wrote {a.out}")
     return 0

@@ -70,3 +70,16 @@ def test_cli_only_task_is_accepted(capsys):
         rac_bench.cli_main(["--only", "task,nonsense"])
     assert e.value.code == 2
     assert "task" in rac_bench.GROUPS
+
+
+def test_cli_merge_replaces_only_the_groups_run(tmp_path):
+    out = tmp_path / "bench.json"
+    out.write_text(json.dumps({"benchmark": "rac Python", "results": [
+        {"group": "controller", "name": "old", "value": 1.0, "unit": "ns/call", "note": ""},
+        {"group": "simulate", "name": "kept", "value": 2.0, "unit": "ms", "note": ""}]}))
+    assert rac_bench.cli_main(["--quick", "--only", "controller", "--no-progress", "--merge", "--out", str(out)]) == 0
+    report = json.loads(out.read_text())
+    names = [(r["group"], r["name"]) for r in report["results"]]
+    assert ("simulate", "kept") in names and ("controller", "old") not in names
+    assert ("controller", "Controller.step()") in names
+    assert report["merged_runs"][0]["groups"] == ["controller"]
