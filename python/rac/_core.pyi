@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['ArmParameters', 'CHAIN_EFFORT_LIMIT', 'CHAIN_MAX_DOF', 'CHAIN_POSITION_LIMIT', 'CHAIN_VELOCITY_LIMIT', 'ChainPlant1', 'ChainPlant2', 'ChainPlant3', 'ChainPlant4', 'ChainPlant5', 'ChainPlant6', 'ChainPlant7', 'ControlOutput', 'Controller', 'ControllerConfig', 'CoulombModel', 'Disturbance', 'Estimator', 'FaultPolicy', 'GainUpdate', 'Law', 'Leakage', 'PandaPayloadLoop', 'Path', 'PathKind', 'PayloadEvent', 'Plant', 'RegressorForm', 'RhoMode', 'RobustMode', 'Scenario', 'SensorModel', 'SerialChain1', 'SerialChain2', 'SerialChain3', 'SerialChain4', 'SerialChain5', 'SerialChain6', 'SerialChain7', 'UnstructuredTerms', 'Ur5PoseLoop', 'XFilterConfig', 'XFilterKind', 'coriolis_matrix', 'forward_kinematics', 'gravity', 'identify_scenario', 'initial_state_for_error', 'inverse_kinematics', 'jacobian', 'jacobian_dot', 'mass_matrix', 'paper_literal_scenario', 'paper_scenario', 'regressor', 'regressor_slotine_li', 'serial_chain', 'simulate', 'simulate_batch', 'simulate_task', 'status', 'study_run_metrics', 'table1_arm', 'table2_known_arm', 'task_loop', 'task_scenario_names', 'theta', 'tuned_noise_scenario', 'tuned_scenario']
+__all__: list[str] = ['ArmParameters', 'CHAIN_EFFORT_LIMIT', 'CHAIN_MAX_DOF', 'CHAIN_POSITION_LIMIT', 'CHAIN_VELOCITY_LIMIT', 'ChainPlant1', 'ChainPlant2', 'ChainPlant3', 'ChainPlant4', 'ChainPlant5', 'ChainPlant6', 'ChainPlant7', 'ControlOutput', 'Controller', 'ControllerConfig', 'CoulombModel', 'Disturbance', 'Estimator', 'FaultPolicy', 'GainUpdate', 'Law', 'Leakage', 'PandaPayloadLoop', 'Path', 'PathKind', 'PayloadEvent', 'Plant', 'RegressorForm', 'RhoMode', 'RobustMode', 'Scenario', 'SensorModel', 'SerialChain1', 'SerialChain2', 'SerialChain3', 'SerialChain4', 'SerialChain5', 'SerialChain6', 'SerialChain7', 'UnstructuredTerms', 'Ur5PoseLoop', 'XFilterConfig', 'XFilterKind', 'coriolis_matrix', 'forward_kinematics', 'gravity', 'identify_scenario', 'initial_state_for_error', 'inverse_kinematics', 'jacobian', 'jacobian_dot', 'mass_matrix', 'paper_literal_scenario', 'paper_scenario', 'regressor', 'regressor_slotine_li', 'serial_chain', 'simulate', 'simulate_batch', 'simulate_task', 'status', 'study_run_metrics', 'study_task_run_metrics', 'study_task_simulate', 'table1_arm', 'table2_known_arm', 'task_loop', 'task_scenario_names', 'theta', 'tuned_noise_scenario', 'tuned_scenario']
 class Law:
     """
     Control law run by Controller.step().
@@ -2879,6 +2879,11 @@ class PandaPayloadLoop:
     def friction_viscous(self) -> numpy.typing.NDArray[numpy.float64]:
         ...
     @property
+    def identify(self) -> bool:
+        """
+        whether the load identifier runs beside the controller
+        """
+    @property
     def last_link(self) -> numpy.typing.NDArray[numpy.float64]:
         ...
     @property
@@ -2887,11 +2892,21 @@ class PandaPayloadLoop:
         link N's 10 parameters (F_N) with the payload added
         """
     @property
+    def load_events(self) -> list[float]:
+        """
+        times [s] of the load events the identifier declared
+        """
+    @property
     def name(self) -> str:
         ...
     @property
     def orientation_logged(self) -> bool:
         ...
+    @property
+    def payload_identified(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        the load identifier's payload estimate (10, tip frame; zeros before a load event)
+        """
     @property
     def payload_time(self) -> float:
         ...
@@ -2954,6 +2969,11 @@ class Ur5PoseLoop:
     def friction_viscous(self) -> numpy.typing.NDArray[numpy.float64]:
         ...
     @property
+    def identify(self) -> bool:
+        """
+        whether the load identifier runs beside the controller
+        """
+    @property
     def last_link(self) -> numpy.typing.NDArray[numpy.float64]:
         ...
     @property
@@ -2962,11 +2982,21 @@ class Ur5PoseLoop:
         link N's 10 parameters (F_N) with the payload added
         """
     @property
+    def load_events(self) -> list[float]:
+        """
+        times [s] of the load events the identifier declared
+        """
+    @property
     def name(self) -> str:
         ...
     @property
     def orientation_logged(self) -> bool:
         ...
+    @property
+    def payload_identified(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        the load identifier's payload estimate (10, tip frame; zeros before a load event)
+        """
     @property
     def payload_time(self) -> float:
         ...
@@ -3057,13 +3087,21 @@ def simulate_batch(scenarios: typing.Any, threads: int = 2, progress: typing.Any
     """
     Run independent scenarios on a C++ thread pool (GIL released); returns a list of dicts. progress(n), when given, is called with the number of newly finished runs. A run that fails stops the batch: ValueError or MemoryError naming it; Ctrl-C or an exception of progress stops it too, and is re-raised.
     """
-def simulate_task(name: str, duration: typing.SupportsFloat | typing.SupportsIndex | None = None, law: str | None = None, nominal_scale: typing.SupportsFloat | typing.SupportsIndex | None = None, payload_time: typing.SupportsFloat | typing.SupportsIndex | None = None, payload_mass: typing.SupportsFloat | typing.SupportsIndex | None = None) -> dict:
+def simulate_task(name: str, duration: typing.SupportsFloat | typing.SupportsIndex | None = None, law: str | None = None, nominal_scale: typing.SupportsFloat | typing.SupportsIndex | None = None, payload_time: typing.SupportsFloat | typing.SupportsIndex | None = None, payload_mass: typing.SupportsFloat | typing.SupportsIndex | None = None, identify: bool | None = None) -> dict:
     """
     Run a task scenario's closed loop in C++ (GIL released); returns a dict of numpy arrays.
     """
 def study_run_metrics(scenarios: typing.Any, threads: int = 2, threshold_mm: float = 1.0, after_s: float = 1.0, chatter_from_s: float = 0.1, progress: typing.Any | None = None) -> dict:
     """
     Run scenarios on a std::thread pool (GIL released) keeping only their metrics (rac/study.hpp); returns a dict of numpy columns, one entry per scenario. progress(n) is called with the number of newly finished runs.
+    """
+def study_task_run_metrics(specs: typing.Any, threads: int = 2, t_from_s: typing.Any = 1.0, recovery_window_s: typing.Any = 0.5, bound_mm: typing.Any = 1.0, bound_deg: typing.Any = 0.1, chattering_max: typing.Any = 0.05, progress: typing.Any | None = None) -> dict:
+    """
+    Run task-scenario specs (dicts of TaskStudySpec fields: scenario, law, conditions) on a std::thread pool (GIL released) keeping only the claim's metrics (rac/study.hpp); returns a dict of numpy columns.
+    """
+def study_task_simulate(specs: typing.Any, threads: int = 2, t_from_s: typing.Any = 1.0, recovery_window_s: typing.Any = 0.5, bound_mm: typing.Any = 1.0, bound_deg: typing.Any = 0.1, chattering_max: typing.Any = 0.05, progress: typing.Any | None = None) -> list:
+    """
+    The runs of study_task_run_metrics with their full logs: a list of dicts with the arrays of simulate_task (rac.task_scenarios.TaskResult.from_core), the gains Kp, Kd, tau_max used and the metrics (study_metrics).
     """
 def table1_arm() -> ArmParameters:
     """

@@ -715,14 +715,8 @@ def check_chain_model(name: str = "panda_payload", samples: int = 20, seed: int 
 
 
 def _identifies(name: str, loop) -> bool:
-    """Whether the scenario's controller loop runs the load identifier (builds without
-    one: False)."""
-    if not hasattr(loop, "payload_identified"):
-        return False
-    for attr in ("identify", "identified"):
-        if hasattr(loop, attr):
-            return bool(getattr(loop, attr))
-    return bool(_core.simulate_task(name, duration=float(loop.dt)).get("identified", False))
+    """Whether the scenario's controller loop runs the load identifier."""
+    return bool(getattr(loop, "identify", False))
 
 
 def simulate_task_mujoco(name: str = "panda_payload", duration: float | None = None,

@@ -73,20 +73,27 @@ def save_task_figures(r, outdir) -> List[Path]:
     plt.close(fig)
 
     fig, axs = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-    axs[0].plot(t, r.P_hat[:, 0], "C0", label="estimate")
+    identified = len(getattr(r, "payload_id", ())) == len(t)
+    if identified:
+        axs[0].plot(t, r.payload_id[:, 0], "C3", lw=1.5, label="load identifier (payload)")
+        for te in r.load_events:
+            axs[0].axvline(te, color="C3", ls=":", lw=0.8)
+    axs[0].plot(t, r.P_hat[:, 0], "C0", lw=1.0, alpha=0.7,
+                label="control law's tip block (payload + arm error)")
     m_true = np.where(t >= r.payload_time, r.payload_true[0], 0.0) if r.payload_time >= 0 else 0 * t
     axs[0].plot(t, m_true, "k--", label="truth")
     axs[0].set_ylabel("payload mass [kg]")
-    axs[0].legend()
-    com = r.payload_com
+    axs[0].legend(fontsize=7)
+    com = r.identified_payload_com if identified else r.payload_com
     c_true = r.payload_true[1:4] / r.payload_true[0] if r.payload_true[0] > 0 else np.zeros(3)
+    src = "load identifier" if identified else "control law"
     for i, lab in enumerate("xyz"):
-        axs[1].plot(t, com[:, i], f"C{i}", label=f"c_{lab} estimate")
-        axs[1].axhline(c_true[i], color=f"C{i}", ls="--", lw=0.8)
-    axs[1].set_ylabel("payload CoM, tip frame [m]")
+        axs[1].plot(t, 100 * com[:, i], f"C{i}", label=f"$c_{lab}$ ({src})")
+        axs[1].axhline(100 * c_true[i], color=f"C{i}", ls="--", lw=0.8)
+    axs[1].set_ylabel("payload CoM, tip frame [cm]")
     axs[1].set_xlabel("t [s]")
     axs[1].legend(fontsize=7)
-    axs[0].set_title(f"{r.name}: payload estimate vs truth (dashed)")
+    axs[0].set_title(f"{r.name}: payload estimates vs truth (dashed)")
     files.append(out / f"{r.name}_payload.png")
     fig.savefig(files[-1], dpi=110, bbox_inches="tight")
     plt.close(fig)

@@ -9,8 +9,18 @@ Arrays (one row per controller period, SI units): ``t`` [s], ``q`` [rad], ``qd``
 [rad/s], ``tau`` [N m], ``p``/``p_d`` tip position and its reference [m], ``e_p`` =
 p_d - p [m], ``e_o`` = log(R_d R^T) [rad] (pose task; zeros otherwise), ``P_hat`` the
 estimate of the payload's 10 parameters (tip frame: m [kg], m c [kg m], I about the
-tip origin [kg m^2]), ``status`` (bits of :class:`rac.Status`), ``effort`` the
-torque limits [N m], ``payload_true`` the payload actually attached.
+tip origin [kg m^2]) as the control law adapts it, ``status`` (bits of
+:class:`rac.Status`), ``effort`` the torque limits [N m], ``payload_true`` the payload
+actually attached; with the load identifier (``panda_payload`` by default,
+``rac/adaptation/load_identifier.hpp``): ``payload_id`` its payload estimate (10 per row,
+same order and frame; zeros before the first load event it detects) and
+``load_events`` the times of those events [s].
+
+Why two payload estimates. The control law's ``P_hat`` is whatever torque the unknown
+block must supply, the arm's own 20 % error included: from motion data a payload and an
+error of the last link are the same thing (docs/task.md, "Weighing a payload"). The
+load identifier learns the empty arm first and weighs the change at the load event: its
+``payload_id`` is the payload.
 """
 
 from __future__ import annotations
@@ -34,7 +44,9 @@ TASK_SCENARIOS: Dict[str, str] = {
     "ur5_pose": "UR5, 6-D pose: 0.1 m circle plus +-15 deg oscillation, unknown 1.5 kg tool; payload adapted",
 }
 
-_ARRAYS = ("t", "q", "qd", "tau", "p", "p_d", "e_p", "e_o", "P_hat", "status", "effort", "payload_true")
+_ARRAYS = ("t", "q", "qd", "tau", "p", "p_d", "e_p", "e_o", "P_hat", "status", "effort", "payload_true",
+           "payload_id", "load_events")
+_OPTIONAL = {"payload_id": (0, 10), "load_events": (0,)}  # absent: no load identifier ran
 
 
 def is_task_scenario(name) -> bool:
@@ -50,7 +62,11 @@ def task_metrics(r: "TaskResult", t_from: float = 1.0, recovery_window: float = 
     ``max_e_deg`` the same for |e_o|; ``recovery_s``: time from the event until |e_p|
     stays below ``bound_mm`` (NaN: never); ``torque_ratio``: max |tau_i| / effort_i;
     ``chattering``: max over joints of mean |tau[k+1] - tau[k]| [N m/sample];
-    ``payload_mass_9s`` the estimated mass at 9 s [kg] (the truth in ``payload_true[0]``).
+    ``payload_mass_9s`` the estimated payload mass at 9 s [kg] (the load identifier's
+    when it ran, else the control law's; the truth in ``payload_true[0]``),
+    ``payload_com_9s_m`` its centre of mass (tip frame) [m] and ``payload_com_error_9s_mm``
+    its distance from the truth [mm], ``adaptive_mass_9s`` the control law's tip-block
+    mass at 9 s [kg], ``load_event_s`` the first load event the identifier declared [s].
     """
     t = r.t
     e = 1e3 * np.linalg.norm(r.e_p, axis=1)
@@ -72,10 +88,19 @@ def task_metrics(r: "TaskResult", t_from: float = 1.0, recovery_window: float = 
         out["recovery_s"] = 0.0 if above.size == 0 else (
             math.nan if above[-1] >= t[-1] else float(above[-1] + r.dt - te))
     k9 = int(np.searchsorted(t, 9.0)) if t[-1] >= 9.0 else len(t) - 1
-    out["payload_mass_9s"] = float(r.P_hat[k9, 0]) if r.P_hat.shape[1] >= 1 else math.nan
-    m = r.P_hat[k9, 0]
-    out["payload_com_9s_m"] = (r.P_hat[k9, 1:4] / m).tolist() if m > 1e-9 else [math.nan] * 3
+    adaptive = r.P_hat[k9, :4] if r.P_hat.shape[1] >= 4 else np.full(4, math.nan)
+    identified = len(r.payload_id) == len(t)
+    est = r.payload_id[k9, :4] if identified else adaptive
+    out["payload_mass_9s"] = float(est[0])
+    out["payload_com_9s_m"] = (est[1:4] / est[0]).tolist() if est[0] > 1e-9 else [math.nan] * 3
+    out["adaptive_mass_9s"] = float(adaptive[0])
     out["payload_mass_true"] = float(r.payload_true[0])
+    mt = r.payload_true[0]
+    if mt > 0 and est[0] > 1e-9:
+        out["payload_com_error_9s_mm"] = float(1e3 * np.linalg.norm(est[1:4] / est[0] - r.payload_true[1:4] / mt))
+    else:
+        out["payload_com_error_9s_mm"] = math.nan
+    out["load_event_s"] = float(r.load_events[0]) if len(r.load_events) else math.nan
     return out
 
 
@@ -98,14 +123,31 @@ class TaskResult:
 
     @classmethod
     def from_core(cls, d: dict, name: Optional[str] = None) -> "TaskResult":
-        arrays = {k: np.asarray(d[k]) for k in _ARRAYS}
+        arrays = {k: np.asarray(d[k]) if k in d else np.zeros(_OPTIONAL[k]) for k in _ARRAYS}
         meta = {k: (v if not isinstance(v, np.ndarray) else v.tolist()) for k, v in d.items() if k not in _ARRAYS}
         return cls(name=name or d["name"], arrays=arrays, meta=meta)
 
     @property
     def payload_mass(self) -> np.ndarray:
-        """Estimated payload mass [kg] per sample."""
+        """The control law's estimate of the tip block's mass [kg] per sample (the payload plus
+        whatever of the arm's error it absorbs; :attr:`identified_payload_mass` weighs the payload)."""
         return self.P_hat[:, 0]
+
+    @property
+    def identified_payload_mass(self) -> np.ndarray:
+        """The load identifier's payload mass [kg] per sample (zeros before a load event;
+        empty when no identifier ran)."""
+        return self.payload_id[:, 0] if len(self.payload_id) else np.zeros(0)
+
+    @property
+    def identified_payload_com(self) -> np.ndarray:
+        """The load identifier's payload centre of mass (tip frame) [m] per sample (NaN while
+        its mass is below 0.05 kg)."""
+        if not len(self.payload_id):
+            return np.zeros((0, 3))
+        m = self.payload_id[:, :1]
+        ok = m > 0.05
+        return np.where(ok, self.payload_id[:, 1:4] / np.where(ok, m, 1.0), np.nan)
 
     @property
     def payload_com(self) -> np.ndarray:
@@ -130,14 +172,15 @@ class TaskResult:
         """Read a file written by :meth:`save`."""
         with np.load(path, allow_pickle=False) as z:
             meta = json.loads(str(z["__meta__"]))
-            arrays = {k: z[k] for k in _ARRAYS}
+            arrays = {k: z[k] if k in z else np.zeros(_OPTIONAL[k]) for k in _ARRAYS}
         name = meta.pop("name")
         return cls(name=name, arrays=arrays, meta=meta)
 
 
 def simulate_task(name: str = "panda_payload", duration: Optional[float] = None, law: Optional[str] = None,
                   nominal_scale: Optional[float] = None, payload_time: Optional[float] = None,
-                  payload_mass: Optional[float] = None, label: Optional[str] = None) -> TaskResult:
+                  payload_mass: Optional[float] = None, label: Optional[str] = None,
+                  identify: Optional[bool] = None) -> TaskResult:
     """Run a task scenario's closed loop on rac's chain plant (C++, GIL released).
 
     Parameters
@@ -152,11 +195,14 @@ def simulate_task(name: str = "panda_payload", duration: Optional[float] = None,
         When the payload is attached [s].
     payload_mass : float, optional
         Payload mass [kg] (inertia scaled with it; 0: no payload).
+    identify : bool, optional
+        Run the load identifier beside the controller (default: the scenario's; on for
+        ``panda_payload``, off for ``ur5_pose``, whose tool is there from the start).
     """
     if not is_task_scenario(name):
         raise ValueError(f"scenario must be one of {', '.join(TASK_SCENARIOS)} (got {name!r})")
     d = _core.simulate_task(name, duration=duration, law=law, nominal_scale=nominal_scale,
-                            payload_time=payload_time, payload_mass=payload_mass)
+                            payload_time=payload_time, payload_mass=payload_mass, identify=identify)
     return TaskResult.from_core(d, name=label or name)
 
 
@@ -180,7 +226,7 @@ def report_task_scenarios(names, out, duration: Optional[float] = None, mujoco: 
             plots_task.save_task_figures(r, out / "figures")
             rows[r.name] = r.metrics()
     keys = ["max_e_mm", "max_e_deg", "max_e_after_event_mm", "recovery_s", "torque_ratio", "chattering", "rms_e_mm",
-            "payload_mass_9s", "payload_mass_true"]
+            "payload_mass_9s", "payload_mass_true", "payload_com_error_9s_mm", "load_event_s"]
     md = ["# rac report: task-space scenarios on N-joint arms", "",
           "Errors from 1 s to the end, outside the 0.5 s after a payload event; torque ratio = max |tau_i| / URDF "
           "effort limit; chattering = max over joints of mean |dtau| per sample [N m].", "",

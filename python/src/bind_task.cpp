@@ -46,8 +46,10 @@ Law law_of(const std::string& s) {
 template <int N, template <class> class TaskT>
 py::dict simulate_scenario(ChainTaskScenario<N, TaskT> sc, std::optional<double> duration,
                            std::optional<std::string> law, std::optional<double> nominal_scale,
-                           std::optional<double> payload_time, std::optional<double> payload_mass) {
+                           std::optional<double> payload_time, std::optional<double> payload_mass,
+                           std::optional<bool> identify) {
   if (duration) sc.duration = *duration;
+  if (identify) sc.identify = *identify;
   if (law) sc.controller.law = law_of(*law);
   if (nominal_scale) sc.nominal_scale = *nominal_scale;
   if (payload_time) sc.payload_time = *payload_time;
@@ -83,6 +85,9 @@ py::dict simulate_scenario(ChainTaskScenario<N, TaskT> sc, std::optional<double>
   d["e_p"] = rows(L.e_p, n, 3);
   d["e_o"] = rows(L.e_o, n, 3);
   d["P_hat"] = rows(L.P_hat, n, P);
+  d["payload_id"] = rows(L.payload_id, sc.identify ? n : 0, 10);
+  d["load_events"] = vec(L.load_events, L.load_events.size());
+  d["identified"] = sc.identify;
   py::array_t<std::uint32_t> st(n);
   if (n) std::memcpy(st.mutable_data(), L.status.data(), sizeof(std::uint32_t) * n);
   d["status"] = st;
@@ -95,7 +100,8 @@ py::dict simulate_scenario(ChainTaskScenario<N, TaskT> sc, std::optional<double>
   d["dt"] = L.dt;
   d["law"] = static_cast<int>(sc.controller.law);
   d["nominal_scale"] = sc.nominal_scale;
-  d["unknown"] = sc.unknown == Unknown::payload ? "payload" : "all_links";
+  d["unknown"] = sc.unknown == Unknown::payload ? "payload"
+                 : sc.unknown == Unknown::all_links ? "all_links" : "payload_and_link_scales";
   return d;
 }
 
@@ -107,15 +113,26 @@ class TaskLoop {
   using Sc = ChainTaskScenario<N, TaskT>;
   using Ctrl = typename Sc::Controller;
   explicit TaskLoop(const Sc& sc)
-      : sc_((sc.validate(), sc)), truth_(sc.arm), ctrl_(ChainModel<N>(truth_.scaled(sc.nominal_scale), sc.unknown), sc.controller) {}
+      : sc_((sc.validate(), sc)), truth_(sc.arm), ctrl_(ChainModel<N>(sc.nominal_model(), sc.unknown), sc.controller) {
+    if (sc_.identify) id_.emplace(sc_.nominal_model(), sc_.identifier);
+  }
   py::array_t<double> step(py::array_t<double, py::array::c_style | py::array::forcecast> q,
                            py::array_t<double, py::array::c_style | py::array::forcecast> qd, double t) {
     if (q.size() != N || qd.size() != N) throw py::value_error("q and qd must have " + std::to_string(N) + " entries");
     typename Ctrl::Measurement m;
     for (int i = 0; i < N; ++i) m.q[i] = q.data()[i], m.qd[i] = qd.data()[i];
     const auto& o = ctrl_.step(m, sc_.path(t));
+    if (id_) {
+      if (id_->update(m.q, m.qd, tau_prev_)) events_.push_back(t);
+      tau_prev_ = o.tau;
+    }
     return eig(o.tau);
   }
+  /// The load identifier's payload (10, tip frame), zeros without an identifier.
+  py::array_t<double> payload_identified() const {
+    return eig(id_ ? id_->payload() : Params10(Params10::Zero()));
+  }
+  const std::vector<double>& load_events() const { return events_; }
   py::dict reference(double t) const {
     const TaskReference r = sc_.path(t);
     py::dict d;
@@ -164,6 +181,9 @@ class TaskLoop {
   SerialChain<N> truth_;
   ChainData<N> data_;
   Ctrl ctrl_;
+  std::optional<adaptation::LoadIdentifier<N>> id_;
+  JointVec<N> tau_prev_ = JointVec<N>::Zero();
+  std::vector<double> events_;
 };
 
 template <int N, template <class> class TaskT>
@@ -192,6 +212,11 @@ void bind_loop(py::module_& m, const char* cls) {
       .def_property_readonly("effort", [](const L& l) { return eig(effort_or_default(l.truth())); })
       .def_property_readonly("P_hat", [](L& l) { return eig(l.controller().P_hat()); })
       .def_property_readonly("status", [](L& l) { return l.controller().output().status; })
+      .def_property_readonly("payload_identified", &L::payload_identified,
+                             "the load identifier's payload estimate (10, tip frame; zeros before a load event)")
+      .def_property_readonly("load_events", &L::load_events, "times [s] of the load events the identifier declared")
+      .def_property_readonly("identify", [](const L& l) { return l.scenario().identify; },
+                             "whether the load identifier runs beside the controller")
       .def_property_readonly("orientation_logged", [](const L& l) { return l.scenario().orientation_logged; })
       .def_property_readonly("name", [](const L& l) { return l.scenario().name; });
 }
@@ -205,16 +230,18 @@ void bind_task(py::module_& m) {
       "simulate_task",
       [](const std::string& name, std::optional<double> duration, std::optional<std::string> law,
          std::optional<double> nominal_scale, std::optional<double> payload_time,
-         std::optional<double> payload_mass) -> py::dict {
+         std::optional<double> payload_mass, std::optional<bool> identify) -> py::dict {
         if (name == "panda_payload")
-          return simulate_scenario(panda_payload_scenario(), duration, law, nominal_scale, payload_time, payload_mass);
+          return simulate_scenario(panda_payload_scenario(), duration, law, nominal_scale, payload_time, payload_mass,
+                                   identify);
         if (name == "ur5_pose")
-          return simulate_scenario(ur5_pose_scenario(), duration, law, nominal_scale, payload_time, payload_mass);
+          return simulate_scenario(ur5_pose_scenario(), duration, law, nominal_scale, payload_time, payload_mass,
+                                   identify);
         throw py::value_error("scenario must be one of panda_payload, ur5_pose (got '" + name + "')");
       },
       py::arg("name"), py::arg("duration") = py::none(), py::arg("law") = py::none(),
       py::arg("nominal_scale") = py::none(), py::arg("payload_time") = py::none(),
-      py::arg("payload_mass") = py::none(),
+      py::arg("payload_mass") = py::none(), py::arg("identify") = py::none(),
       "Run a task scenario's closed loop in C++ (GIL released); returns a dict of numpy arrays.");
   bind_loop<7, Position3>(m, "PandaPayloadLoop");
   bind_loop<6, Pose6>(m, "Ur5PoseLoop");

@@ -37,7 +37,7 @@ def test_panda_payload_mass_with_exact_arm():
     # With the stated 20 % arm error the payload estimate absorbs the arm's gravity
     # error (it reaches the 3 kg prior bound); with the exact nominal arm it is the payload.
     r = simulate_task("panda_payload", nominal_scale=1.0)
-    assert r.metrics()["payload_mass_9s"] == pytest.approx(2.0, rel=0.05)
+    assert r.metrics()["adaptive_mass_9s"] == pytest.approx(2.0, rel=0.05)
 
 
 def test_ur5_pose_outcomes():
