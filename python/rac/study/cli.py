@@ -118,7 +118,9 @@ def cli_compare(argv: list[str]) -> int:
         paths.append(plot_task_metrics(table, out / "study_task_metrics.png"))
     tab = table.assign(success_rate=table["success"].astype(float))
     paths.append(plot_success(tab, out / "study_compare_success.png",
-                              title=f"runs meeting the claim on {a.base}" if task else None))
+                              title=f"runs meeting the claim on {a.base}" if task else
+                              f"runs meeting the claim on {a.base}: both |e_i| < 1 mm from 1 s and an "
+                              "acceptable torque (rac.Summary.meets_claim)"))
     print(to_markdown(table))
     print(f"{len(table)} runs in {wall:.1f} s; wrote " + ", ".join(str(x) for x in paths))
     return 0
