@@ -126,6 +126,7 @@ inline Sc task_study_scenario(Sc sc, const TaskStudySpec& s) {
   s.validate();
   auto& c = sc.controller;
   c.law = s.law;
+  sc.identify = false;  // the load identifier never acts on the torque: the study's metrics do not need it
   if (s.law == Law::pd_gravity) pd_gains_matched(sc);
   if (std::isfinite(s.duration)) sc.duration = s.duration;
   if (s.link_mass_scale != 1.0)
