@@ -10,7 +10,7 @@
 // (support.hpp), and the chain closed loop would recompile all of them.
 //   TaskStudySpec          the law and the conditions that make sense on a chain
 //   task_study_scenario()  the scenario with them applied (pd_gravity: pd_gains_matched())
-//   TaskStudyRun           ChainTaskSimulation's loop plus an optional noisy tip sensor
+//   TaskStudyRun           ChainTaskSimulation with the spec's tip-position noise and stop flag
 //   run_task_metrics_batch std::thread pool (run_batch of rac/study.hpp), metrics only
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -162,148 +162,29 @@ inline Sc task_study_scenario(Sc sc, const TaskStudySpec& s) {
   return sc;
 }
 
-/// The closed loop of ChainTaskSimulation (the same plant, payload event, divergence
-/// rule and log; tests/python/test_study_task.py checks it to the bit against
-/// ChainTaskSimulation with a noise too small to move a coordinate) with one
-/// addition: with x_noise_std > 0 the controller is handed the measured tip position
-/// p_true + N(0, x_noise_std^2 I) (Measurement::has_position) instead of its own
-/// forward kinematics, seeded by `seed` (std::mt19937_64). The logged e_p, e_o are
-/// the true errors.
+/// ChainTaskSimulation with the study's tip-position noise (x_noise_std > 0: the
+/// controller reads p_true + N(0, x_noise_std^2 I), seeded by `seed`; the logged e_p,
+/// e_o are the true errors) and its stop flag.
 template <int N, template <class> class TaskT>
 class TaskStudyRun {
  public:
   using Scenario = ChainTaskScenario<N, TaskT>;
-  using Controller = typename Scenario::Controller;
 
-  TaskStudyRun(const Scenario& sc, double x_noise_std, std::uint64_t seed)
-      : sc_((sc.validate(), sc)),
-        truth_(sc.arm),
-        ctrl_(ChainModel<N>(truth_.scaled(sc.nominal_scale), sc.unknown), sc.controller),
-        noise_std_(x_noise_std),
-        rng_(seed) {
-    if (!(std::isfinite(x_noise_std) && x_noise_std >= 0.0))
-      throw std::invalid_argument("TaskStudySpec.x_noise_std must be finite and >= 0 m");
-    theta_ = truth_.parameters();
-    theta_payload_ = sc_.payload_enabled ? truth_.parameters_with_payload(sc_.payload) : theta_;
-    steps_ = sc_.steps();
-    const std::size_t rows = steps_ + 1, P = static_cast<std::size_t>(ctrl_.num_parameters());
-    L_.dof = N;
-    L_.num_parameters = ctrl_.num_parameters();
-    L_.t.resize(rows);
-    L_.q.resize(N * rows);
-    L_.qd.resize(N * rows);
-    L_.tau.resize(N * rows);
-    L_.p.resize(3 * rows);
-    L_.p_d.resize(3 * rows);
-    L_.e_p.resize(3 * rows);
-    L_.e_o.resize(3 * rows);
-    L_.P_hat.resize(P * rows);
-    L_.status.resize(rows);
-  }
-
-  /// Run from the initial state (rows 0..n-1 of the log written); ends early once
-  /// *stop is true. noexcept, no allocation.
-  const ChainTaskLog& run(const std::atomic<bool>* stop = nullptr) noexcept {
-    const double dt = sc_.controller.dt;
-    ctrl_.reset();
-    q_ = sc_.q0;
-    qd_ = sc_.qd0;
-    const ChainParams<N>* theta = &theta_;
-    bool payload_done = !sc_.payload_enabled;
-    ChainTaskLog& L = L_;
-    L.diverged = false;
-    L.divergence_time = std::numeric_limits<double>::quiet_NaN();
-    L.status_union = 0;
-    L.dt = dt;
-    const int P = L.num_parameters;
-    std::normal_distribution<double> gauss(0.0, 1.0);
-    std::size_t row = 0;
-    typename Controller::Measurement m;
-    for (std::size_t k = 0;; ++k) {
-      const double t = static_cast<double>(k) * dt;
-      if (!payload_done && t >= sc_.payload_time) {
-        theta = &theta_payload_;
-        payload_done = true;
-      }
-      forward_kinematics(truth_, data_, q_);
-      const Transform X = data_.oMtip;
-      m.q = q_;
-      m.qd = qd_;
-      if (noise_std_ > 0.0) {
-        m.has_position = true;
-        for (int i = 0; i < 3; ++i) m.position[i] = X.p[i] + noise_std_ * gauss(rng_);
-      }
-      const TaskReference ref = sc_.path(t);
-      for (int i = 0; i < P; ++i) L.P_hat[P * row + i] = ctrl_.P_hat()[i];
-      const auto& out = ctrl_.step(m, ref);
-      L.status_union |= out.status;
-      L.t[row] = t;
-      for (int i = 0; i < N; ++i) {
-        L.q[N * row + i] = q_[i];
-        L.qd[N * row + i] = qd_[i];
-        L.tau[N * row + i] = out.tau[i];
-      }
-      const Eigen::Vector3d e = ref.p - X.p;
-      const Eigen::Vector3d eo =
-          sc_.orientation_logged ? Eigen::Vector3d(so3::log(ref.R * X.R.transpose())) : Eigen::Vector3d::Zero();
-      for (int i = 0; i < 3; ++i) {
-        L.p[3 * row + i] = X.p[i];
-        L.p_d[3 * row + i] = ref.p[i];
-        L.e_p[3 * row + i] = e[i];
-        L.e_o[3 * row + i] = eo[i];
-      }
-      L.status[row] = out.status;
-      ++row;
-      if (k >= steps_ || (stop && stop->load(std::memory_order_relaxed))) break;
-      step_plant(out.tau, *theta, dt);
-      if (!(q_.allFinite() && qd_.allFinite()) || qd_.cwiseAbs().maxCoeff() > sc_.max_joint_speed) {
-        L.diverged = true;
-        L.divergence_time = static_cast<double>(k + 1) * dt;
-        break;
-      }
-    }
-    L.n = row;
-    return L;
-  }
-
-  const ChainTaskLog& log() const noexcept { return L_; }
-  const Scenario& scenario() const noexcept { return sc_; }
-  const SerialChain<N>& truth() const noexcept { return truth_; }
+  TaskStudyRun(const Scenario& sc, double x_noise_std, std::uint64_t seed) : sim_(with_noise(sc, x_noise_std, seed)) {}
+  const ChainTaskLog& run(const std::atomic<bool>* stop = nullptr) noexcept { return sim_.run(stop); }
+  const ChainTaskLog& log() const noexcept { return sim_.log(); }
+  const Scenario& scenario() const noexcept { return sim_.scenario(); }
+  const SerialChain<N>& truth() const noexcept { return sim_.truth(); }
 
  private:
-  JointVec<N> accel(const JointVec<N>& q, const JointVec<N>& qd, const JointVec<N>& tau,
-                    const ChainParams<N>& theta) noexcept {
-    JointVec<N> tf = tau + friction_torque(truth_, qd, 0.0);
-    for (int i = 0; i < N; ++i)
-      tf[i] -= sc_.friction.viscous[i] * qd[i] + sc_.friction.coulomb[i] * std::tanh(qd[i] / sc_.friction.eps);
-    return aba(truth_, data_, theta, q, qd, tf);
+  static Scenario with_noise(Scenario sc, double x_noise_std, std::uint64_t seed) {
+    if (!(std::isfinite(x_noise_std) && x_noise_std >= 0.0))
+      throw std::invalid_argument("TaskStudySpec.x_noise_std must be finite and >= 0 m");
+    sc.x_noise_std = x_noise_std;
+    sc.noise_seed = seed;
+    return sc;
   }
-  void step_plant(const JointVec<N>& tau, const ChainParams<N>& theta, double dt) noexcept {
-    const double h = dt / sc_.substeps;
-    for (int s = 0; s < sc_.substeps; ++s) {
-      const JointVec<N> q = q_, v = qd_;
-      const JointVec<N> a1 = accel(q, v, tau, theta);
-      const JointVec<N> v2 = v + 0.5 * h * a1;
-      const JointVec<N> a2 = accel(q + 0.5 * h * v, v2, tau, theta);
-      const JointVec<N> v3 = v + 0.5 * h * a2;
-      const JointVec<N> a3 = accel(q + 0.5 * h * v2, v3, tau, theta);
-      const JointVec<N> v4 = v + h * a3;
-      const JointVec<N> a4 = accel(q + h * v3, v4, tau, theta);
-      q_ = q + (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4);
-      qd_ = v + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
-    }
-  }
-
-  Scenario sc_;
-  SerialChain<N> truth_;
-  ChainData<N> data_;
-  Controller ctrl_;
-  double noise_std_ = 0.0;
-  std::mt19937_64 rng_;
-  ChainParams<N> theta_, theta_payload_;
-  JointVec<N> q_ = JointVec<N>::Zero(), qd_ = JointVec<N>::Zero();
-  std::size_t steps_ = 0;
-  ChainTaskLog L_;
+  ChainTaskSimulation<N, TaskT> sim_;
 };
 
 /// Thresholds of the task scenarios' claim (tests/cpp/test_task_scenarios.cpp).
@@ -375,23 +256,14 @@ inline TaskRunMetrics task_run_metrics(const ChainTaskLog& L, const Eigen::Ref<c
   return r;
 }
 
-/// Run the scenario of spec `s` and call f(log, scenario, truth): without noise on
-/// ChainTaskSimulation itself (the scenario's own loop, whatever it logs besides),
-/// with noise on TaskStudyRun (tested equal to it to the bit for a noise too small to
-/// move a coordinate). The stop flag is read by TaskStudyRun at every period; a
-/// ChainTaskSimulation run (at most a few tenths of a second) finishes first.
+/// Run the scenario of spec `s` (ChainTaskSimulation, with the spec's tip-position
+/// noise) and call f(log, scenario, truth). The stop flag is read at every period.
 template <int N, template <class> class TaskT, class F>
 inline void run_task_scenario(const ChainTaskScenario<N, TaskT>& sc, const TaskStudySpec& s,
                               const std::atomic<bool>* stop, F&& f) {
-  if (s.x_noise_std > 0.0) {
-    TaskStudyRun<N, TaskT> run(sc, s.x_noise_std, s.seed);
-    const ChainTaskLog& L = run.run(stop);
-    f(L, run.scenario(), run.truth());
-  } else {
-    ChainTaskSimulation<N, TaskT> sim(sc);
-    const ChainTaskLog& L = sim.run();
-    f(L, sim.scenario(), sim.truth());
-  }
+  TaskStudyRun<N, TaskT> run(sc, s.x_noise_std, s.seed);
+  const ChainTaskLog& L = run.run(stop);
+  f(L, run.scenario(), run.truth());
 }
 
 template <class F>

@@ -73,9 +73,9 @@ def test_metrics_agree_with_task_result_and_the_loop_with_simulate_task():
 
 @pytest.mark.parametrize("scenario", ["panda_payload", "ur5_pose"])
 def test_the_noisy_sensor_loop_is_the_scenario_loop(scenario):
-    """With X noise the study runs its own copy of ChainTaskSimulation's loop (the
-    controller then reads the measured tip position); with a noise too small to move a
-    coordinate (1e-300 m) it must give the scenario's own run to the bit."""
+    """With X noise the controller reads the measured tip position (ChainTaskSimulation's
+    tip sensor) instead of its own forward kinematics; with a noise too small to move a
+    coordinate (1e-300 m) it must give the noiseless run to the bit."""
     base = {"scenario": scenario, "law": "proposed", "duration": 1.5}
     a, b = _core.study_task_simulate([base, {**base, "x_noise_std": 1e-300}])
     for k in ("t", "q", "qd", "tau", "e_p", "e_o", "P_hat", "status"):

@@ -6,13 +6,17 @@
 // with a payload (10 parameters in the tip frame) added to the last link at
 // `payload_time` without telling the controller; every signal logged into buffers
 // sized once for the run (the loop allocates nothing); divergence detected and
-// reported. Metrics of the claim (rac::task_metrics) at the end.
+// reported. Optionally a measured tip position (p_true + N(0, x_noise_std^2 I), seeded)
+// is handed to the controller instead of its own forward kinematics; the logged errors
+// are the true ones. Metrics of the claim (rac::task_metrics) at the end.
 #pragma once
 
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <atomic>
 #include <optional>
+#include <random>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -63,6 +67,10 @@ struct ChainTaskScenario {
   /// applied torque, never changes the torque) and log its payload estimate.
   bool identify = false;
   adaptation::LoadIdentifierConfig identifier;
+  /// A tip-position sensor: the controller reads p_true + N(0, x_noise_std^2 I) [m]
+  /// (Measurement::has_position) when > 0; std::mt19937_64 seeded by noise_seed per run.
+  double x_noise_std = 0.0;
+  std::uint64_t noise_seed = 1;
 
   /// The controller's (and the identifier's) model of the arm.
   SerialChain<N> nominal_model() const {
@@ -95,6 +103,7 @@ struct ChainTaskScenario {
     }
     need(std::isfinite(duration) && duration > 0.0 && duration <= 1e5, "duration", "must be finite, > 0, <= 1e5 s");
     need(substeps >= 1 && substeps <= 1000, "substeps", "must be in [1, 1000]");
+    need(std::isfinite(x_noise_std) && x_noise_std >= 0.0, "x_noise_std", "must be finite and >= 0 m");
     need(std::isfinite(max_joint_speed) && max_joint_speed > 0.0, "max_joint_speed", "must be finite and > 0");
   }
 };
@@ -148,8 +157,9 @@ class ChainTaskSimulation {
     }
   }
 
-  /// Run from the initial state; returns the log (rows 0..n-1 written). noexcept, no allocation.
-  const ChainTaskLog& run() noexcept {
+  /// Run from the initial state; returns the log (rows 0..n-1 written); ends early once
+  /// *stop is true (read every period). noexcept, no allocation.
+  const ChainTaskLog& run(const std::atomic<bool>* stop = nullptr) noexcept {
     const double dt = sc_.controller.dt;
     ctrl_.reset();
     q_ = sc_.q0;
@@ -167,6 +177,8 @@ class ChainTaskSimulation {
     JointVec<N> tau_prev = JointVec<N>::Zero();
     if (id_) id_->reset();
     L.load_events.clear();
+    rng_.seed(sc_.noise_seed);
+    std::normal_distribution<double> gauss(0.0, 1.0);
     for (std::size_t k = 0;; ++k) {
       const double t = static_cast<double>(k) * dt;
       if (!payload_done && t >= sc_.payload_time) {
@@ -176,12 +188,16 @@ class ChainTaskSimulation {
       if (sc_.payload_enabled && t >= sc_.payload_release_time) theta = &theta_;
       m.q = q_;
       m.qd = qd_;
+      forward_kinematics(truth_, data_, q_);
+      const Transform X = data_.oMtip;
+      if (sc_.x_noise_std > 0.0) {
+        m.has_position = true;
+        for (int i = 0; i < 3; ++i) m.position[i] = X.p[i] + sc_.x_noise_std * gauss(rng_);
+      }
       const TaskReference ref = sc_.path(t);
       for (int i = 0; i < P; ++i) L.P_hat[P * row + i] = ctrl_.P_hat()[i];  // the estimate used at t
       const auto& out = ctrl_.step(m, ref);
       L.status_union |= out.status;
-      forward_kinematics(truth_, data_, q_);
-      const Transform& X = data_.oMtip;
       L.t[row] = t;
       for (int i = 0; i < N; ++i) {
         L.q[N * row + i] = q_[i];
@@ -207,7 +223,7 @@ class ChainTaskSimulation {
         tau_prev = out.tau;
       }
       ++row;
-      if (k >= steps_) break;
+      if (k >= steps_ || (stop && stop->load(std::memory_order_relaxed))) break;
       step_plant(out.tau, *theta, dt);
       if (!(q_.allFinite() && qd_.allFinite())) {
         L.diverged = true;
@@ -259,6 +275,7 @@ class ChainTaskSimulation {
   ChainData<N> data_;
   Controller ctrl_;
   std::optional<adaptation::LoadIdentifier<N>> id_;
+  std::mt19937_64 rng_;
   ChainParams<N> theta_, theta_payload_;
   JointVec<N> q_ = JointVec<N>::Zero(), qd_ = JointVec<N>::Zero();
   std::size_t steps_ = 0;
