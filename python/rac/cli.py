@@ -181,7 +181,8 @@ def cmd_report(args) -> int:
     from .scenarios import scenario, scenario_names
 
     task = _task_scenarios()
-    asked = list(args.scenarios or [])
+    # names separated by spaces or commas: --scenarios panda_payload,ur5_pose
+    asked = [n for a in (args.scenarios or []) for n in a.split(",") if n]
     task_names = [n for n in asked if task and task[0](n)]
     names = [n for n in asked if n not in task_names] if asked else scenario_names()
     unknown = [n for n in names if n not in scenario_names()]

@@ -40,6 +40,16 @@ def test_report_writes_table(tmp_path):
     assert "docs/errata.md" in md and "ERRATA" not in md
 
 
+def test_report_task_scenarios_comma_separated(tmp_path):
+    # the spelling: --scenarios panda_payload,ur5_pose (spaces work too)
+    assert main(["report", "--duration", "1", "--out", str(tmp_path), "--scenarios", "panda_payload,ur5_pose",
+                 "--quiet"]) == 0
+    md = (tmp_path / "task_summary.md").read_text()
+    assert "| panda_payload |" in md and "| ur5_pose |" in md
+    assert (tmp_path / "figures" / "panda_payload_payload.png").is_file()
+    assert main(["report", "--scenarios", "panda_payload,bogus", "--out", str(tmp_path)]) == 2
+
+
 def test_scenarios_lists_names(capsys):
     assert main(["scenarios"]) == 0
     out = capsys.readouterr().out
