@@ -383,9 +383,10 @@ class Controller {
     }
 
     Vec5 P_next = P_hat_;
-    JointTerms d_next = d_hat_;
-    if (cfg_.adapts() && extended_) {
-      if (adapt_update(o, o.saturated && cfg_.freeze_adaptation_when_saturated, P_next, d_next)) {
+    const bool joint_terms_adapt = cfg_.adapts() && extended_;
+    if (joint_terms_adapt) {
+      d_next_ = d_hat_;
+      if (adapt_update(o, o.saturated && cfg_.freeze_adaptation_when_saturated, P_next, d_next_)) {
         o.projected = true;
         st |= status::kProjected;
       }
@@ -411,7 +412,7 @@ class Controller {
     o.tau = tau;
     o.status = st;
     P_hat_ = P_next;
-    d_hat_ = d_next;
+    if (joint_terms_adapt) d_hat_ = d_next_;  // copied only when the joint terms adapt
     if (cfg_.regressor == RegressorForm::acceleration) {
       qdd_hat_ = qdd_next_;
       qd_prev_ = m.qd;
@@ -628,6 +629,7 @@ class Controller {
   Mat2P Wext_ = Mat2P::Zero();
   Vec2 y_f_ = Vec2::Zero();
   JointTerms d_hat_ = JointTerms::Zero();
+  JointTerms d_next_ = JointTerms::Zero();  // the update's result before the finiteness check
 };
 
 }  // namespace rac

@@ -295,7 +295,6 @@ class TaskController {
     VecN tau;
     std::uint32_t st = status::kOk;
     const bool adapt = cfg_.adapts() && np_ > 0;
-    if (adapt) P_dot_.setZero();
     if (cfg_.law == Law::pd_gravity) {
       tau = tt_.J.transpose() * (cfg_.Kp.cwiseProduct(o.e) + cfg_.Kd.cwiseProduct(o.e_dot)) +
             model_.gravity_nominal(m.q);
@@ -395,7 +394,14 @@ class TaskController {
           st |= status::kProjected;
         }
       }
-      if (cfg_.projection) {
+      if (cfg_.projection && b0 < 0) {
+        const ParamVector c = P_next_.cwiseMax(cfg_.P_min).cwiseMin(cfg_.P_max);
+        if (c != P_next_) {
+          o.projected = true;
+          st |= status::kProjected;
+        }
+        P_next_ = c;
+      } else if (cfg_.projection) {
         bool moved = false;
         for (int i = 0; i < np_; ++i) {
           if (b0 >= 0 && i >= b0 && i < b0 + 10) continue;  // the consistent body has its own set
@@ -449,16 +455,23 @@ class TaskController {
     for (Eigen::Index i = 0; i < v.size(); ++i) ok &= std::abs(v.coeff(i)) <= L;
     return ok;
   }
+  // Only what the task reads is checked (a planar task never reads R, omega, p.z).
+  static constexpr int kPd = Task::position_dim;
   bool inputs_fine(const Measurement& m, const TaskReference& r) const noexcept {
     const double L = cfg_.input_limit;
-    return within(m.q, L) & within(m.qd, L) & (!m.has_position || within(m.position, L)) & within(r.p, L) &
-           within(r.p_dot, L) & within(r.p_ddot, L) & within(r.omega, L) & within(r.omega_dot, L) &
-           within(r.R, 1.0 + 1e-6);
+    bool ok = within(m.q, L) & within(m.qd, L) & (!m.has_position || within(m.position.template head<kPd>(), L)) &
+              within(r.p.template head<kPd>(), L) & within(r.p_dot.template head<kPd>(), L) &
+              within(r.p_ddot.template head<kPd>(), L);
+    if constexpr (Task::uses_orientation)
+      ok = ok & within(r.omega, L) & within(r.omega_dot, L) & within(r.R, 1.0 + 1e-6);
+    return ok;
   }
   static bool inputs_finite(const Measurement& m, const TaskReference& r) noexcept {
-    return all_finite(m.q) && all_finite(m.qd) && (!m.has_position || all_finite(m.position)) && all_finite(r.p) &&
-           all_finite(r.p_dot) && all_finite(r.p_ddot) && all_finite(r.R) && all_finite(r.omega) &&
-           all_finite(r.omega_dot);
+    bool ok = all_finite(m.q) && all_finite(m.qd) && (!m.has_position || all_finite(m.position.template head<kPd>())) &&
+              all_finite(r.p.template head<kPd>()) && all_finite(r.p_dot.template head<kPd>()) &&
+              all_finite(r.p_ddot.template head<kPd>());
+    if constexpr (Task::uses_orientation) ok = ok && all_finite(r.R) && all_finite(r.omega) && all_finite(r.omega_dot);
+    return ok;
   }
 
   ParamVector gamma_times(const ParamVector& v) const noexcept {

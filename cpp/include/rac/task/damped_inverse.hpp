@@ -31,7 +31,7 @@ struct DampedInverse {
   using MatA = Eigen::Matrix<double, M, M>;
 
   MatJp Jp;          ///< J^+ (N x M)
-  MatA A_inv;        ///< (J J^T + lambda^2 I)^-1
+  MatA A_inv = MatA::Zero();  ///< (J J^T + lambda^2 I)^-1 (2 x 2 square case: only when damped)
   double w = 0.0;    ///< manipulability sqrt(det(J J^T)) (|det J| for 2 x 2)
   bool damped = false;
 
@@ -42,8 +42,7 @@ struct DampedInverse {
       w = std::abs(det2);
       if (w >= w0) {
         Jp << J(1, 1), -J(0, 1), -J(1, 0), J(0, 0);
-        Jp /= det2;
-        A_inv.setZero();  // not needed: a square arm has no null space
+        Jp /= det2;  // A_inv is not needed (and not written): a square arm has no null space
         damped = false;
         return false;
       }

@@ -15,6 +15,9 @@ template <class Model>
 struct PlanarPosition {
   static constexpr int M = 2;
   static constexpr int N = Model::N;
+  /// Reads TaskReference::R, omega, omega_dot (the controller checks only what a task reads).
+  static constexpr bool uses_orientation = false;
+  static constexpr int position_dim = 2;  ///< entries of p, p_dot, p_ddot (and a measured position) read
   static constexpr const char* name = "planar";
 
   void evaluate(const Model& model, const ArmMeasurement<N>& m, const TaskReference& r, double alpha,

@@ -21,6 +21,9 @@ template <class Model>
 struct Pose6 {
   static constexpr int M = 6;
   static constexpr int N = Model::N;
+  /// Reads TaskReference::R, omega, omega_dot (the controller checks only what a task reads).
+  static constexpr bool uses_orientation = true;
+  static constexpr int position_dim = 3;  ///< entries of p, p_dot, p_ddot (and a measured position) read
   static constexpr const char* name = "pose";
   static_assert(N >= 6, "a 6-D pose task needs at least 6 joints");
 

@@ -15,6 +15,9 @@ template <class Model>
 struct Position3 {
   static constexpr int M = 3;
   static constexpr int N = Model::N;
+  /// Reads TaskReference::R, omega, omega_dot (the controller checks only what a task reads).
+  static constexpr bool uses_orientation = false;
+  static constexpr int position_dim = 3;  ///< entries of p, p_dot, p_ddot (and a measured position) read
   static constexpr const char* name = "position";
   static_assert(N >= 3, "a 3-D position task needs at least 3 joints");
 
