@@ -10,11 +10,13 @@
 //  - Simulation::run(stop) ends early with the rows written so far;
 //  - the sensor dropout gives NaN measurements exactly on [start, start + duration).
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "check.hpp"
@@ -186,6 +188,10 @@ void test_batch_errors() {
         [&](std::size_t i) {
           ran.fetch_add(1);
           if (i == 7) throw std::invalid_argument("boom");
+          // each job takes a while, as real runs do: without it the other worker can
+          // finish all 200 empty jobs before the failing one reaches its throw (seen
+          // under load), and the check below would test the scheduler, not the stop
+          std::this_thread::sleep_for(std::chrono::milliseconds(1));
         },
         &done);
   } catch (const BatchError& e) {
