@@ -10,7 +10,7 @@
   logged and with ``log_every=100``;
 - a batch of independent runs through ``_core.simulate_batch`` on 1 and 2 threads;
 - ``task``: the 10 s Panda closed loop ``rac.simulate("panda_payload")`` (10 000
-  controller steps at 1 kHz, 2 RK4 plant substeps each) against MuJoCo's rollout of
+  controller steps at 1 kHz, the plant's RK4 steps, the load identifier) against MuJoCo's rollout of
   the bare Panda plant (the same URDF as ``rac.mujoco`` loads it, RK4 at
   ``dt / substeps``, no controller) in the same process, plus where the time of the
   Python call goes (scenario set-up, the C++ loop, the wrapping into TaskResult);
@@ -289,15 +289,16 @@ def bench_task(repeat: int = 21, duration: float = 10.0, progress: Callable[[], 
         progress()
     f, c, s, w = (_median(x) * 1e3 for x in (full, core, setup, wrap))
     rows.append(_row("task", f"rac.simulate('panda_payload') {duration:g} s", f, "ms",
-                     f"{steps} controller steps at 1 kHz (TaskController<ChainModel<7>, Position3>), 2 RK4 plant "
-                     f"substeps each, every sample logged, TaskResult; min {min(full) * 1e3:.3g} ms of {repeat}; "
+                     f"{steps} controller steps at 1 kHz (TaskController<ChainModel<7>, Position3>), "
+                     f"{int(_core.task_loop('panda_payload').substeps)} RK4 plant step(s) each, the load identifier, "
+                     f"every sample logged, TaskResult; min {min(full) * 1e3:.3g} ms of {repeat}; "
                      "target <= 100 ms", repeats=repeat, per_step_us=f / steps * 1e3))
     rows.append(_row("task", "  of which _core.simulate_task (C++: set-up + loop + arrays)", c, "ms"))
     rows.append(_row("task", "  of which set-up (simulate_task of 1 ms: scenario IK, log allocation, arrays)", s, "ms",
                      "panda_payload_scenario() solves the start by IK and walks the path by IK continuation "
                      "(201 solves) every call"))
     rows.append(_row("task", "  of which the C++ loop (simulate_task - set-up)", c - s, "ms",
-                     f"{(c - s) / steps * 1e3:.2f} us per period: controller step + 2 RK4 substeps (8 ABA) + log"))
+                     f"{(c - s) / steps * 1e3:.2f} us per period: controller step + RK4 plant + load identifier + log"))
     rows.append(_row("task", "  of which TaskResult.from_core (Python wrapping)", w, "ms"))
     mj = None
     try:
@@ -306,10 +307,12 @@ def bench_task(repeat: int = 21, duration: float = 10.0, progress: Callable[[], 
     except ImportError as exc:
         rows.append(_row("task", "MuJoCo rollout of the bare Panda", float("nan"), "", f"skipped: {exc}"))
     else:
-        # 10 000 mj_step (the count) and as many as rac's plant substeps (10 s simulated).
+        # 10 000 mj_step (the count) and, when rac's plant takes more than one
+        # RK4 substep per period, as many mj_step as it takes substeps (the same 10 s).
         loop = _core.task_loop("panda_payload")
         per_period = int(loop.substeps)
-        for n in (steps, steps * per_period):
+        counts = (steps,) if per_period == 1 else (steps, steps * per_period)
+        for n in counts:
             ts, info = _mujoco_panda_rollout(n, max(3, repeat // 3))
             mj = mj if mj is not None else _median(ts) * 1e3
             rows.append(_row("task", f"MuJoCo rollout, bare Panda, {n} mj_step", _median(ts) * 1e3, "ms",
@@ -318,9 +321,10 @@ def bench_task(repeat: int = 21, duration: float = 10.0, progress: Callable[[], 
                              mj_steps=n, **info))
         rows.append(_row("task", f"rac.simulate('panda_payload') / MuJoCo rollout ({steps:,} mj_step)".replace(",", " "),
                          f / mj, "ratio", "target < 1 (faster than MuJoCo's rollout of the bare plant)"))
-        two = rows[-2]["value"]
-        rows.append(_row("task", f"rac.simulate('panda_payload') / MuJoCo rollout ({steps * per_period} mj_step, "
-                         "the same simulated 10 s)", f / two, "ratio"))
+        if per_period > 1:
+            two = rows[-2]["value"]
+            rows.append(_row("task", f"rac.simulate('panda_payload') / MuJoCo rollout ({steps * per_period} mj_step, "
+                             "the same simulated 10 s)", f / two, "ratio"))
     if progress:
         progress()
     return rows

@@ -16,9 +16,15 @@
 //    chattering rules.
 // The second run of a simulation allocates nothing. The payload regressor's
 // excitation along the circle is printed (condition number of sum W^T W).
+// The plant's step (one RK4 step per period): the 10 s joint trajectories of both
+// scenarios within 2e-5 rad of the same runs at 8 substeps; friction_stiffness equal
+// to the eigenvalues of M^-1 D computed another way; the substep guard keeps
+// h lambda <= 2.5 (friction x 3 on the Panda: raised).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <vector>
 
 #include <Eigen/Eigenvalues>
 
@@ -217,9 +223,60 @@ void test_load_identifier() {
   CHECK_MSG(std::abs(after[0]) <= 0.1, "after release %g kg%g%g", after[0], 0.0, 0.0);
 }
 
+template <class Sc, int N, template <class> class TaskT>
+void plant_step_case(Sc sc, const char* name) {
+  sc.identify = false;
+  sc.substeps = 1;
+  ChainTaskSimulation<N, TaskT> one(sc);
+  const std::vector<double> q1 = one.run().q;
+  sc.substeps = 8;
+  ChainTaskSimulation<N, TaskT> fine(sc);
+  const ChainTaskLog& L8 = fine.run();
+  CHECK(q1.size() == L8.q.size());
+  double d = 0.0;
+  for (std::size_t i = 0; i < q1.size() && i < L8.q.size(); ++i) d = std::max(d, std::abs(q1[i] - L8.q[i]));
+  std::printf("%s: one RK4 step per period against 8 substeps: max |dq| %.3g rad over %zu samples\n", name, d,
+              L8.n);
+  CHECK_MSG(d <= 2e-5, "max |dq| %g rad against 8 substeps%g%g", d, 0.0, 0.0);
+  CHECK(one.scenario().substeps == 1);  // h lambda < 2.5 at q0 on both arms
+}
+
+void test_plant_step() {
+  plant_step_case<PandaPayloadScenario, 7, Position3>(panda_payload_scenario(), "panda_payload");
+  plant_step_case<Ur5PoseScenario, 6, Pose6>(ur5_pose_scenario(), "ur5_pose");
+  // friction_stiffness against the eigenvalues of M^-1 D (non-symmetric solver).
+  PandaPayloadScenario sc = panda_payload_scenario();
+  const SerialChain<7> arm(sc.arm);
+  ChainData<7> d;
+  JointMat<7> M;
+  crba(arm, d, sc.q0, M);
+  const JointVec<7> D = arm.damping() + sc.friction.viscous + sc.friction.coulomb / sc.friction.eps;
+  const Eigen::EigenSolver<JointMat<7>> es(JointMat<7>(M.inverse() * D.asDiagonal()));
+  const double lam = es.eigenvalues().real().maxCoeff();
+  const double got = friction_stiffness(arm, sc.friction, sc.q0);
+  CHECK_MSG(std::abs(got - lam) <= 1e-9 * lam, "friction_stiffness %g vs %g%g", got, lam, 0.0);
+  // the guard's rule, then on the Panda with three times the friction
+  CHECK(stable_substeps(1, 1e-3, 2000.0) == 1);
+  CHECK(stable_substeps(1, 1e-3, 2600.0) == 2);
+  CHECK(stable_substeps(3, 1e-3, 2600.0) == 3);
+  CHECK(stable_substeps(1, 1e-3, 7300.0) == 4);
+  sc.identify = false;
+  sc.friction.viscous *= 3.0;
+  sc.friction.coulomb *= 3.0;
+  sc.duration = 2.0;
+  ChainTaskSimulation<7, Position3> hard(sc);
+  const int n = hard.scenario().substeps;
+  const double h_lam = 1e-3 / n * friction_stiffness(arm, sc.friction, sc.q0);
+  std::printf("panda_payload, friction x 3: %d substeps, h lambda %.2f\n", n, h_lam);
+  CHECK(n >= 2);
+  CHECK_MSG(h_lam <= 2.5, "h lambda %g%g%g", h_lam, 0.0, 0.0);
+  CHECK(!hard.run().diverged);
+}
+
 }  // namespace
 
 int main() {
+  test_plant_step();
   test_panda();
   test_ur5();
   test_load_identifier();

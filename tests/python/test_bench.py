@@ -5,6 +5,8 @@ import math
 
 import pytest
 
+import rac
+
 rac_bench = pytest.importorskip("rac.bench")
 
 
@@ -59,10 +61,12 @@ def test_task_rows():
         assert any(r["note"].startswith("skipped") for r in rows)
         return
     mj = [r for r in rows if r["name"].startswith("MuJoCo rollout, bare Panda")]
-    assert [r["mj_steps"] for r in mj] == [50, 100]  # the loop's steps, and x substeps (2)
-    assert all(r["value"] > 0 and r["timestep_s"] == 5e-4 for r in mj)
+    sub = int(rac._core.task_loop("panda_payload").substeps)
+    # the loop's steps, and x substeps when the plant takes more than one per period
+    assert [r["mj_steps"] for r in mj] == ([50] if sub == 1 else [50, 50 * sub])
+    assert all(r["value"] > 0 and r["timestep_s"] == pytest.approx(1e-3 / sub) for r in mj)
     ratio = [r for r in rows if r["unit"] == "ratio"]
-    assert len(ratio) == 2 and all(math.isfinite(r["value"]) and r["value"] > 0 for r in ratio)
+    assert len(ratio) == len(mj) and all(math.isfinite(r["value"]) and r["value"] > 0 for r in ratio)
 
 
 def test_cli_only_task_is_accepted(capsys):

@@ -9,17 +9,27 @@
 // reported. Optionally a measured tip position (p_true + N(0, x_noise_std^2 I), seeded)
 // is handed to the controller instead of its own forward kinematics; the logged errors
 // are the true ones. Metrics of the claim (rac::task_metrics) at the end.
+//
+// RK4 and the friction's boundary layer. Inside |qd_i| < eps the smoothed Coulomb
+// term is a stiff damper: linearised, qdd = -M^-1 D qd with D = diag(damping_i +
+// F_v,i + F_c,i / eps), and RK4 is stable for h lambda_max(M^-1 D) < 2.785. The
+// constructor evaluates h lambda at q0 (the true arm, empty) and, when it exceeds 2.5,
+// raises `substeps` to ceil(dt lambda / 2) (scenario().substeps reports the number
+// used). The rule reads the true arm: it is the simulator's, not the controller's.
 #pragma once
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <atomic>
 #include <optional>
 #include <random>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include <Eigen/Eigenvalues>
 
 #include "rac/adaptation/load_identifier.hpp"
 #include "rac/chain/chain.hpp"
@@ -37,6 +47,26 @@ struct ChainFriction {
   JointVec<N> coulomb = JointVec<N>::Zero();  ///< [N m]
   double eps = 0.02;                          ///< tanh velocity scale [rad/s] (smooth: RK4 keeps its order)
 };
+
+/// lambda_max(M(q)^-1 D) of the friction's linearised boundary layer (header of
+/// ChainTaskSimulation): D = diag(URDF damping + viscous + coulomb / eps) [1/s].
+template <int N>
+inline double friction_stiffness(const SerialChain<N>& arm, const ChainFriction<N>& f, const JointVec<N>& q) {
+  ChainData<N> d;
+  JointMat<N> M;
+  crba(arm, d, q, M);
+  const JointVec<N> D = arm.damping() + f.viscous + f.coulomb / f.eps;
+  Eigen::GeneralizedSelfAdjointEigenSolver<JointMat<N>> es(JointMat<N>(D.asDiagonal()), M, Eigen::EigenvaluesOnly);
+  return es.info() == Eigen::Success ? es.eigenvalues().maxCoeff() : 0.0;
+}
+
+/// The RK4 substeps per period of dt that keep h lambda <= 2 when `substeps` would
+/// give h lambda > 2.5 (lambda = friction_stiffness); else `substeps`.
+inline int stable_substeps(int substeps, double dt, double lambda) {
+  const double h = dt / substeps;
+  if (!(h * lambda > 2.5)) return substeps;
+  return std::max(substeps, static_cast<int>(std::min(1000.0, std::ceil(dt * lambda / 2.0))));
+}
 
 /// Everything one closed-loop run of a chain task scenario needs.
 template <int N, template <class> class TaskT>
@@ -60,7 +90,7 @@ struct ChainTaskScenario {
   double payload_release_time = std::numeric_limits<double>::infinity();  ///< the payload is let go [s] (inf: never)
   Params10 payload = Params10::Zero();  ///< tip frame, about the tip origin (spatial.hpp order)
   double duration = 10.0;               ///< [s]
-  int substeps = 2;                     ///< RK4 steps per controller period
+  int substeps = 2;                     ///< RK4 steps per controller period (at least; header)
   double max_joint_speed = 20.0;        ///< |qd| beyond this counts as divergence [rad/s]
   bool orientation_logged = false;      ///< log log(R_d R^T) of the true tip (pose tasks)
   /// Run rac/adaptation/load_identifier.hpp beside the controller (it reads q, qd and the
@@ -133,6 +163,7 @@ class ChainTaskSimulation {
       : sc_((sc.validate(), sc)),
         truth_(sc.arm),
         ctrl_(ChainModel<N>(sc.nominal_model(), sc.unknown), sc.controller) {
+    sc_.substeps = stable_substeps(sc_.substeps, sc_.controller.dt, friction_stiffness(truth_, sc_.friction, sc_.q0));
     theta_ = truth_.parameters();
     theta_payload_ = sc_.payload_enabled ? truth_.parameters_with_payload(sc_.payload) : theta_;
     steps_ = sc_.steps();

@@ -26,6 +26,11 @@
 //   x 2.5), friction std 1 N m s/rad and 1 N m, payload mass std 3 kg with the same
 //   [0, 3 kg] interval and 0.15 m CoM box, torque residual std 0.1 N m.
 // torque limit = the URDF effort limits (a missing limit: 1e3 N m, rac::kDefaultEffort).
+// The true arm is integrated by one RK4 step per 1 ms period (substeps = 1): against 16
+// substeps the joint trajectory of the 10 s run differs by at most 4.9e-6 rad (Panda)
+// and 6.3e-6 rad (UR5); 2 substeps give 4.8e-7 and 7.7e-7 rad at twice the cost (the
+// stiffest mode, Coulomb tanh on the lightest joint, has h |lambda| near 1.5 < 2.78,
+// RK4's stability limit). Set substeps for a finer plant.
 #pragma once
 
 #include <cmath>
@@ -145,7 +150,7 @@ inline PandaPayloadScenario panda_payload_scenario() {
   sc.payload_time = 4.0;
   sc.payload = box_payload(2.0, Eigen::Vector3d(0.0, 0.0, 0.05), Eigen::Vector3d(0.08, 0.08, 0.08));
   sc.duration = 10.0;
-  sc.substeps = 2;
+  sc.substeps = 1;
 
   auto& c = sc.controller;
   c = PandaPayloadScenario::Config(10);
@@ -208,7 +213,7 @@ inline Ur5PoseScenario ur5_pose_scenario() {
   sc.payload_time = 0.0;  // the tool is there from the start, unknown to the controller
   sc.payload = box_payload(1.5, Eigen::Vector3d(0.0, 0.0, 0.04), Eigen::Vector3d(0.06, 0.06, 0.08));
   sc.duration = 10.0;
-  sc.substeps = 2;
+  sc.substeps = 1;
   sc.orientation_logged = true;
 
   auto& c = sc.controller;
