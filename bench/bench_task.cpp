@@ -16,6 +16,8 @@
 //    pseudo-inverse, null-space term, sliding variable, robust term, adaptation update,
 //    projection, torque clip). Checked against rac's step before timing.
 //  - panda_payload/pieces: the parts of rac's step timed alone (where the time goes).
+//  - panda_payload/identifier: LoadIdentifier<7>::update on the 10 s run's own rows in
+//    sequence (payload block closed, then open at the load event), and with the block open.
 //  - panda_payload/plant, closed_loop_10s: the plant's aba and friction per RK4 stage, and
 //    the whole 10 s loop ChainTaskSimulation::run (what rac.simulate('panda_payload') runs).
 //  - ur5_pose/rac: TaskController<ChainModel<6>, Pose6> from rac::ur5_pose_scenario().
@@ -305,6 +307,47 @@ void bench_panda_pieces(const rac::PandaPayloadScenario& sc, const ChainInputs<7
         });
 }
 
+/// The load identifier (rac/adaptation/load_identifier.hpp) as the closed loop calls it:
+/// the 10 s run's own rows (q_k, qd_k and the torque held since t_{k-1}) in sequence,
+/// cycled, reset at the start of each cycle; the payload block opens at the load event
+/// (4.01 s), so ~40 % of the calls are the closed-block step. A second row with the
+/// payload block open from the start (start_unloaded = false): the full P = 31 step.
+void bench_panda_identifier(const rac::PandaPayloadScenario& sc, Harness& h, std::vector<Result>& rs, long calls,
+                            long warmup) {
+  using namespace rac;
+  ChainTaskSimulation<7, Position3> sim(sc);
+  const ChainTaskLog& L = sim.run();
+  const std::size_t n = L.n;
+  std::vector<JointVec<7>> q(n), qd(n), tau_prev(n);
+  for (std::size_t k = 0; k < n; ++k)
+    for (int j = 0; j < 7; ++j) {
+      q[k][j] = L.q[7 * k + j];
+      qd[k][j] = L.qd[7 * k + j];
+      tau_prev[k][j] = k > 0 ? L.tau[7 * (k - 1) + j] : 0.0;
+    }
+  auto row = [&](const char* name, const adaptation::LoadIdentifierConfig& cfg, const char* note) {
+    adaptation::LoadIdentifier<7> id(sc.nominal_model(), cfg);
+    std::size_t k = 0;
+    double fb = 0.0;
+    auto f = [&] {
+      if (k == n) k = 0;
+      if (k == 0) id.reset();
+      JointVec<7> qk = q[k];
+      qk[0] += 0.0 * fb;
+      fb = id.update(qk, qd[k], tau_prev[k]) ? 1.0 : id.estimate()[0];
+      do_not_optimize(id);
+      ++k;
+    };
+    rs.push_back(h.run("panda_payload/identifier", name, f, calls, warmup, note));
+  };
+  row("LoadIdentifier<7>::update", sc.identifier,
+      "the 10 s panda_payload run's rows in sequence (payload block closed until the event at 4.01 s)");
+  adaptation::LoadIdentifierConfig open = sc.identifier;
+  open.start_unloaded = false;
+  row("LoadIdentifier<7>::update, payload block open", open,
+      "the same rows, start_unloaded = false: every call is the full P = 31 step");
+}
+
 /// Where the time of the closed loop goes (rac.simulate('panda_payload') from Python
 /// is this loop plus set-up and array copies): the plant's forward dynamics and friction
 /// per RK4 stage, and the whole 10 s loop (ChainTaskSimulation::run, the shipped scenario).
@@ -570,6 +613,7 @@ int main(int argc, char** argv) {
     bench_panda_pinocchio(sc, in, h, rs, opt.calls, opt.warmup, notes);
 #endif
     bench_panda_pieces(sc, in, h, rs, opt.calls, opt.warmup);
+    bench_panda_identifier(sc, h, rs, opt.calls, opt.warmup);
     bench_panda_loop(sc, in, h, rs, opt.calls, opt.warmup, opt.loops);
   }
   {

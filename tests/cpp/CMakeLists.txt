@@ -25,6 +25,8 @@ endforeach()
 
 # Task-space controller on any arm (issue 10): each includes alloc_count.hpp.
 set(RAC_TASK_TESTS test_task_two_link test_task_chain test_task_scenarios)
+# rac/chain/link_torques.hpp and the load identifier built on it (old-vs-new on panda_payload).
+list(APPEND RAC_TASK_TESTS test_link_torques)
 foreach(name IN LISTS RAC_TASK_TESTS)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE rac::rac)

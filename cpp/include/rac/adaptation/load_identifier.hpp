@@ -36,9 +36,15 @@
 // consistent set with the payload prior (pseudo-inertia >= 0, mass interval, CoM box;
 // rac/adaptation/consistent.hpp): projection onto the consistent set.
 //
+// Computed without the N x 10N regressor: at v = qd, Y_sl theta_k, the columns Y_i theta_k,i
+// and Y_N T are one pass of rac/chain/link_torques.hpp (Y_N T = the last block in the tip
+// frame). The covariance step in square-root form, on the symmetric Pc: with G = Pc Phi^T
+// and S = L L^T, W = L^-1 G^T and z = L^-1 r give K r = W^T z, K Phi Pc = W^T W and
+// chi2 = |z|^2 (rls_update); while the payload block is closed its rows and columns of
+// Pc are zero and the step runs on the first 3N entries only (the same numbers).
 // Not a control law: it reads (q, qd, tau) and never changes the torque. noexcept,
-// allocation-free (fixed-size matrices, P <= 31 for N = 7); cost about one Slotine-Li
-// regressor and a rank-N update of a P x P covariance per period (`decimation` thins it).
+// allocation-free (fixed-size matrices, P <= 31 for N = 7); cost about one RNEA pass and
+// a rank-N update of a P x P covariance per period (`decimation` thins it).
 #pragma once
 
 #include <cmath>
@@ -51,6 +57,7 @@
 #include "rac/adaptation/bounds.hpp"
 #include "rac/adaptation/consistent.hpp"
 #include "rac/chain/chain.hpp"
+#include "rac/chain/link_torques.hpp"
 
 namespace rac {
 namespace adaptation {
@@ -105,7 +112,6 @@ class LoadIdentifier {
   LoadIdentifier(const SerialChain<N>& nominal, const LoadIdentifierConfig& cfg) : model_(nominal), cfg_(cfg) {
     cfg_.validate();
     theta_k_ = model_.parameters();
-    for (int k = 0; k < 10; ++k) T_.col(k) = model_.payload_in_last_frame(Params10::Unit(k));
     P0_.setZero();
     for (int i = 0; i < N; ++i) {
       P0_(i) = cfg_.scale_sigma * cfg_.scale_sigma;
@@ -145,16 +151,14 @@ class LoadIdentifier {
     if (have_prev_ && (k_ % static_cast<std::uint64_t>(cfg_.decimation)) == 0) {
       const VecN qm = 0.5 * (q_prev_ + q), vm = 0.5 * (qd_prev_ + qd);
       const VecN am = (qd - qd_prev_) / cfg_.dt;
-      regressor_slotine_li(model_, data_, qm, vm, vm, am, Y_);
-      VecN y = tau_applied - Y_ * theta_k_;
+      // Y_sl(q_m, v_m, v_m, a_m) theta_k, its per-link columns and the payload's columns in one pass
+      const VecN y = tau_applied - link_torques(model_, data_, theta_k_, qm, vm, am, model_.tip(), C_, Yp_);
+      phi_.template leftCols<N>() = C_;
       for (int i = 0; i < N; ++i) {
-        phi_.col(i) = Y_.template middleCols<10>(10 * i) * theta_k_.template segment<10>(10 * i);
-        phi_.col(N + i).setZero();
         phi_(i, N + i) = vm[i];
-        phi_.col(2 * N + i).setZero();
         phi_(i, 2 * N + i) = vm[i] > 0.0 ? 1.0 : (vm[i] < 0.0 ? -1.0 : 0.0);
       }
-      phi_.template rightCols<10>().noalias() = Y_.template rightCols<10>() * T_;
+      phi_.template rightCols<10>() = Yp_;
       const VecN r = y - phi_ * x_;
       const double power = r.squaredNorm() / N;
       const double t = static_cast<double>(k_) * cfg_.dt;
@@ -177,22 +181,11 @@ class LoadIdentifier {
         suspect_ = 0;
       }
       if (use) {
-        PhiPc_.noalias() = phi_ * Pc_;  // N x P
-        S_.noalias() = PhiPc_ * phi_.transpose();
-        S_.diagonal().array() += cfg_.torque_sigma * cfg_.torque_sigma;
-        llt_.compute(S_);
-        if (llt_.info() == Eigen::Success) {
-          last_chi2_ = r.dot(llt_.solve(r));
-          K_.noalias() = llt_.solve(PhiPc_).transpose();  // P x N = Pc Phi^T S^-1
-          const VecP xn = x_ + K_ * r;
-          MatP Pn = Pc_;
-          Pn.noalias() -= K_ * PhiPc_;
-          Pn = 0.5 * (Pn + Pn.transpose()).eval();
-          if (xn.allFinite() && Pn.allFinite()) {
-            x_ = xn;
-            Pc_ = Pn;
-          }
-        }
+        // closed payload block: its rows and columns of Pc are 0, it adds nothing (exactly)
+        if (payload_open_)
+          rls_update<P>(r);
+        else
+          rls_update<kPayload>(r);
         if (!event) {
           const double a = std::min(1.0, cfg_.dt * cfg_.decimation / cfg_.noise_time);
           noise_ += a * (power - noise_);
@@ -226,6 +219,105 @@ class LoadIdentifier {
   const LoadIdentifierConfig& config() const noexcept { return cfg_; }
 
  private:
+  static constexpr int kRows = 16;  ///< rows of G accumulated at once (in registers)
+  /// g[0..R) = sum_t cf[t] Pc(0..R, idx[t]) (Pc column-major, leading dimension P).
+  template <int R>
+  static void combine(const double* Pc, const int* idx, const double* cf, int nt, double* g) noexcept {
+    double acc[R];
+    for (int u = 0; u < R; ++u) acc[u] = 0.0;
+    for (int t = 0; t < nt; ++t) {
+      const double c = cf[t];
+      const double* col = Pc + idx[t] * P;
+      for (int u = 0; u < R; ++u) acc[u] += c * col[u];
+    }
+    for (int u = 0; u < R; ++u) g[u] = acc[u];
+  }
+
+  /// The RLS step on the leading M entries of x (M = P, or 3N while the payload block is
+  /// closed and its rows and columns of Pc are zero): with G = Pc Phi^T (P x N, from the
+  /// sparsity of Phi: its first N columns are upper triangular, the friction ones
+  /// diagonal), S = Phi G + sigma^2 I = L L^T, W^T = G L^-T and z = L^-1 r,
+  ///   K r = W^T z,  K Phi Pc = W^T W,  chi2 = |z|^2,
+  /// so x += W^T z and the lower triangle of Pc -= W^T W in place (then mirrored).
+  /// Rejected (x, Pc unchanged) unless S is positive definite, the new x is finite and
+  /// b = max diag Pc + |W|_F^2 < 1e300: b finite means W finite, and every entry of
+  /// Pc - W^T W is then finite (|W^T W|_ab <= |W|_F^2, |Pc_ab| <= max diag Pc).
+  template <int M>
+  void rls_update(const VecN& r) noexcept {
+    auto Pc = Pc_.template topLeftCorner<M, M>();
+    auto G = G_.template topRows<M>();
+    for (int j = 0; j < N; ++j) {  // G(:, j) = sum over the nonzeros of row j of Phi
+      int idx[P];
+      double cf[P];
+      int nt = 0;
+      for (int i = j; i < N; ++i, ++nt) idx[nt] = i;
+      idx[nt++] = N + j;
+      idx[nt++] = 2 * N + j;
+      if (M == P)
+        for (int i = kPayload; i < P; ++i, ++nt) idx[nt] = i;
+      for (int t = 0; t < nt; ++t) cf[t] = phi_(j, idx[t]);
+      int a = 0;
+      for (; a + kRows <= M; a += kRows) combine<kRows>(Pc_.data() + a, idx, cf, nt, &G_(a, j));
+      constexpr int rest = M % kRows;
+      if (rest > 0) combine<(rest > 0 ? rest : 1)>(Pc_.data() + a, idx, cf, nt, &G_(a, j));
+    }
+    // S = Phi G (lower triangle; + sigma^2 I in the factorisation below)
+    const double s2 = cfg_.torque_sigma * cfg_.torque_sigma;
+    for (int b = 0; b < N; ++b)
+      for (int a = b; a < N; ++a) {
+        double v = 0.0;
+        for (int i = a; i < N; ++i) v += phi_(a, i) * G(i, b);
+        v += phi_(a, N + a) * G(N + a, b) + phi_(a, 2 * N + a) * G(2 * N + a, b);
+        if (M == P) v += phi_.row(a).template tail<10>().dot(G.col(b).template tail<10>());
+        S_(a, b) = v;
+      }
+    // S = L L^T in place (lower triangle; rejected unless every pivot is > 0) and, with it,
+    // W^T = G L^-T (column j by forward substitution) and z = L^-1 r
+    VecN z;
+    for (int j = 0; j < N; ++j) {
+      double d = S_(j, j) + s2;
+      for (int k = 0; k < j; ++k) d -= S_(j, k) * S_(j, k);
+      if (d <= 0.0) return;
+      d = std::sqrt(d);
+      const double id = 1.0 / d;
+      S_(j, j) = d;
+      for (int a = j + 1; a < N; ++a) {
+        double v = S_(a, j);
+        for (int k = 0; k < j; ++k) v -= S_(a, k) * S_(j, k);
+        S_(a, j) = v * id;
+      }
+      double* w = &G(0, j);
+      double zj = r[j];
+      for (int k = 0; k < j; ++k) {
+        const double l = S_(j, k);
+        const double* wk = &G(0, k);
+        for (int a = 0; a < M; ++a) w[a] -= l * wk[a];
+        zj -= l * z[k];
+      }
+      for (int a = 0; a < M; ++a) w[a] *= id;
+      z[j] = zj * id;
+    }
+    last_chi2_ = z.squaredNorm();
+    const Eigen::Matrix<double, M, 1> xn = x_.template head<M>() + G * z;
+    const double bound = Pc.diagonal().maxCoeff() + G.squaredNorm();
+    if (!(xn.allFinite() && bound < 1e300)) return;  // (a non-finite W makes the bound NaN or inf)
+    x_.template head<M>() = xn;
+    // the lower triangle of Pc -= W^T W, then mirrored (Pc stays exactly symmetric)
+    const double* Wt = G_.data();  // column k of W^T: Wt + k P
+    for (int b = 0; b < M; ++b) {
+      double wb[N];
+      for (int k = 0; k < N; ++k) wb[k] = Wt[b + k * P];
+      double* pc = &Pc_(0, b);
+      for (int a = b; a < M; ++a) {
+        double t = 0.0;
+        for (int k = 0; k < N; ++k) t += Wt[a + k * P] * wb[k];
+        pc[a] -= t;
+      }
+    }
+    for (int b = 0; b < M; ++b)
+      for (int a = b + 1; a < M; ++a) Pc_(b, a) = Pc_(a, b);
+  }
+
   void close_payload() noexcept {
     Pc_.template middleRows<10>(kPayload).setZero();
     Pc_.template middleCols<10>(kPayload).setZero();
@@ -240,15 +332,13 @@ class LoadIdentifier {
   ChainData<N> data_;
   LoadIdentifierConfig cfg_;
   ChainParams<N> theta_k_;
-  Eigen::Matrix<double, 10, 10> T_;
   VecP P0_, x_;
   MatP Pc_;
-  ChainRegressor<N> Y_ = ChainRegressor<N>::Zero();
+  JointMat<N> C_ = JointMat<N>::Zero();                            ///< per-link columns Y_i theta_k,i
+  Eigen::Matrix<double, N, 10> Yp_ = Eigen::Matrix<double, N, 10>::Zero();  ///< payload columns Y_N T
   Phi phi_ = Phi::Zero();
-  Phi PhiPc_ = Phi::Zero();
-  Eigen::Matrix<double, P, N> K_ = Eigen::Matrix<double, P, N>::Zero();
+  Eigen::Matrix<double, P, N> G_ = Eigen::Matrix<double, P, N>::Zero();  ///< Pc Phi^T, then W^T
   JointMat<N> S_ = JointMat<N>::Zero();
-  Eigen::LLT<JointMat<N>> llt_{N};
   VecN q_prev_ = VecN::Zero(), qd_prev_ = VecN::Zero();
   bool have_prev_ = false, payload_open_ = false;
   std::uint64_t k_ = 0;

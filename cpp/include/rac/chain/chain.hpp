@@ -51,6 +51,7 @@
 #include "rac/chain/jacobian.hpp"
 #include "rac/chain/kinematics.hpp"
 #include "rac/chain/limits.hpp"
+#include "rac/chain/link_torques.hpp"
 #include "rac/chain/model.hpp"
 #include "rac/chain/plant.hpp"
 #include "rac/chain/regressor.hpp"
