@@ -233,6 +233,12 @@ inline Measurement measure(const Plant& plant, const SensorModel& s, Gaussian& n
   return m;
 }
 
+/// `c` without the controller-side V diagnostic (the closed loop logs its own V).
+inline ControllerConfig without_v(ControllerConfig c) noexcept {
+  c.has_true_parameters = false;
+  return c;
+}
+
 /// The closed loop as a stepper: construct (allocates the log and the delay line),
 /// then run(). Separated so that benchmarks and tests can rerun without reallocating.
 class Simulation {
@@ -242,7 +248,9 @@ class Simulation {
   /// As above, but the log is written into `storage`'s vectors (their capacity is kept):
   /// a caller running many scenarios can recycle old logs instead of faulting in fresh
   /// memory for every run.
-  Simulation(const Scenario& sc, SimulationLog&& storage) : sc_(sc), ctrl_((sc.validate(), sc.controller)),
+  // The log's V is computed here, once per logged row, from the plant's true state; the
+  // controller's own V (has_true_parameters) would be a second evaluation nobody reads.
+  Simulation(const Scenario& sc, SimulationLog&& storage) : sc_(sc), ctrl_((sc.validate(), without_v(sc.controller))),
       plant_(sc.arm, sc.terms, sc.substeps), log_(std::move(storage)) {
     steps_ = sc_.steps();
     rows_ = sc_.log_rows();

@@ -129,13 +129,18 @@ inline bool project_consistent(Params10& p, const RigidBodyPrior& prior, double 
     J(3, 3) = ms;
     acted = true;
   }
-  Eigen::SelfAdjointEigenSolver<Mat4> es(J);
-  Eigen::Vector4d ev = es.eigenvalues();
   const double floor = eps_J * std::max(J(3, 3), 1e-12);
-  if (ev[0] < floor) {
-    ev = ev.cwiseMax(floor);
-    J = es.eigenvectors() * ev.asDiagonal() * es.eigenvectors().transpose();
-    acted = true;
+  // Inside the set (the common case) a Cholesky of J - floor I succeeds: its smallest
+  // eigenvalue exceeds the floor, nothing to clip, no eigendecomposition needed.
+  const Eigen::LLT<Mat4> inside(J - floor * Mat4::Identity());
+  if (inside.info() != Eigen::Success) {
+    Eigen::SelfAdjointEigenSolver<Mat4> es(J);
+    Eigen::Vector4d ev = es.eigenvalues();
+    if (ev[0] < floor) {
+      ev = ev.cwiseMax(floor);
+      J = es.eigenvectors() * ev.asDiagonal() * es.eigenvectors().transpose();
+      acted = true;
+    }
   }
   if (acted) p = from_pseudo_inertia(0.5 * (J + J.transpose()));
   return acted;

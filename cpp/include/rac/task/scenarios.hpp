@@ -24,7 +24,8 @@
 //   inertia box; P_hat(0) = 0 (no payload assumed).
 //   load identifier priors (panda_payload): link scale errors std 0.5 (the stated 20 %,
 //   x 2.5), friction std 1 N m s/rad and 1 N m, payload mass std 3 kg with the same
-//   [0, 3 kg] interval and 0.15 m CoM box, torque residual std 0.1 N m.
+//   [0, 3 kg] interval and 0.15 m CoM box, torque residual std 0.1 N m; it runs on every
+//   second period (500 Hz).
 // torque limit = the URDF effort limits (a missing limit: 1e3 N m, rac::kDefaultEffort).
 // The true arm is integrated by one RK4 step per 1 ms period (substeps = 1): against 16
 // substeps the joint trajectory of the 10 s run differs by at most 4.9e-6 rad (Panda)
@@ -178,6 +179,7 @@ inline PandaPayloadScenario panda_payload_scenario() {
   sc.identify = true;
   auto& id = sc.identifier;
   id.dt = c.dt;
+  id.decimation = 2;  // weighs at 500 Hz: half the cost; the event 10 ms later, the same 2.00 kg
   id.payload_prior.mass_lo = 0.0;
   id.payload_prior.mass_hi = 3.0;
   id.payload_prior.com_lo.setConstant(-0.15);
