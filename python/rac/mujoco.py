@@ -104,7 +104,50 @@ def build_model(arm: _core.ArmParameters | None = None, terms: _core.Unstructure
     return mujoco.MjModel.from_xml_string(model_xml(arm, terms, timestep, inertia_ratio))
 
 
-class MujocoPlant:
+class _MujocoArm:
+    """What both plants share: the state of ``self.model`` / ``self.data`` (set by the
+    subclass with ``self._mj`` and an n x n buffer ``self._M``) and MuJoCo's own M and
+    bias forces at it."""
+
+    @property
+    def q(self) -> np.ndarray:
+        """Joint positions [rad or m], (n,)."""
+        return self.data.qpos.copy()
+
+    @property
+    def qd(self) -> np.ndarray:
+        """Joint velocities [rad/s or m/s], (n,)."""
+        return self.data.qvel.copy()
+
+    @property
+    def t(self) -> float:
+        """MuJoCo time [s]."""
+        return float(self.data.time)
+
+    def set_state(self, q, qd, t: float = 0.0) -> None:
+        """Set q, qd and time [s]; positions are recomputed (mj_forward)."""
+        self.data.qpos[:] = np.asarray(q, dtype=float)
+        self.data.qvel[:] = np.asarray(qd, dtype=float)
+        self.data.time = float(t)
+        self.data.qacc_warmstart[:] = 0.0
+        self._mj.mj_forward(self.model, self.data)
+
+    def mass_matrix(self) -> np.ndarray:
+        """MuJoCo's joint-space inertia (mj_fullM) at the current state, (n, n)."""
+        self._mj.mj_forward(self.model, self.data)
+        if hasattr(self.data, "qM"):  # MuJoCo 3.x: mj_fullM(m, dst, qM)
+            self._mj.mj_fullM(self.model, self._M, self.data.qM)
+        else:  # MuJoCo >= 4: mj_fullM(m, d, dst)
+            self._mj.mj_fullM(self.model, self.data, self._M)
+        return self._M.copy()
+
+    def bias_forces(self) -> np.ndarray:
+        """MuJoCo's qfrc_bias = C qd + g at the current state (no damping), (n,)."""
+        self._mj.mj_forward(self.model, self.data)
+        return self.data.qfrc_bias.copy()
+
+
+class MujocoPlant(_MujocoArm):
     """The arm of :func:`build_model` as a plant with :class:`rac.Plant`'s interface.
 
     ``step(tau, dt)`` holds ``tau`` [N m] on the motors and ``-T_d(t)`` in
@@ -140,29 +183,6 @@ class MujocoPlant:
         return float(self.model.opt.timestep)
 
     @property
-    def q(self) -> np.ndarray:
-        """Joint angles [rad], (2,)."""
-        return self.data.qpos.copy()
-
-    @property
-    def qd(self) -> np.ndarray:
-        """Joint velocities [rad/s], (2,)."""
-        return self.data.qvel.copy()
-
-    @property
-    def t(self) -> float:
-        """MuJoCo time [s]."""
-        return float(self.data.time)
-
-    def set_state(self, q, qd, t: float = 0.0) -> None:
-        """Set q [rad], qd [rad/s] and time [s]; positions are recomputed."""
-        self.data.qpos[:] = np.asarray(q, dtype=float)
-        self.data.qvel[:] = np.asarray(qd, dtype=float)
-        self.data.time = float(t)
-        self.data.qacc_warmstart[:] = 0.0
-        self._mj.mj_forward(self.model, self.data)
-
-    @property
     def X(self) -> np.ndarray:
         """End-effector position [m], (2,): MuJoCo's site ``end_effector`` (current after step())."""
         return self.data.site_xpos[self._site, :2].copy()
@@ -183,21 +203,7 @@ class MujocoPlant:
         """MuJoCo flagged a bad acceleration (it then resets the state)."""
         return self.data.warning[self._badqacc].number > 0
 
-    # ---- dynamics ---------------------------------------------------------------------
-    def mass_matrix(self) -> np.ndarray:
-        """MuJoCo's joint-space inertia (mj_fullM) at the current state [kg m^2], (2, 2)."""
-        self._mj.mj_forward(self.model, self.data)
-        if hasattr(self.data, "qM"):  # MuJoCo 3.x: mj_fullM(m, dst, qM)
-            self._mj.mj_fullM(self.model, self._M, self.data.qM)
-        else:  # MuJoCo >= 4: mj_fullM(m, d, dst)
-            self._mj.mj_fullM(self.model, self.data, self._M)
-        return self._M.copy()
-
-    def bias_forces(self) -> np.ndarray:
-        """MuJoCo's qfrc_bias = C qd + G at the current state [N m], (2,)."""
-        self._mj.mj_forward(self.model, self.data)
-        return self.data.qfrc_bias.copy()
-
+    # ---- dynamics: mass_matrix(), bias_forces() of _MujocoArm ---------------------------
     def step(self, tau, dt: float) -> None:
         """Advance dt [s] under the constant torque tau [N m], (2,)."""
         mj, m, d = self._mj, self.model, self.data
@@ -533,7 +539,7 @@ def _principal(p) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
     return mass, c, quat, np.maximum(w, 0.0)
 
 
-class MujocoChainPlant:
+class MujocoChainPlant(_MujocoArm):
     """MuJoCo's integration of a shipped URDF (the true arm of a task scenario).
 
     ``timestep = dt / substeps`` with ``integrator="RK4"``, no joint limits or contacts
@@ -582,20 +588,6 @@ class MujocoChainPlant:
         self.friction_in_stages = bool(friction_in_stages)
         self._addr = (m._address, self.data._address)
 
-    def set_state(self, q, qd) -> None:
-        self.data.qpos[:] = q
-        self.data.qvel[:] = qd
-        self.data.time = 0.0
-        self._mj.mj_forward(self.model, self.data)
-
-    @property
-    def q(self) -> np.ndarray:
-        return self.data.qpos.copy()
-
-    @property
-    def qd(self) -> np.ndarray:
-        return self.data.qvel.copy()
-
     def friction(self, qd) -> np.ndarray:
         """rac's plant friction at qd (a torque on the joints, without the URDF damping
         that MuJoCo applies as dof_damping) [N m], (N,)."""
@@ -609,20 +601,6 @@ class MujocoChainPlant:
         T[:3, :3] = self.data.xmat[self.tip_body].reshape(3, 3)
         T[:3, 3] = self.data.xpos[self.tip_body]
         return T
-
-    def mass_matrix(self) -> np.ndarray:
-        """mj_fullM at the current state, (N, N)."""
-        self._mj.mj_forward(self.model, self.data)
-        if hasattr(self.data, "qM"):
-            self._mj.mj_fullM(self.model, self._M, self.data.qM)
-        else:  # pragma: no cover - MuJoCo >= 4
-            self._mj.mj_fullM(self.model, self.data, self._M)
-        return self._M.copy()
-
-    def bias_forces(self) -> np.ndarray:
-        """qfrc_bias = C qd + g at the current state (no damping), (N,)."""
-        self._mj.mj_forward(self.model, self.data)
-        return self.data.qfrc_bias.copy()
 
     def subtree_parameters(self, body: int | None = None) -> np.ndarray:
         """The 10 parameters (rac's order, about the body's origin, in its frame) of

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "arrays.hpp"
 #include "rac/chain/chain.hpp"
 
 namespace py = pybind11;
@@ -95,24 +96,8 @@ py::array_t<double> transform_array(const Transform& T) {
   return a;
 }
 
-/// A vector as a 1-D array.
-template <typename M>
-py::array_t<double> out(const Eigen::MatrixBase<M>& m) {
-  static_assert(M::ColsAtCompileTime == 1, "out() is for vectors; out_mat() for matrices");
-  py::array_t<double> a(static_cast<py::ssize_t>(m.rows()));
-  for (Eigen::Index i = 0; i < m.rows(); ++i) a.mutable_data()[i] = m(i, 0);
-  return a;
-}
-
-/// A matrix as a 2-D array (also when it has one column: M and J of a one-joint chain).
-template <typename M>
-py::array_t<double> out_mat(const Eigen::MatrixBase<M>& m) {
-  py::array_t<double> a({static_cast<py::ssize_t>(m.rows()), static_cast<py::ssize_t>(m.cols())});
-  double* d = a.mutable_data();
-  for (Eigen::Index i = 0; i < m.rows(); ++i)
-    for (Eigen::Index j = 0; j < m.cols(); ++j) d[i * m.cols() + j] = m(i, j);
-  return a;
-}
+using racpy::out;
+using racpy::out_mat;
 
 template <typename T>
 T get_or(const py::dict& d, const char* key, const T& fallback, const std::string& where) {

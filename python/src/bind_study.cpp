@@ -34,6 +34,7 @@
 #include "rac/study.hpp"
 #include "rac/task/scenarios.hpp"
 #include "support.hpp"
+#include "task_log.hpp"
 
 namespace py = pybind11;
 
@@ -382,26 +383,14 @@ TaskStudyOptions options_from(const py::handle& t_from, const py::handle& window
   return o;
 }
 
-/// The full log of one task-study run with what TaskResult needs.
+/// The full log of one task-study run with what TaskResult needs (filled in a worker
+/// thread; turned into a dict with the GIL by log_dict).
 struct TaskRunLog {
   ChainTaskLog L;
-  std::string name, task;
-  int dof = 0, law = 0;
-  Eigen::VectorXd effort, tau_max, Kp, Kd, payload_true;
-  double payload_time = -1.0, nominal_scale = 1.0;
+  racpy::TaskLogInfo info;
+  Eigen::VectorXd tau_max, Kp, Kd;
   TaskRunMetrics metrics;
 };
-
-py::array_t<double> rows_of(const std::vector<double>& v, std::size_t n, std::size_t cols) {
-  py::array_t<double> a({n, cols});
-  if (n * cols) std::memcpy(a.mutable_data(), v.data(), sizeof(double) * n * cols);
-  return a;
-}
-py::array_t<double> vec_of(const Eigen::VectorXd& v) {
-  py::array_t<double> a(v.size());
-  for (Eigen::Index i = 0; i < v.size(); ++i) a.mutable_data()[i] = v[i];
-  return a;
-}
 
 py::dict metrics_dict(const TaskRunMetrics& r) {
   py::dict d;
@@ -430,39 +419,10 @@ py::dict metrics_dict(const TaskRunMetrics& r) {
 }
 
 py::dict log_dict(const TaskRunLog& g) {
-  const ChainTaskLog& L = g.L;
-  const std::size_t n = L.n, N = static_cast<std::size_t>(g.dof), P = static_cast<std::size_t>(L.num_parameters);
-  py::dict d;
-  d["name"] = g.name;
-  d["dof"] = g.dof;
-  d["task"] = g.task;
-  py::array_t<double> t(n);
-  if (n) std::memcpy(t.mutable_data(), L.t.data(), sizeof(double) * n);
-  d["t"] = t;
-  d["q"] = rows_of(L.q, n, N);
-  d["qd"] = rows_of(L.qd, n, N);
-  d["tau"] = rows_of(L.tau, n, N);
-  d["p"] = rows_of(L.p, n, 3);
-  d["p_d"] = rows_of(L.p_d, n, 3);
-  d["e_p"] = rows_of(L.e_p, n, 3);
-  d["e_o"] = rows_of(L.e_o, n, 3);
-  d["P_hat"] = rows_of(L.P_hat, n, P);
-  py::array_t<std::uint32_t> st(n);
-  if (n) std::memcpy(st.mutable_data(), L.status.data(), sizeof(std::uint32_t) * n);
-  d["status"] = st;
-  d["effort"] = vec_of(g.effort);
-  d["payload_true"] = vec_of(g.payload_true);
-  d["payload_time"] = g.payload_time;
-  d["diverged"] = L.diverged;
-  d["divergence_time"] = L.divergence_time;
-  d["status_union"] = L.status_union;
-  d["dt"] = L.dt;
-  d["law"] = g.law;
-  d["nominal_scale"] = g.nominal_scale;
-  d["unknown"] = "payload";
-  d["tau_max"] = vec_of(g.tau_max);
-  d["Kp"] = vec_of(g.Kp);
-  d["Kd"] = vec_of(g.Kd);
+  py::dict d = racpy::task_log_dict(g.L, g.info);
+  d["tau_max"] = racpy::out(g.tau_max);
+  d["Kp"] = racpy::out(g.Kp);
+  d["Kd"] = racpy::out(g.Kd);
   d["study_metrics"] = metrics_dict(g.metrics);
   return d;
 }
@@ -614,18 +574,12 @@ void bind_study(py::module_& m) {
             with_task_study_run(specs[i], &stop, [&](const ChainTaskLog& L, const auto& sc, const auto& truth) {
               TaskRunLog& g = logs[i];
               g.L = L;
-              g.name = sc.name;
-              g.dof = static_cast<int>(sc.q0.size());
-              g.task = sc.orientation_logged ? "pose" : "position";
-              g.law = static_cast<int>(sc.controller.law);
-              g.effort = effort_or_default(truth);
+              g.info = racpy::task_log_info(sc, truth);
               g.tau_max = sc.controller.tau_max;
               g.Kp = sc.controller.Kp;
               g.Kd = sc.controller.Kd;
-              g.payload_true = sc.payload_enabled ? Params10(sc.payload) : Params10(Params10::Zero());
-              g.payload_time = sc.payload_enabled ? sc.payload_time : -1.0;
-              g.nominal_scale = sc.nominal_scale;
-              g.metrics = task_run_metrics(g.L, g.effort, sc.payload_time, sc.payload_enabled, sc.orientation_logged, o);
+              g.metrics = task_run_metrics(g.L, g.info.effort, sc.payload_time, sc.payload_enabled,
+                                           sc.orientation_logged, o);
             });
           }, &done);
         }, specs.size(), progress, "study_task_simulate:");

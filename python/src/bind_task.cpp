@@ -5,34 +5,19 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
-#include <cstring>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "rac/task/scenarios.hpp"
+#include "task_log.hpp"
 
 namespace py = pybind11;
 using namespace rac;
 
 namespace {
 
-py::array_t<double> rows(const std::vector<double>& v, std::size_t n, std::size_t cols) {
-  py::array_t<double> a({n, cols});
-  if (n * cols) std::memcpy(a.mutable_data(), v.data(), sizeof(double) * n * cols);
-  return a;
-}
-py::array_t<double> vec(const std::vector<double>& v, std::size_t n) {
-  py::array_t<double> a(n);
-  if (n) std::memcpy(a.mutable_data(), v.data(), sizeof(double) * n);
-  return a;
-}
-template <class V>
-py::array_t<double> eig(const V& v) {
-  py::array_t<double> a(v.size());
-  for (Eigen::Index i = 0; i < v.size(); ++i) a.mutable_data()[i] = v[i];
-  return a;
-}
+using racpy::out;
 
 Law law_of(const std::string& s) {
   if (s == "proposed") return Law::proposed;
@@ -70,39 +55,7 @@ py::dict simulate_scenario(ChainTaskScenario<N, TaskT> sc, std::optional<double>
     py::gil_scoped_release release;
     sim->run();
   }
-  const ChainTaskLog& L = sim->log();
-  const std::size_t n = L.n, P = static_cast<std::size_t>(L.num_parameters);
-  py::dict d;
-  d["name"] = sc.name;
-  d["dof"] = N;
-  d["task"] = std::string(TaskT<ChainModel<N>>::name);
-  d["t"] = vec(L.t, n);
-  d["q"] = rows(L.q, n, N);
-  d["qd"] = rows(L.qd, n, N);
-  d["tau"] = rows(L.tau, n, N);
-  d["p"] = rows(L.p, n, 3);
-  d["p_d"] = rows(L.p_d, n, 3);
-  d["e_p"] = rows(L.e_p, n, 3);
-  d["e_o"] = rows(L.e_o, n, 3);
-  d["P_hat"] = rows(L.P_hat, n, P);
-  d["payload_id"] = rows(L.payload_id, sc.identify ? n : 0, 10);
-  d["load_events"] = vec(L.load_events, L.load_events.size());
-  d["identified"] = sc.identify;
-  py::array_t<std::uint32_t> st(n);
-  if (n) std::memcpy(st.mutable_data(), L.status.data(), sizeof(std::uint32_t) * n);
-  d["status"] = st;
-  d["effort"] = eig(effort_or_default(sim->truth()));
-  d["payload_true"] = eig(sc.payload_enabled ? sc.payload : Params10(Params10::Zero()));
-  d["payload_time"] = sc.payload_enabled ? sc.payload_time : -1.0;
-  d["diverged"] = L.diverged;
-  d["divergence_time"] = L.divergence_time;
-  d["status_union"] = L.status_union;
-  d["dt"] = L.dt;
-  d["law"] = static_cast<int>(sc.controller.law);
-  d["nominal_scale"] = sc.nominal_scale;
-  d["unknown"] = sc.unknown == Unknown::payload ? "payload"
-                 : sc.unknown == Unknown::all_links ? "all_links" : "payload_and_link_scales";
-  return d;
+  return racpy::task_log_dict(sim->log(), racpy::task_log_info(sc, sim->truth()));
 }
 
 // One scenario's controller and reference, stepped from Python (the MuJoCo plant of
@@ -126,17 +79,17 @@ class TaskLoop {
       if (id_->update(m.q, m.qd, tau_prev_)) events_.push_back(t);
       tau_prev_ = o.tau;
     }
-    return eig(o.tau);
+    return out(o.tau);
   }
   /// The load identifier's payload (10, tip frame), zeros without an identifier.
   py::array_t<double> payload_identified() const {
-    return eig(id_ ? id_->payload() : Params10(Params10::Zero()));
+    return out(id_ ? id_->payload() : Params10(Params10::Zero()));
   }
   const std::vector<double>& load_events() const { return events_; }
   py::dict reference(double t) const {
     const TaskReference r = sc_.path(t);
     py::dict d;
-    d["p"] = eig(r.p);
+    d["p"] = out(r.p);
     py::array_t<double> R({3, 3});
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) R.mutable_data()[3 * i + j] = r.R(i, j);
@@ -170,7 +123,7 @@ class TaskLoop {
                            py::array_t<double, py::array::c_style | py::array::forcecast> qd) {
     JointVec<N> qq, vv;
     for (int i = 0; i < N; ++i) qq[i] = q.data()[i], vv[i] = qd.data()[i];
-    return eig(rnea(truth_, data_, qq, vv, JointVec<N>(JointVec<N>::Zero())));
+    return out(rnea(truth_, data_, qq, vv, JointVec<N>(JointVec<N>::Zero())));
   }
   const Sc& scenario() const { return sc_; }
   Ctrl& controller() { return ctrl_; }
@@ -195,22 +148,22 @@ void bind_loop(py::module_& m, const char* cls) {
       .def("tip_pose", &L::tip_pose, py::arg("q"), "4 x 4 pose of the tip of the true arm")
       .def("mass_matrix", &L::mass_matrix, py::arg("q"), "M(q) of the true arm (no payload)")
       .def("bias", &L::bias, py::arg("q"), py::arg("qd"), "C(q, qd) qd + g(q) of the true arm (no payload)")
-      .def_property_readonly("q0", [](const L& l) { return eig(l.scenario().q0); })
+      .def_property_readonly("q0", [](const L& l) { return out(l.scenario().q0); })
       .def_property_readonly("dt", [](const L& l) { return l.scenario().controller.dt; })
       .def_property_readonly("duration", [](const L& l) { return l.scenario().duration; })
       .def_property_readonly("substeps", [](const L& l) { return l.scenario().substeps; })
       .def_property_readonly("payload_time", [](const L& l) { return l.scenario().payload_enabled ? l.scenario().payload_time : -1.0; })
-      .def_property_readonly("payload_true", [](const L& l) { return eig(l.scenario().payload_enabled ? l.scenario().payload : Params10(Params10::Zero())); })
+      .def_property_readonly("payload_true", [](const L& l) { return out(l.scenario().payload_enabled ? l.scenario().payload : Params10(Params10::Zero())); })
       .def_property_readonly("last_link_with_payload", [](const L& l) {
-        return eig(Params10(l.truth().parameters_with_payload(l.scenario().payload).template tail<10>()));
+        return out(Params10(l.truth().parameters_with_payload(l.scenario().payload).template tail<10>()));
       }, "link N's 10 parameters (F_N) with the payload added")
-      .def_property_readonly("last_link", [](const L& l) { return eig(Params10(l.truth().parameters().template tail<10>())); })
-      .def_property_readonly("friction_viscous", [](const L& l) { return eig(l.scenario().friction.viscous); })
-      .def_property_readonly("friction_coulomb", [](const L& l) { return eig(l.scenario().friction.coulomb); })
+      .def_property_readonly("last_link", [](const L& l) { return out(Params10(l.truth().parameters().template tail<10>())); })
+      .def_property_readonly("friction_viscous", [](const L& l) { return out(l.scenario().friction.viscous); })
+      .def_property_readonly("friction_coulomb", [](const L& l) { return out(l.scenario().friction.coulomb); })
       .def_property_readonly("friction_eps", [](const L& l) { return l.scenario().friction.eps; })
-      .def_property_readonly("urdf_damping", [](const L& l) { return eig(l.truth().damping()); })
-      .def_property_readonly("effort", [](const L& l) { return eig(effort_or_default(l.truth())); })
-      .def_property_readonly("P_hat", [](L& l) { return eig(l.controller().P_hat()); })
+      .def_property_readonly("urdf_damping", [](const L& l) { return out(l.truth().damping()); })
+      .def_property_readonly("effort", [](const L& l) { return out(effort_or_default(l.truth())); })
+      .def_property_readonly("P_hat", [](L& l) { return out(l.controller().P_hat()); })
       .def_property_readonly("status", [](L& l) { return l.controller().output().status; })
       .def_property_readonly("payload_identified", &L::payload_identified,
                              "the load identifier's payload estimate (10, tip frame; zeros before a load event)")
