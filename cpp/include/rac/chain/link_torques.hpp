@@ -26,7 +26,7 @@
 // the base frame). noexcept, allocation-free.
 #pragma once
 
-#include "rac/chain/kinematics.hpp"
+#include "rac/chain/rnea.hpp"  // rnea_forward (includes kinematics.hpp)
 
 namespace rac {
 
@@ -61,20 +61,9 @@ inline JointVec<N> link_torques_pass(const SerialChain<N>& model, ChainData<N>& 
   using namespace spatial;
   joint_transforms(model, data, q);
   world_poses(model, data);
-  const Motion a0{Eigen::Vector3d::Zero(), -model.gravity()};
+  rnea_forward(model, data, theta, qd, qdd);  // data.v, data.a, data.f (rnea.hpp)
   Force f0[N];  // f_i in the base frame
   for (int i = 0; i < N; ++i) {
-    const Motion vJ = joint_motion(model, i, qd[i]);
-    const Motion aJ = joint_motion(model, i, qdd[i]);
-    if (i == 0) {
-      data.v[0] = vJ;
-      data.a[0] = motion_to_child(data.Xup[0], a0) + aJ;
-    } else {
-      data.v[i] = motion_to_child(data.Xup[i], data.v[i - 1]) + vJ;
-      data.a[i] = motion_to_child(data.Xup[i], data.a[i - 1]) + aJ + cross(data.v[i], vJ);
-    }
-    const Inertia I = from_parameters(theta.template segment<10>(10 * i));
-    data.f[i] = apply(I, data.a[i]) + cross_force(data.v[i], apply(I, data.v[i]));
     f0[i] = force_to_parent(data.oMi[i], data.f[i]);
     Motion& s = data.sj[i];  // S_i in the base frame: oX_i S_i
     if (model.is_revolute(i)) {

@@ -15,16 +15,18 @@
 
 namespace rac {
 
-/// RNEA with the inertial parameters theta (10N).
+namespace chain_detail {
+
+/// The forward pass (header) after joint_transforms(q): data.v, data.a, data.f in link frames.
+/// Shared by rnea and link_torques.hpp.
 template <int N>
-inline JointVec<N> rnea(const SerialChain<N>& model, ChainData<N>& data, const ChainParamsIn<N>& theta,
-                        const JointVecIn<N>& q, const JointVecIn<N>& qd, const JointVecIn<N>& qdd) noexcept {
+inline void rnea_forward(const SerialChain<N>& model, ChainData<N>& data, const ChainParamsIn<N>& theta,
+                         const JointVecIn<N>& qd, const JointVecIn<N>& qdd) noexcept {
   using namespace spatial;
-  chain_detail::joint_transforms(model, data, q);
   const Motion a0{Eigen::Vector3d::Zero(), -model.gravity()};
   for (int i = 0; i < N; ++i) {
-    const Motion vJ = chain_detail::joint_motion(model, i, qd[i]);
-    const Motion aJ = chain_detail::joint_motion(model, i, qdd[i]);
+    const Motion vJ = joint_motion(model, i, qd[i]);
+    const Motion aJ = joint_motion(model, i, qdd[i]);
     if (i == 0) {
       data.v[0] = vJ;
       data.a[0] = motion_to_child(data.Xup[0], a0) + aJ;
@@ -35,6 +37,17 @@ inline JointVec<N> rnea(const SerialChain<N>& model, ChainData<N>& data, const C
     const Inertia I = from_parameters(theta.template segment<10>(10 * i));
     data.f[i] = apply(I, data.a[i]) + cross_force(data.v[i], apply(I, data.v[i]));
   }
+}
+
+}  // namespace chain_detail
+
+/// RNEA with the inertial parameters theta (10N).
+template <int N>
+inline JointVec<N> rnea(const SerialChain<N>& model, ChainData<N>& data, const ChainParamsIn<N>& theta,
+                        const JointVecIn<N>& q, const JointVecIn<N>& qd, const JointVecIn<N>& qdd) noexcept {
+  using namespace spatial;
+  chain_detail::joint_transforms(model, data, q);
+  chain_detail::rnea_forward(model, data, theta, qd, qdd);
   JointVec<N> tau;
   for (int i = N - 1; i >= 0; --i) {
     tau[i] = chain_detail::joint_project(model, i, data.f[i]);
