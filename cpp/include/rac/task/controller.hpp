@@ -16,6 +16,8 @@
 //   Z_q      = qd_p - qd                                                     (eq. 16)
 //   tau      = M_k qdd_p + C_k qd_p + g_k + K Z_q + J^T e + u_a + u_r         (eq. 38)
 //   u_a      = W P_hat,  W = Y_sl(q, qd, qd_p, qdd_p) of the unknown parameters
+//              (or the printed eq. 26, W = Y(q, qd, qdd_hat), qdd_hat a low-passed
+//              backward difference of qd: RegressorForm::acceleration, documented unstable)
 //   u_r      = rho Z_q / |Z_q| (eq. 36) or rho Z_q / max(|Z_q|, eps) (boundary layer)
 //   rho      = constant or xi_f0 + xi_f1 |qd| + xi_t                         (eq. 33)
 //   P_hat'   = Gamma W^T Z_q, explicit Euler at the controller rate, optional box
@@ -28,6 +30,11 @@
 //   parameters as above.
 //   In V the block's Gamma^-1 term becomes the divergence D(J || J_hat) / gamma,
 //   whose rate cancels the same tracking term -y^T pi~.
+//   Beyond the gradient law, on models with a fixed parameter vector and a filtered
+//   torque model (TwoLinkModel: momentum_regressor(), lagrange_regressor()): joint
+//   terms [b, F_v, F_c] appended to W (columns 1, qd_p, tanh(qd_p / v_c) per joint) and
+//   the composite law of rac/adaptation/composite.hpp (tracking plus filtered-torque
+//   prediction error, bounded-gain forgetting, dead zone, leakage) on [P_hat; joint terms].
 //
 // How the proof carries over to a redundant arm (docs/task.md). With an undamped
 // J^+ (full row rank), J J^+ = I and J (I - J^+ J) = 0, so J qd_p = X_dot_p and
@@ -56,14 +63,31 @@
 
 #include <Eigen/Cholesky>
 
+#include <type_traits>
+#include <utility>
+
+#include "rac/adaptation/composite.hpp"
 #include "rac/adaptation/consistent.hpp"
-#include "rac/controller.hpp"  // Law, RhoMode, RobustMode (shared with the two-link controller)
+#include "rac/adaptation/filtered_regressor.hpp"
 #include "rac/fault_policy.hpp"
+#include "rac/law.hpp"
 #include "rac/task/damped_inverse.hpp"
 #include "rac/task/task_types.hpp"
 #include "rac/types.hpp"
 
 namespace rac {
+
+namespace task_detail {
+/// Models that offer the filtered torque model of the composite law (at their current
+/// state: Y_M theta = M(q) qd, Y_2 theta the rest of the torque, rac/adaptation/
+/// filtered_regressor.hpp) and a fixed parameter vector.
+template <class M, class = void>
+struct has_filtered_torque_model : std::false_type {};
+template <class M>
+struct has_filtered_torque_model<M, std::void_t<decltype(std::declval<const M&>().momentum_regressor()),
+                                                decltype(std::declval<const M&>().lagrange_regressor())>>
+    : std::bool_constant<(M::ParamVector::RowsAtCompileTime > 0)> {};
+}  // namespace task_detail
 
 /// Configuration of TaskController<Model, Task>; validated once at construction
 /// (std::invalid_argument naming the field). Sizes of the parameter fields must equal
@@ -76,6 +100,9 @@ struct TaskControllerConfig {
   using MatN = Eigen::Matrix<double, N, N>;
   using ParamVector = typename Model::ParamVector;
   using ParamMatrix = typename Model::ParamMatrix;
+  /// Joint terms, in the order [b_1 .. b_N, F_v,1 .. F_v,N, F_c,1 .. F_c,N].
+  using JointVector = Eigen::Matrix<double, 3 * N, 1>;
+  static constexpr bool kExtendedLaw = task_detail::has_filtered_torque_model<Model>::value;
 
   Law law = Law::proposed;
   double alpha = 20.0;                     ///< eq. (11) [1/s]
@@ -123,6 +150,22 @@ struct TaskControllerConfig {
   double consistent_gain = 1.0;  ///< bregman: gamma of the block (its Gamma entries unused); projected: Gamma's block
   adaptation::RigidBodyPrior consistent_prior;         ///< mass interval, CoM box of the whole body
   Eigen::Matrix<double, 10, 1> consistent_offset = Eigen::Matrix<double, 10, 1>::Zero();  ///< pi_0
+  // ---- regressor form and the adaptive law beyond the gradient (header; kExtendedLaw models) ----
+  RegressorForm regressor = RegressorForm::slotine_li;
+  double qdd_filter_time_constant = 0.0;    ///< low-pass of qdd_hat (acceleration form) [s]; 0 = none
+  Estimator estimator = Estimator::gradient;
+  double prediction_bandwidth = 20.0;       ///< composite: lambda of the filtered torque model [rad/s]
+  double prediction_gain = 1.0;             ///< composite: kappa, weight of W_f^T eps against W^T Z_q
+  double prediction_normalisation = 0.0;    ///< composite: nu of m^2 = 1 + nu |W_f|^2
+  adaptation::GainUpdate gain_update = adaptation::GainUpdate::constant;  ///< composite: Gamma constant or bounded-gain forgetting
+  double forgetting = 1.0;                  ///< lambda_0 of bounded-gain forgetting [1/s]
+  double gain_bound = 1e4;                  ///< k_0: |Gamma|_F stays below it
+  double dead_zone = 0.0;                   ///< no tracking-driven adaptation while |Z_q| <= dead_zone [rad/s]
+  adaptation::Leakage leakage = adaptation::Leakage::none;  ///< sigma- or e-modification towards P_hat0
+  double leakage_gain = 0.0;                ///< sigma [1/s] or e-modification gain [s/rad]
+  JointVector Gamma_joint = JointVector::Zero();          ///< gains of the joint terms (0 = not estimated)
+  JointVector joint_max = JointVector::Constant(10.0);    ///< with projection: |b| <= max, 0 <= F_v, F_c <= max
+  double coulomb_velocity = 0.05;           ///< F_c column uses tanh(qd / coulomb_velocity) [rad/s]
 
   explicit TaskControllerConfig(int num_parameters = ParamVector::RowsAtCompileTime > 0
                                                          ? int(ParamVector::RowsAtCompileTime)
@@ -139,6 +182,15 @@ struct TaskControllerConfig {
 
   bool adapts() const noexcept { return law == Law::proposed || law == Law::adaptive; }
   bool uses_robust() const noexcept { return law == Law::proposed || law == Law::robust; }
+  bool estimates_joint_terms() const noexcept { return (Gamma_joint.array() != 0.0).any(); }
+  /// The composite law of rac/adaptation/ runs (instead of the gradient step) when the
+  /// configuration asks for more than the gradient law: composite, joint terms, dead zone
+  /// or leakage.
+  bool uses_extended_law() const noexcept {
+    return adapts() && regressor == RegressorForm::slotine_li &&
+           (estimator == Estimator::composite || estimates_joint_terms() || dead_zone > 0.0 ||
+            leakage != adaptation::Leakage::none);
+  }
 
   void validate(int num_parameters, const std::string& w = "TaskControllerConfig.") const {
     auto need = [&](bool ok, const std::string& name, const std::string& rule) {
@@ -210,26 +262,45 @@ struct TaskControllerConfig {
       need(es.eigenvalues()[0] > 0.0, "consistent_offset",
            "+ P_hat0 must be a body with a positive definite pseudo-inertia (the natural gradient starts inside)");
     }
+    // ---- regressor form, composite law, joint terms ----
+    const int rf = static_cast<int>(regressor);
+    need(rf == 0 || rf == 1, "regressor", "must be slotine_li or acceleration");
+    need(std::isfinite(qdd_filter_time_constant) && qdd_filter_time_constant >= 0.0, "qdd_filter_time_constant",
+         "must be finite and >= 0");
+    const int es = static_cast<int>(estimator);
+    need(es == 0 || es == 1, "estimator", "must be gradient or composite");
+    const bool dt_ok = std::isfinite(dt) && dt > 0.0 && dt <= 1.0;
+    need(std::isfinite(prediction_bandwidth) && prediction_bandwidth > 0.0 &&
+             (!dt_ok || prediction_bandwidth * dt < 1.0),
+         "prediction_bandwidth", "must be finite, > 0 and < 1 / dt");
+    need(std::isfinite(prediction_gain) && prediction_gain >= 0.0, "prediction_gain", "must be finite and >= 0");
+    need(std::isfinite(prediction_normalisation) && prediction_normalisation >= 0.0, "prediction_normalisation",
+         "must be finite and >= 0");
+    const int gu = static_cast<int>(gain_update);
+    need(gu == 0 || gu == 1, "gain_update", "must be constant or bounded_forgetting");
+    need(std::isfinite(forgetting) && forgetting >= 0.0, "forgetting", "must be finite and >= 0");
+    need(std::isfinite(gain_bound) && gain_bound > 0.0, "gain_bound", "must be finite and > 0");
+    need(std::isfinite(dead_zone) && dead_zone >= 0.0, "dead_zone", "must be finite and >= 0");
+    const int lk = static_cast<int>(leakage);
+    need(lk >= 0 && lk <= 2, "leakage", "must be none, sigma or e_modification");
+    need(std::isfinite(leakage_gain) && leakage_gain >= 0.0, "leakage_gain", "must be finite and >= 0");
+    need(all_finite(Gamma_joint) && (Gamma_joint.array() >= 0.0).all(), "Gamma_joint", "must be finite and >= 0");
+    need(all_finite(joint_max) && (joint_max.array() >= 0.0).all(), "joint_max", "must be finite and >= 0");
+    need(std::isfinite(coulomb_velocity) && coulomb_velocity > 0.0, "coulomb_velocity", "must be finite and > 0");
+    if (adapts() && (estimator == Estimator::composite || estimates_joint_terms()))
+      need(regressor == RegressorForm::slotine_li, "estimator",
+           "composite adaptation and joint terms need regressor = slotine_li");
+    if (uses_extended_law()) {
+      need(kExtendedLaw, "estimator",
+           "composite adaptation, joint terms, dead_zone and leakage need a model with a fixed parameter vector and a "
+           "filtered torque model (TwoLinkModel); this model offers the gradient law of eq. (36) only");
+      need(consistent_block < 0, "consistent_block",
+           "must be -1 with composite adaptation, joint terms, dead_zone or leakage");
+      if (gain_update == adaptation::GainUpdate::bounded_forgetting)
+        need(std::sqrt(Gamma.squaredNorm() + Gamma_joint.squaredNorm()) <= gain_bound, "gain_bound",
+             "must be >= |Gamma|_F (the initial gain, joint terms included)");
+    }
   }
-};
-
-/// The torque, status and diagnostics of one step of TaskController.
-template <int N, int M>
-struct TaskControlOutput {
-  Eigen::Matrix<double, N, 1> tau = Eigen::Matrix<double, N, 1>::Zero();  ///< joint torque [N m]
-  std::uint32_t status = status::kOk;                                     ///< bits of rac::status
-  Eigen::Matrix<double, M, 1> e = Eigen::Matrix<double, M, 1>::Zero();      ///< task error
-  Eigen::Matrix<double, M, 1> e_dot = Eigen::Matrix<double, M, 1>::Zero();  ///< its rate
-  Eigen::Matrix<double, M, 1> Z_x = Eigen::Matrix<double, M, 1>::Zero();    ///< eq. (12)
-  Eigen::Matrix<double, N, 1> Z_q = Eigen::Matrix<double, N, 1>::Zero();    ///< eq. (16)
-  Eigen::Matrix<double, N, 1> q_dot_p = Eigen::Matrix<double, N, 1>::Zero();   ///< eq. (14)
-  Eigen::Matrix<double, N, 1> q_ddot_p = Eigen::Matrix<double, N, 1>::Zero();  ///< eq. (15)
-  Eigen::Matrix<double, N, 1> u_a = Eigen::Matrix<double, N, 1>::Zero();  ///< adaptive term
-  Eigen::Matrix<double, N, 1> u_r = Eigen::Matrix<double, N, 1>::Zero();  ///< robust term
-  double rho = 0.0;           ///< robust gain used
-  double manipulability = 0;  ///< w = sqrt(det(J J^T))
-  bool saturated = false;
-  bool projected = false;
 };
 
 /// eq. (38) on any arm model and task space. Construct (validates, may allocate
@@ -251,6 +322,8 @@ class TaskController {
   using ParamVector = typename Model::ParamVector;
   using ParamMatrix = typename Model::ParamMatrix;
   using Regressor = typename Model::Regressor;
+  using JointVector = typename Config::JointVector;
+  static constexpr bool kExtendedLaw = Config::kExtendedLaw;
   static_assert(M <= N, "the task dimension must not exceed the joint count");
 
   TaskController(const Model& model, const Config& config) : model_(model), cfg_(config) {
@@ -265,12 +338,25 @@ class TaskController {
     drive_ = ParamVector::Zero(np_);
     P_next_ = ParamVector::Zero(np_);
     excite_ = (cfg_.posture_amplitude.array() != 0.0).any();
+    const double tf = cfg_.qdd_filter_time_constant;
+    qdd_beta_ = tf > 0.0 ? cfg_.dt / (tf + cfg_.dt) : 1.0;
+    extended_ = cfg_.uses_extended_law();
+    if constexpr (kExtendedLaw) configure_extended();
     reset();
   }
 
   /// Restore the initial state (P_hat = P_hat0). No allocation.
   void reset() noexcept {
     P_hat_ = cfg_.P_hat0;
+    d_hat_.setZero();
+    if constexpr (kExtendedLaw) {
+      ext_.filt.reset();
+      ext_.law.reset();
+    }
+    qd_prev_.setZero();
+    qdd_hat_.setZero();
+    qdd_next_.setZero();
+    have_prev_ = false;
     k_ = 0;
     fault_.reset();
     have_safe_ = false;
@@ -280,6 +366,21 @@ class TaskController {
 
   /// One control period. Returns the output (valid until the next call).
   const Output& step(const Measurement& m, const TaskReference& r) noexcept {
+    return step_impl(m, r, [this, &m]() noexcept { model_.update(m.q, m.qd); });
+  }
+
+  /// The same period for a caller that already holds the model's state of m.q in the
+  /// form its update(state, qd) overload takes (the two-link closed loop shares the
+  /// plant's sin/cos: TwoLinkModel::update(const Trig&, qd)). Identical to step(m, r)
+  /// when `state` is that of m.q; not read on the fault path.
+  template <class State>
+  const Output& step(const Measurement& m, const TaskReference& r, const State& state) noexcept {
+    return step_impl(m, r, [this, &m, &state]() noexcept { model_.update(state, m.qd); });
+  }
+
+ private:
+  template <class Update>
+  const Output& step_impl(const Measurement& m, const TaskReference& r, const Update& update_model) noexcept {
     const double t_now = static_cast<double>(k_++) * cfg_.dt;  // every period counts, faulted or not
     (void)t_now;
     Output& o = out_;
@@ -287,7 +388,7 @@ class TaskController {
     o.status = status::kOk;
     if (!inputs_fine(m, r)) return fault(m, inputs_finite(m, r) ? status::kFaultRange : status::kFaultNonFinite);
 
-    model_.update(m.q, m.qd);
+    update_model();
     task_.evaluate(model_, m, r, cfg_.alpha, tt_);
     o.e = tt_.e;
     o.e_dot = tt_.e_dot;
@@ -340,9 +441,23 @@ class TaskController {
       else tau = tau_nominal + cfg_.K.cwiseProduct(o.Z_q) + tt_.J.transpose() * o.e;
 
       if (adapt) {
-        o.u_a = W_ * P_hat_;
-        drive_.noalias() = W_.transpose() * o.Z_q;
-        P_dot_ = gamma_times(drive_);
+        if (cfg_.regressor == RegressorForm::slotine_li) {
+          o.u_a = W_ * P_hat_;
+          if constexpr (kExtendedLaw) {
+            if (extended_) extended_prepare(m.qd, o);  // joint terms, filtered torque model
+          }
+        } else {
+          // Printed eq. (26): W = Y(q, qd, qdd_hat), qdd_hat a backward difference of qd,
+          // optionally low-passed; the nominal part above keeps the Slotine-Li form.
+          const VecN raw = have_prev_ ? VecN((m.qd - qd_prev_) / cfg_.dt) : VecN::Zero();
+          qdd_next_ = qdd_hat_ + qdd_beta_ * (raw - qdd_hat_);
+          acceleration_regressor(m.qd, qdd_next_);
+          o.u_a = W_ * P_hat_;
+        }
+        if (!extended_) {
+          drive_.noalias() = W_.transpose() * o.Z_q;
+          P_dot_ = gamma_times(drive_);
+        }
         tau += o.u_a;
       } else {
         o.u_a.setZero();
@@ -373,7 +488,19 @@ class TaskController {
     }
 
     P_next_ = P_hat_;
-    if (adapt && !(o.saturated && cfg_.freeze_adaptation_when_saturated)) {
+    const bool freeze = o.saturated && cfg_.freeze_adaptation_when_saturated;
+    bool joint_terms_adapt = false;
+    if constexpr (kExtendedLaw) {
+      if (adapt && extended_) {
+        joint_terms_adapt = true;
+        d_next_ = d_hat_;
+        if (extended_update(o, freeze)) {
+          o.projected = true;
+          st |= status::kProjected;
+        }
+      }
+    }
+    if (adapt && !extended_ && !freeze) {
       P_next_ += cfg_.dt * P_dot_;
       const int b0 = cfg_.consistent_block;
       if (b0 >= 0) {
@@ -415,16 +542,26 @@ class TaskController {
         }
       }
     }
-    if (!(all_finite(tau) && all_finite(P_next_))) return fault(m, status::kFaultNumerical);
+    if (!(all_finite(tau) && all_finite(P_next_) && (!joint_terms_adapt || all_finite(d_next_))))
+      return fault(m, status::kFaultNumerical);
 
     o.tau = tau;
     o.status = st;
+    o.V = 0.0;
     fault_.good(tau);
     P_hat_ = P_next_;
+    if (joint_terms_adapt) d_hat_ = d_next_;  // copied only when the joint terms adapt
+    if (cfg_.regressor == RegressorForm::acceleration) {
+      qdd_hat_ = qdd_next_;
+      qd_prev_ = m.qd;
+      have_prev_ = true;
+    }
     q_safe_ = m.q;
     have_safe_ = true;
     return o;
   }
+
+ public:
 
   /// eq. (28) with Gamma^-1, on demand (not computed in step()):
   /// V = e'e/2 + Z_q' M Z_q / 2 + P~' Gamma^-1 P~ / 2 (the last term for adaptive laws).
@@ -441,8 +578,25 @@ class TaskController {
   }
 
   const Output& output() const noexcept { return out_; }
+  /// Record V of eq. (28) computed by the caller, who alone knows the true plant
+  /// (rac::Controller with has_true_parameters), in the last output. The law ignores it.
+  void record_lyapunov(double V) noexcept { out_.V = V; }
   const ParamVector& P_hat() const noexcept { return P_hat_; }
   void set_P_hat(const ParamVector& P) noexcept { P_hat_ = P; }
+  /// Estimated joint terms [b, F_v, F_c] (zero unless Gamma_joint > 0).
+  const JointVector& joint_terms() const noexcept { return d_hat_; }
+  /// The composite law on [P_hat; joint terms] (gain, Gram matrix of the filtered
+  /// regressor, last prediction error); in use when uses_adaptive_law(). kExtendedLaw models.
+  const auto& adaptive_law() const noexcept {
+    static_assert(kExtendedLaw, "adaptive_law(): the model has no filtered torque model");
+    return ext_.law;
+  }
+  /// Filtered regressor W_f and filtered torque of the composite law. kExtendedLaw models.
+  const auto& filtered_model() const noexcept {
+    static_assert(kExtendedLaw, "filtered_model(): the model has no filtered torque model");
+    return ext_.filt;
+  }
+  bool uses_adaptive_law() const noexcept { return extended_; }
   const Config& config() const noexcept { return cfg_; }
   const Model& model() const noexcept { return model_; }
   Model& model() noexcept { return model_; }
@@ -460,6 +614,7 @@ class TaskController {
   bool inputs_fine(const Measurement& m, const TaskReference& r) const noexcept {
     const double L = cfg_.input_limit;
     bool ok = within(m.q, L) & within(m.qd, L) & (!m.has_position || within(m.position.template head<kPd>(), L)) &
+              (!m.has_velocity || within(m.velocity.template head<kPd>(), L)) &
               within(r.p.template head<kPd>(), L) & within(r.p_dot.template head<kPd>(), L) &
               within(r.p_ddot.template head<kPd>(), L);
     if constexpr (Task::uses_orientation)
@@ -468,10 +623,117 @@ class TaskController {
   }
   static bool inputs_finite(const Measurement& m, const TaskReference& r) noexcept {
     bool ok = all_finite(m.q) && all_finite(m.qd) && (!m.has_position || all_finite(m.position.template head<kPd>())) &&
+              (!m.has_velocity || all_finite(m.velocity.template head<kPd>())) &&
               all_finite(r.p.template head<kPd>()) && all_finite(r.p_dot.template head<kPd>()) &&
               all_finite(r.p_ddot.template head<kPd>());
     if constexpr (Task::uses_orientation) ok = ok && all_finite(r.R) && all_finite(r.omega) && all_finite(r.omega_dot);
     return ok;
+  }
+
+  // W = Y(q, qd, qdd) of the printed eq. (26): the model's own form when it has one
+  // (TwoLinkModel::acceleration_regressor), else Y_sl(q, qd, qd, qdd).
+  template <class Mo, class = void>
+  struct has_acceleration_regressor : std::false_type {};
+  template <class Mo>
+  struct has_acceleration_regressor<Mo, std::void_t<decltype(std::declval<const Mo&>().acceleration_regressor(
+                                            std::declval<const VecN&>(), std::declval<Regressor&>()))>>
+      : std::true_type {};
+  void acceleration_regressor(const VecN& qd, const VecN& qdd) noexcept {
+    if constexpr (has_acceleration_regressor<Model>::value) {
+      (void)qd;
+      model_.acceleration_regressor(qdd, W_);
+    } else {
+      VecN unused;
+      model_.dynamics(qd, qdd, unused, &W_);
+    }
+  }
+
+  // ---- the composite law, joint terms, dead zone, leakage (kExtendedLaw models) ----
+  static constexpr int kP = ParamVector::RowsAtCompileTime;
+  static constexpr int kPX = kExtendedLaw ? kP + 3 * N : 1;
+  struct NoExtendedLaw {};
+  struct ExtendedLaw {
+    adaptation::CompositeLaw<N, kPX> law;
+    adaptation::FilteredRegressor<N, kPX> filt;
+    Eigen::Matrix<double, N, kPX> W = Eigen::Matrix<double, N, kPX>::Zero();  // [W, joint columns at qd_p]
+    VecN y_f = VecN::Zero();
+  };
+
+  void configure_extended() noexcept {
+    if constexpr (kExtendedLaw) {
+      typename adaptation::CompositeLaw<N, kPX>::Config c;
+      c.Gamma.setZero();
+      c.Gamma.template topLeftCorner<kP, kP>() = cfg_.Gamma;
+      c.Gamma.template bottomRightCorner<3 * N, 3 * N>().diagonal() = cfg_.Gamma_joint;
+      c.prediction_gain = cfg_.estimator == Estimator::composite ? cfg_.prediction_gain : 0.0;
+      c.normalisation = cfg_.prediction_normalisation;
+      c.gain_update = cfg_.gain_update;
+      c.forgetting = cfg_.forgetting;
+      c.gain_bound = cfg_.gain_bound;
+      c.modification.dead_zone = cfg_.dead_zone;
+      c.modification.leakage = cfg_.leakage;
+      c.modification.leakage_gain = cfg_.leakage_gain;
+      c.box.enabled = cfg_.projection;
+      c.box.lo << cfg_.P_min, -cfg_.joint_max.template head<N>(), VecN::Zero(), VecN::Zero();
+      c.box.hi << cfg_.P_max, cfg_.joint_max;
+      c.center << cfg_.P_hat0, JointVector::Zero();
+      ext_.law.configure(c);
+      ext_.filt.configure(cfg_.prediction_bandwidth, cfg_.dt);
+      ext_.W.setZero();
+      ext_.y_f.setZero();
+    }
+  }
+
+  // Joint-term columns at velocity v: [I, diag(v), diag(tanh(v / v_c))] (N x 3N).
+  Eigen::Matrix<double, N, 3 * N> joint_columns(const VecN& v) const noexcept {
+    Eigen::Matrix<double, N, 3 * N> Y = Eigen::Matrix<double, N, 3 * N>::Zero();
+    for (int i = 0; i < N; ++i) {
+      Y(i, i) = 1.0;
+      Y(i, N + i) = v[i];
+      Y(i, 2 * N + i) = std::tanh(v[i] / cfg_.coulomb_velocity);
+    }
+    return Y;
+  }
+
+  // Tracking regressor [W, joint columns at qd_p] (u_a gains the joint terms) and, for
+  // the composite law, one sample of the filtered torque model with the torque applied
+  // over the last period (out_.tau still holds it here).
+  void extended_prepare(const VecN& qd, Output& o) noexcept {
+    if constexpr (kExtendedLaw) {
+      ext_.W.template leftCols<kP>() = W_;
+      if (cfg_.estimates_joint_terms()) {
+        ext_.W.template rightCols<3 * N>() = joint_columns(o.q_dot_p);
+        o.u_a += ext_.W.template rightCols<3 * N>() * d_hat_;
+      }
+      if (cfg_.estimator == Estimator::composite) {
+        using MatNPX = Eigen::Matrix<double, N, kPX>;
+        MatNPX YM = MatNPX::Zero(), Y2 = MatNPX::Zero();
+        YM.template leftCols<kP>() = model_.momentum_regressor();
+        Y2.template leftCols<kP>() = model_.lagrange_regressor();
+        if (cfg_.estimates_joint_terms()) Y2.template rightCols<3 * N>() = joint_columns(qd);
+        ext_.filt.update(YM, Y2, o.tau);
+        ext_.y_f = ext_.filt.tau_f() - ext_.filt.W_f().template leftCols<kP>() * model_.theta_known();
+      }
+    } else {
+      (void)qd;
+      (void)o;
+    }
+  }
+
+  // One update of [P_hat; joint terms] into P_next_, d_next_; true when the box acted.
+  bool extended_update(const Output& o, bool freeze) noexcept {
+    if constexpr (kExtendedLaw) {
+      Eigen::Matrix<double, kPX, 1> x;
+      x << P_hat_, d_hat_;
+      const adaptation::UpdateInfo info = ext_.law.update(x, ext_.W, o.Z_q, ext_.filt.W_f(), ext_.y_f, cfg_.dt, freeze);
+      P_next_ = x.template head<kP>();
+      d_next_ = x.template tail<3 * N>();
+      return info.projected;
+    } else {
+      (void)o;
+      (void)freeze;
+      return false;
+    }
   }
 
   ParamVector gamma_times(const ParamVector& v) const noexcept {
@@ -498,6 +760,7 @@ class TaskController {
       model_.update(q, VecN::Zero());
       model_.dynamics(VecN::Zero(), VecN::Zero(), g, &W_);
       g += W_ * P_hat_;
+      g += d_hat_.template head<N>();  // the estimated constant joint torques b (0 unless estimated)
       return true;
     };
     VecN tau;
@@ -529,6 +792,15 @@ class TaskController {
   VecN q_safe_ = VecN::Zero();
   bool have_safe_ = false;
   Output out_;
+  // Acceleration form of the regressor: qdd_hat and the last qd.
+  double qdd_beta_ = 1.0;
+  VecN qd_prev_ = VecN::Zero(), qdd_hat_ = VecN::Zero(), qdd_next_ = VecN::Zero();
+  bool have_prev_ = false;
+  // Joint terms and the composite law.
+  bool extended_ = false;
+  JointVector d_hat_ = JointVector::Zero();
+  JointVector d_next_ = JointVector::Zero();  // the update's result before the finiteness check
+  std::conditional_t<kExtendedLaw, ExtendedLaw, NoExtendedLaw> ext_;
 };
 
 }  // namespace rac

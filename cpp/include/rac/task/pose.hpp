@@ -32,6 +32,7 @@ struct Pose6 {
     t.J = model.tip_jacobian();
     const Eigen::Vector3d p = m.has_position ? m.position : model.tip_position();
     t.X_dot = t.J * m.qd;
+    if (m.has_velocity) t.X_dot.template head<3>() = m.velocity;  // measured linear velocity
     const so3::OrientationError oe =
         so3::orientation_error(r.R, r.omega, model.tip_rotation(), t.X_dot.template tail<3>());
     t.e.template head<3>() = r.p - p;

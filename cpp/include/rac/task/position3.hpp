@@ -25,7 +25,8 @@ struct Position3 {
                 TaskTerms<M, N>& t) const noexcept {
     t.J = model.tip_jacobian().template topRows<3>();
     const Eigen::Vector3d p = m.has_position ? m.position : model.tip_position();
-    t.X_dot = t.J * m.qd;
+    if (m.has_velocity) t.X_dot = m.velocity;  // measured tip velocity
+    else t.X_dot = t.J * m.qd;
     t.e = r.p - p;
     t.e_dot = r.p_dot - t.X_dot;
     t.X_dot_p = alpha * t.e + r.p_dot;

@@ -8,13 +8,17 @@
 // that fills, at the model's current (q, qd):
 //   e       task error (position Xd - X; orientation log(R_d R^T), rac/task/so3.hpp)
 //   e_dot   its time derivative
-//   X_dot   J qd
+//   X_dot   J qd (its position rows: the measured tip velocity when given)
 //   X_dot_p alpha e + Xd_dot                    (eq. 11)
 //   X_ddot_p alpha e_dot + Xd_ddot              (its exact time derivative)
 //   J, J_dot the task Jacobian (M x N) and d/dt J along qd
 #pragma once
 
+#include <cstdint>
+
 #include <Eigen/Core>
+
+#include "rac/types.hpp"  // status bits
 
 namespace rac {
 
@@ -26,6 +30,10 @@ struct ArmMeasurement {
   Eigen::Matrix<double, N, 1> qd = Eigen::Matrix<double, N, 1>::Zero();  ///< [rad/s or m/s]
   bool has_position = false;
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< measured tip position (planar: x, y)
+  /// Measured tip velocity [m/s] (planar: x, y), else J qd (eq. 6); the task's position
+  /// rows use it (a pose task takes its angular rows from J qd).
+  bool has_velocity = false;
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
 };
 
 /// Desired tip motion: position, velocity, acceleration (base frame) and, for the
@@ -45,6 +53,28 @@ struct TaskTerms {
   Eigen::Matrix<double, M, 1> e, e_dot, X_dot, X_dot_p, X_ddot_p;
   Eigen::Matrix<double, M, N> J, J_dot;
   double det = 0.0;  ///< det J when M == N == 2 (closed-form inverse), else unused
+};
+
+/// The torque, status and diagnostics of one step of TaskController.
+template <int N, int M>
+struct TaskControlOutput {
+  Eigen::Matrix<double, N, 1> tau = Eigen::Matrix<double, N, 1>::Zero();  ///< joint torque [N m]
+  std::uint32_t status = status::kOk;                                     ///< bits of rac::status
+  Eigen::Matrix<double, M, 1> e = Eigen::Matrix<double, M, 1>::Zero();      ///< task error
+  Eigen::Matrix<double, M, 1> e_dot = Eigen::Matrix<double, M, 1>::Zero();  ///< its rate
+  Eigen::Matrix<double, M, 1> Z_x = Eigen::Matrix<double, M, 1>::Zero();    ///< eq. (12)
+  Eigen::Matrix<double, N, 1> Z_q = Eigen::Matrix<double, N, 1>::Zero();    ///< eq. (16)
+  Eigen::Matrix<double, N, 1> q_dot_p = Eigen::Matrix<double, N, 1>::Zero();   ///< eq. (14)
+  Eigen::Matrix<double, N, 1> q_ddot_p = Eigen::Matrix<double, N, 1>::Zero();  ///< eq. (15)
+  Eigen::Matrix<double, N, 1> u_a = Eigen::Matrix<double, N, 1>::Zero();  ///< adaptive term
+  Eigen::Matrix<double, N, 1> u_r = Eigen::Matrix<double, N, 1>::Zero();  ///< robust term
+  double rho = 0.0;           ///< robust gain used
+  double manipulability = 0;  ///< w = sqrt(det(J J^T))
+  /// eq. (28), only where the caller knows the true plant and records it
+  /// (rac::Controller with has_true_parameters); 0 otherwise: step() never computes it.
+  double V = 0.0;
+  bool saturated = false;
+  bool projected = false;
 };
 
 }  // namespace rac

@@ -1,17 +1,15 @@
 // rac/task/two_link_controller.hpp: the generic controller on the paper's arm,
 // TaskController<TwoLinkModel, PlanarPosition>, configured from a rac::ControllerConfig.
-// It reproduces rac::Controller (tests/cpp/test_task_two_link.cpp: 1e-12 over the
-// closed loop of the `tuned` scenario with the gradient law) for the Slotine-Li
-// regressor and the gradient estimator (rac::Controller's composite estimator and
-// joint terms, rac/adaptation/, are not in the generic controller yet); the printed
-// acceleration regressor of eq. (26) (the `paper_literal` scenario, documented
-// unstable) stays in rac::Controller only. V of eq. (28) is on demand here
-// (lyapunov()), not computed every period.
+// rac::Controller (rac/controller.hpp) is this controller behind the paper's interface;
+// every field of ControllerConfig maps onto TaskControllerConfig (the regressor form,
+// the composite law and the joint terms included). tests/cpp/test_task_two_link.cpp
+// replays the previous, separate implementation of rac::Controller against it.
 #pragma once
 
 #include <stdexcept>
 
-#include "rac/controller.hpp"
+#include "rac/controller_config.hpp"
+#include "rac/path.hpp"
 #include "rac/task/controller.hpp"
 #include "rac/task/planar_position.hpp"
 #include "rac/task/two_link_model.hpp"
@@ -21,17 +19,10 @@ namespace rac {
 using TwoLinkTaskController = TaskController<TwoLinkModel, PlanarPosition>;
 
 /// The generic controller's configuration equal to `c` (throws std::invalid_argument
-/// naming the field if `c` is invalid or uses the acceleration regressor).
-inline TwoLinkTaskController::Config two_link_task_config(const ControllerConfig& c) {
-  c.validate();
-  if (c.regressor != RegressorForm::slotine_li)
-    throw std::invalid_argument(
-        "ControllerConfig.regressor: the generic controller implements slotine_li only (the printed acceleration "
-        "form stays in rac::Controller)");
-  if (c.estimator != Estimator::gradient || (c.Gamma_joint.array() != 0.0).any())
-    throw std::invalid_argument(
-        "ControllerConfig.estimator: the generic controller implements the gradient law of eq. (36) without joint "
-        "terms (estimator = gradient, Gamma_joint = 0); composite adaptation stays in rac::Controller for now");
+/// naming the ControllerConfig field if `c` is invalid; `validate` = false when the
+/// caller has just validated it).
+inline TwoLinkTaskController::Config two_link_task_config(const ControllerConfig& c, bool validate = true) {
+  if (validate) c.validate();
   TwoLinkTaskController::Config t;
   t.law = c.law;
   t.alpha = c.alpha;
@@ -60,6 +51,21 @@ inline TwoLinkTaskController::Config two_link_task_config(const ControllerConfig
   t.fault_policy = c.fault_policy;
   t.fault_damping = c.fault_damping;
   t.fault_hold_time = c.fault_hold_time;
+  t.regressor = c.regressor;
+  t.qdd_filter_time_constant = c.qdd_filter_time_constant;
+  t.estimator = c.estimator;
+  t.prediction_bandwidth = c.prediction_bandwidth;
+  t.prediction_gain = c.prediction_gain;
+  t.prediction_normalisation = c.prediction_normalisation;
+  t.gain_update = c.gain_update;
+  t.forgetting = c.forgetting;
+  t.gain_bound = c.gain_bound;
+  t.dead_zone = c.dead_zone;
+  t.leakage = c.leakage;
+  t.leakage_gain = c.leakage_gain;
+  t.Gamma_joint = c.Gamma_joint;
+  t.joint_max = c.joint_max;
+  t.coulomb_velocity = c.coulomb_velocity;
   return t;
 }
 

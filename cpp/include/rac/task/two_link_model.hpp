@@ -22,6 +22,12 @@
 //                                             W P = M_P a + C_P(q, qd) v + g_P
 //   VecN gravity_nominal(q) noexcept          g_k(q): the safe torque on a fault
 //   VecN effort_limit() const                 joint torque limits (+inf if unknown)
+//   optional: acceleration_regressor(qdd, W)  W = Y(q, qd, qdd) of the printed eq. (26)
+//             (else the controller uses dynamics(qd, qdd))
+//   optional: momentum_regressor(), lagrange_regressor() (N x P at the current state)
+//             and theta_known(): the filtered torque model of the composite law
+//             (rac/adaptation/filtered_regressor.hpp); with a fixed-size ParamVector they
+//             enable composite adaptation and joint terms (rac/task/controller.hpp)
 //
 // Here: theta_k = theta(known) (eq. 45), W = Ysl(q, qd, v, a) (5 base parameters),
 // tau_nominal = Ysl theta_k, J from `jacobian_lengths` (true or nominal lengths, as
@@ -30,6 +36,7 @@
 
 #include <limits>
 
+#include "rac/adaptation/filtered_regressor.hpp"
 #include "rac/arm_parameters.hpp"
 #include "rac/dynamics.hpp"
 #include "rac/kinematics.hpp"
@@ -80,6 +87,12 @@ class TwoLinkModel {
   }
 
   Vec2 gravity_nominal(const Vec2& q) const noexcept { return gravity(theta_k_, trig(q)); }
+
+  /// Y(q, qd, qdd): the regressor of the printed eq. (26) at the current (q, qd).
+  void acceleration_regressor(const Vec2& qdd, Mat25& W) const noexcept { W = regressor(tr_, qd_, qdd); }
+  /// Y_M theta = M(q) qd and the rest of the filtered torque model (composite law).
+  Mat25 momentum_regressor() const noexcept { return adaptation::two_link_momentum_regressor(tr_, qd_); }
+  Mat25 lagrange_regressor() const noexcept { return adaptation::two_link_lagrange_regressor(tr_, qd_); }
   Vec2 effort_limit() const noexcept { return Vec2::Constant(std::numeric_limits<double>::infinity()); }
 
   const Vec5& theta_known() const noexcept { return theta_k_; }

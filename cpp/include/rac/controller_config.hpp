@@ -1,0 +1,171 @@
+// rac/controller_config.hpp: the paper's two-link controller as its users configure
+// and call it: ControllerConfig (Table 2 defaults, the corrections of docs/errata.md),
+// Measurement, ControlOutput. rac::Controller (rac/controller.hpp) validates the
+// configuration and runs it on the generic law of rac/task/controller.hpp.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Cholesky>
+
+#include "rac/adaptation/composite.hpp"
+#include "rac/arm_parameters.hpp"
+#include "rac/fault_policy.hpp"
+#include "rac/law.hpp"
+#include "rac/task/task_types.hpp"
+#include "rac/types.hpp"
+
+namespace rac {
+
+/// Joint-level terms the adaptive part may also estimate (columns appended to W):
+/// a constant torque b_i, viscous F_v,i and Coulomb F_c,i per joint, the structure of
+/// the unstructured terms of eq. (23). Order of Gamma_joint, joint_max, joint_terms():
+/// [b_1, b_2, F_v,1, F_v,2, F_c,1, F_c,2].
+using JointTerms = Eigen::Matrix<double, 6, 1>;
+
+/// Everything the controller needs, validated once by Controller's constructor.
+/// Defaults are Table 2 with the corrected equations (the `paper` scenario).
+struct ControllerConfig {
+  Law law = Law::proposed;
+  ArmParameters known = table2_known_arm();  ///< nominal model M_k, C_k, G_k (Table 2)
+  Vec2 jacobian_lengths = Vec2(1.0, 1.0);    ///< l1, l2 used for J and Jdot (true: 1, 1; nominal: 0.9, 0.9)
+  double alpha = 0.4;                        ///< eq. (11) [1/s]
+  Vec2 K = Vec2(100.0, 100.0);               ///< gain on Z_q per joint [N m s/rad]
+  RhoMode rho_mode = RhoMode::constant;
+  double rho = 30.0;                         ///< constant robust gain [N m]
+  double xi_f0 = 0.0, xi_f1 = 0.0, xi_t = 0.0;  ///< eq. (33) bounds
+  RobustMode robust_mode = RobustMode::discontinuous;
+  double boundary_layer = 0.01;              ///< eps of the boundary layer [rad/s]
+  Mat5 Gamma = Mat5::Identity();             ///< adaptation gain, symmetric positive definite
+  Vec5 P_hat0 = Vec5::Zero();                ///< initial estimate of P = theta - theta_k
+  bool projection = false;                   ///< clip P_hat to [P_min, P_max] after each update
+  Vec5 P_min = Vec5::Constant(-1e3);
+  Vec5 P_max = Vec5::Constant(1e3);
+  // ---- adaptive law (rac/adaptation/, docs/adaptation.md) ----
+  Estimator estimator = Estimator::gradient;
+  double prediction_bandwidth = 20.0;       ///< composite: lambda of the filtered torque model [rad/s]
+  double prediction_gain = 1.0;             ///< composite: kappa, weight of W_f^T eps against W^T Z_q
+  double prediction_normalisation = 0.0;    ///< composite: nu of m^2 = 1 + nu |W_f|^2
+  adaptation::GainUpdate gain_update = adaptation::GainUpdate::constant;  ///< composite: Gamma constant or bounded-gain forgetting
+  double forgetting = 1.0;                  ///< lambda_0 of bounded-gain forgetting [1/s]
+  double gain_bound = 1e4;                  ///< k_0: |Gamma|_F stays below it
+  double dead_zone = 0.0;                   ///< no tracking-driven adaptation while |Z_q| <= dead_zone [rad/s]
+  adaptation::Leakage leakage = adaptation::Leakage::none;  ///< sigma- or e-modification towards P_hat0
+  double leakage_gain = 0.0;                ///< sigma [1/s] or e-modification gain [s/rad]
+  JointTerms Gamma_joint = JointTerms::Zero();  ///< gains of the joint terms (0 = not estimated)
+  JointTerms joint_max = JointTerms::Constant(10.0);  ///< with projection: |b| <= max, 0 <= F_v, F_c <= max
+  double coulomb_velocity = 0.05;           ///< F_c column uses tanh(qd / coulomb_velocity) [rad/s]
+  bool torque_limit = false;                 ///< clip tau to [-tau_max, tau_max]
+  Vec2 tau_max = Vec2(1e3, 1e3);             ///< [N m]
+  bool freeze_adaptation_when_saturated = false;  ///< skip the P_hat update on saturated samples
+  RegressorForm regressor = RegressorForm::slotine_li;
+  double qdd_filter_time_constant = 0.0;     ///< low-pass of qdd_hat (acceleration form) [s]; 0 = none
+  double dt = 1e-3;                          ///< controller period [s]
+  double singular_det = 0.05;                ///< |det J| [m^2] below which the damped inverse is used
+  double damping = 0.05;                     ///< damping lambda at det J = 0 [m]
+  double input_limit = 1e6;                  ///< any |input| above this is a range fault
+  // ---- fault response (rac/fault_policy.hpp, docs/faults.md) ----
+  FaultPolicy fault_policy = FaultPolicy::gravity;  ///< safe torque of a faulted step
+  Vec2 fault_damping = Vec2(2.0, 2.0);       ///< D of -D qd in the gravity and hold policies [N m s/rad]
+  double fault_hold_time = 0.05;             ///< hold: the last good torque is held this long [s]
+  Vec2 Kp = Vec2(400.0, 400.0);              ///< pd_gravity: task-space stiffness [N/m]
+  Vec2 Kd = Vec2(40.0, 40.0);                ///< pd_gravity: task-space damping [N s/m]
+  bool has_true_parameters = false;          ///< theta_true known (simulation): V of eq. (28) is reported
+  Vec5 theta_true = Vec5::Zero();
+
+  bool adapts() const noexcept { return law == Law::proposed || law == Law::adaptive; }
+  bool uses_robust() const noexcept { return law == Law::proposed || law == Law::robust; }
+
+  /// Throws std::invalid_argument naming the field and the rule it breaks.
+  void validate() const {
+    const std::string w = "ControllerConfig.";
+    auto need = [&](bool ok, const std::string& name, const std::string& rule) {
+      if (!ok) throw std::invalid_argument(w + name + " " + rule);
+    };
+    const int lw = static_cast<int>(law);
+    need(lw >= 0 && lw <= 4, "law", "must be one of proposed, computed_torque, adaptive, robust, pd_gravity");
+    known.validate(w + "known");
+    need(all_finite(jacobian_lengths) && (jacobian_lengths.array() > 0.0).all(), "jacobian_lengths",
+         "must be finite and > 0");
+    need(std::isfinite(alpha) && alpha > 0.0, "alpha", "must be finite and > 0");
+    need(all_finite(K) && (K.array() > 0.0).all(), "K", "must be finite and > 0 per joint");
+    const int rm = static_cast<int>(rho_mode), bm = static_cast<int>(robust_mode), rf = static_cast<int>(regressor);
+    need(rm == 0 || rm == 1, "rho_mode", "must be constant or bound");
+    need(bm == 0 || bm == 1, "robust_mode", "must be discontinuous or boundary_layer");
+    need(rf == 0 || rf == 1, "regressor", "must be slotine_li or acceleration");
+    need(std::isfinite(rho) && rho >= 0.0, "rho", "must be finite and >= 0");
+    need(std::isfinite(xi_f0) && xi_f0 >= 0.0, "xi_f0", "must be finite and >= 0");
+    need(std::isfinite(xi_f1) && xi_f1 >= 0.0, "xi_f1", "must be finite and >= 0");
+    need(std::isfinite(xi_t) && xi_t >= 0.0, "xi_t", "must be finite and >= 0");
+    need(std::isfinite(boundary_layer) && boundary_layer > 0.0, "boundary_layer", "must be finite and > 0");
+    need(all_finite(Gamma), "Gamma", "must be finite");
+    if (adapts()) {
+      need((Gamma - Gamma.transpose()).cwiseAbs().maxCoeff() <= 1e-12 * (1.0 + Gamma.cwiseAbs().maxCoeff()),
+           "Gamma", "must be symmetric");
+      Eigen::LLT<Mat5> llt(Gamma);
+      need(llt.info() == Eigen::Success, "Gamma", "must be positive definite");
+    }
+    need(all_finite(P_hat0), "P_hat0", "must be finite");
+    const int es = static_cast<int>(estimator);
+    need(es == 0 || es == 1, "estimator", "must be gradient or composite");
+    const bool dt_ok = std::isfinite(dt) && dt > 0.0 && dt <= 1.0;  // dt itself is checked (and named) below
+    need(std::isfinite(prediction_bandwidth) && prediction_bandwidth > 0.0 && (!dt_ok || prediction_bandwidth * dt < 1.0),
+         "prediction_bandwidth", "must be finite, > 0 and < 1 / dt");
+    need(std::isfinite(prediction_gain) && prediction_gain >= 0.0, "prediction_gain", "must be finite and >= 0");
+    need(std::isfinite(prediction_normalisation) && prediction_normalisation >= 0.0, "prediction_normalisation",
+         "must be finite and >= 0");
+    const int gu = static_cast<int>(gain_update);
+    need(gu == 0 || gu == 1, "gain_update", "must be constant or bounded_forgetting");
+    need(std::isfinite(forgetting) && forgetting >= 0.0, "forgetting", "must be finite and >= 0");
+    need(std::isfinite(gain_bound) && gain_bound > 0.0, "gain_bound", "must be finite and > 0");
+    need(std::isfinite(dead_zone) && dead_zone >= 0.0, "dead_zone", "must be finite and >= 0");
+    const int lk = static_cast<int>(leakage);
+    need(lk >= 0 && lk <= 2, "leakage", "must be none, sigma or e_modification");
+    need(std::isfinite(leakage_gain) && leakage_gain >= 0.0, "leakage_gain", "must be finite and >= 0");
+    need(all_finite(Gamma_joint) && (Gamma_joint.array() >= 0.0).all(), "Gamma_joint", "must be finite and >= 0");
+    need(all_finite(joint_max) && (joint_max.array() >= 0.0).all(), "joint_max", "must be finite and >= 0");
+    need(std::isfinite(coulomb_velocity) && coulomb_velocity > 0.0, "coulomb_velocity", "must be finite and > 0");
+    if (adapts() && (estimator == Estimator::composite || (Gamma_joint.array() != 0.0).any()))
+      need(regressor == RegressorForm::slotine_li, "estimator",
+           "composite adaptation and joint terms need regressor = slotine_li");
+    if (adapts() && gain_update == adaptation::GainUpdate::bounded_forgetting)
+      need(std::sqrt(Gamma.squaredNorm() + Gamma_joint.squaredNorm()) <= gain_bound, "gain_bound",
+           "must be >= |Gamma|_F (the initial gain, joint terms included)");
+    need(all_finite(P_min) && all_finite(P_max) && (P_min.array() <= P_max.array()).all(), "P_min/P_max",
+         "must be finite with P_min <= P_max");
+    if (projection)
+      need((P_hat0.array() >= P_min.array()).all() && (P_hat0.array() <= P_max.array()).all(), "P_hat0",
+           "must lie inside [P_min, P_max] when projection is on");
+    need(all_finite(tau_max) && (tau_max.array() > 0.0).all(), "tau_max", "must be finite and > 0");
+    need(std::isfinite(qdd_filter_time_constant) && qdd_filter_time_constant >= 0.0, "qdd_filter_time_constant",
+         "must be finite and >= 0");
+    need(std::isfinite(dt) && dt > 0.0 && dt <= 1.0, "dt", "must be finite, > 0 and <= 1 s");
+    need(std::isfinite(singular_det) && singular_det > 0.0, "singular_det", "must be finite and > 0");
+    need(std::isfinite(damping) && damping > 0.0, "damping", "must be finite and > 0");
+    need(std::isfinite(input_limit) && input_limit > 0.0, "input_limit", "must be finite and > 0");
+    validate_fault_policy(fault_policy, fault_damping, fault_hold_time, "ControllerConfig");
+    need(all_finite(Kp) && (Kp.array() >= 0.0).all(), "Kp", "must be finite and >= 0");
+    need(all_finite(Kd) && (Kd.array() >= 0.0).all(), "Kd", "must be finite and >= 0");
+    need(all_finite(theta_true), "theta_true", "must be finite");
+  }
+};
+
+/// What the controller measures each period: q [rad], qd [rad/s], X [m] and,
+/// if `has_X_dot`, X_dot [m/s] (else X_dot = J qd, eq. 6).
+struct Measurement {
+  Vec2 q = Vec2::Zero();
+  Vec2 qd = Vec2::Zero();
+  Vec2 X = Vec2::Zero();
+  Vec2 X_dot = Vec2::Zero();
+  bool has_X_dot = false;
+};
+
+/// The torque, the status and the diagnostics of one step: the generic controller's
+/// output for two joints and a planar task (rac/task/controller.hpp), whose V the
+/// two-link controller fills when has_true_parameters.
+using ControlOutput = TaskControlOutput<2, 2>;
+
+}  // namespace rac
