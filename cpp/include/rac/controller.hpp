@@ -72,16 +72,16 @@ class Controller {
 
   /// One control period. Returns the output (valid until the next call).
   const ControlOutput& step(const Measurement& m, const Reference& r) noexcept {
-    const Vec5 P_before = P_hat();
-    return finish(gen_.step(arm(m), reference(r)), P_before);
+    if (cfg_.has_true_parameters) P_before_ = P_hat();
+    return finish(gen_.step(arm(m), reference(r)));
   }
 
   /// The same period for a caller that already holds tq = trig(m.q) (the closed loop
   /// shares the plant's): saves one sin/cos pair per angle. Identical to step(m, r)
   /// when tq == trig(m.q); ignored on the fault path.
   const ControlOutput& step(const Measurement& m, const Reference& r, const Trig& tq) noexcept {
-    const Vec5 P_before = P_hat();
-    return finish(gen_.step(arm(m), reference(r), tq), P_before);
+    if (cfg_.has_true_parameters) P_before_ = P_hat();
+    return finish(gen_.step(arm(m), reference(r), tq));
   }
 
   /// eq. (28) with Gamma^-1: V = e'e/2 + Z_q' M Z_q / 2 + P_tilde' Gamma^-1 P_tilde / 2
@@ -143,10 +143,10 @@ class Controller {
   }
 
   // V of eq. (28) from the true parameters, at the estimate the step used.
-  const ControlOutput& finish(const ControlOutput& o, const Vec5& P_before) noexcept {
+  const ControlOutput& finish(const ControlOutput& o) noexcept {
     if (cfg_.has_true_parameters && !status::is_fault(o.status))
       gen_.record_lyapunov(lyapunov(o.e, o.Z_q, mass_matrix(cfg_.theta_true, gen_.model().trig_state()),
-                                    (cfg_.theta_true - theta_k_) - P_before));
+                                    (cfg_.theta_true - theta_k_) - P_before_));
     return o;
   }
 
@@ -180,6 +180,7 @@ class Controller {
   double qdd_beta_ = 1.0;  // checked at construction (the generic controller keeps its own)
   ArmMeasurement<2> arm_;
   TaskReference ref_;
+  Vec5 P_before_ = Vec5::Zero();  // the estimate the step used (V; has_true_parameters)
 };
 
 }  // namespace rac
