@@ -29,7 +29,6 @@
 // name ControllerConfig's fields), passes the measured X (and X_dot) on, and fills the
 // diagnostic V of eq. (28) when the true parameters are known (has_true_parameters).
 #pragma once
-#pragma once
 
 #include <stdexcept>
 #include <string>

@@ -741,7 +741,7 @@ class TaskController {
     return cfg_.Gamma * v;
   }
 
-  // The safe torque of a faulted step (rac/fault_policy.hpp, shared with rac::Controller):
+  // The safe torque of a faulted step (rac/fault_policy.hpp):
   // G(theta_k + P_hat, q) - D qd by default (G of the estimate = g_k + W(q, 0, 0, 0) P_hat),
   // at the measured q when usable, else the last valid q; P_hat untouched.
   const Output& fault(const Measurement& m, std::uint32_t bit) noexcept {

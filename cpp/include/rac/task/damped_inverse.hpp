@@ -13,7 +13,7 @@
 // task's null-space term needs it (rac/task/controller.hpp).
 //
 // The square 2 x 2 case (the paper's arm) takes the closed-form adjugate inverse with
-// the caller's det J, so that the generic controller reproduces rac::Controller.
+// the caller's det J: the paper's J^-1 of eqs. (14)-(15).
 #pragma once
 
 #include <cmath>
@@ -38,7 +38,7 @@ struct DampedInverse {
   /// Compute J^+ for J. `det2` is det J, used only when M == N == 2. Returns `damped`.
   bool compute(const MatJ& J, double w0, double damping, double det2 = 0.0) noexcept {
     if constexpr (M == 2 && N == 2) {
-      // Closed form, as rac::Controller (bitwise the same operations).
+      // Closed form J^-1 = adj(J) / det J.
       w = std::abs(det2);
       if (w >= w0) {
         Jp << J(1, 1), -J(0, 1), -J(1, 0), J(0, 0);
