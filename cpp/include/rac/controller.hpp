@@ -51,12 +51,6 @@ class Controller {
       : cfg_(validated(config)),
         gen_(TwoLinkModel(cfg_.known, cfg_.jacobian_lengths), two_link_task_config(cfg_, false)) {
     theta_k_ = theta(cfg_.known);
-    if (cfg_.adapts()) Gamma_inv_ = cfg_.Gamma.llt().solve(Mat5::Identity());
-    else Gamma_inv_.setZero();
-    Gamma_diagonal_ = cfg_.Gamma.isDiagonal(0.0);
-    Gamma_inv_diag_ = Gamma_inv_.diagonal();
-    const double tf = cfg_.qdd_filter_time_constant;
-    qdd_beta_ = tf > 0.0 ? cfg_.dt / (tf + cfg_.dt) : 1.0;
     check_derived();
     reset();
   }
@@ -84,13 +78,9 @@ class Controller {
   }
 
   /// eq. (28) with Gamma^-1: V = e'e/2 + Z_q' M Z_q / 2 + P_tilde' Gamma^-1 P_tilde / 2
-  /// (the last term only for the adaptive laws).
+  /// (the last term only for the adaptive laws); TaskController::lyapunov.
   double lyapunov(const Vec2& e, const Vec2& Z_q, const Mat2& M, const Vec5& P_tilde) const noexcept {
-    double V = 0.5 * e.squaredNorm() + 0.5 * Z_q.dot(M * Z_q);
-    // Diagonal Gamma: Gamma^-1 is diagonal too (its zeros add nothing to the product).
-    if (cfg_.adapts())
-      V += 0.5 * P_tilde.dot(Gamma_diagonal_ ? Vec5(Gamma_inv_diag_.cwiseProduct(P_tilde)) : Vec5(Gamma_inv_ * P_tilde));
-    return V;
+    return gen_.lyapunov(e, Z_q, M, P_tilde);
   }
 
   const ControlOutput& output() const noexcept { return gen_.output(); }
@@ -160,8 +150,10 @@ class Controller {
     need(std::isfinite(theta_k_[0] + theta_k_[2] + 2.0 * std::abs(theta_k_[1])) &&
              std::isfinite(std::abs(theta_k_[3]) + std::abs(theta_k_[4])),
          "known gives a non-finite nominal M_k or G_k: lengths and masses too large");
-    need(all_finite(Gamma_inv_), "Gamma gives a non-finite Gamma^-1 (ill-conditioned)");
-    need(std::isfinite(qdd_beta_), "qdd_filter_time_constant gives a non-finite filter gain");
+    if (cfg_.adapts())
+      need(all_finite(Mat5(cfg_.Gamma.llt().solve(Mat5::Identity()))), "Gamma gives a non-finite Gamma^-1 (ill-conditioned)");
+    const double tf = cfg_.qdd_filter_time_constant;
+    need(std::isfinite(tf > 0.0 ? cfg_.dt / (tf + cfg_.dt) : 1.0), "qdd_filter_time_constant gives a non-finite filter gain");
     need(all_finite(Vec5(theta_k_ + cfg_.P_hat0)), "P_hat0 gives a non-finite theta_k + P_hat0");
     if (cfg_.projection)
       need(all_finite(Vec5(theta_k_ + cfg_.P_min)) && all_finite(Vec5(theta_k_ + cfg_.P_max)),
@@ -173,10 +165,6 @@ class Controller {
   ControllerConfig cfg_;
   TwoLinkTaskController gen_;
   Vec5 theta_k_;
-  Mat5 Gamma_inv_;
-  Vec5 Gamma_inv_diag_;
-  bool Gamma_diagonal_ = true;
-  double qdd_beta_ = 1.0;  // checked at construction (the generic controller keeps its own)
   ArmMeasurement<2> arm_;
   TaskReference ref_;
   Vec5 P_before_ = Vec5::Zero();  // the estimate the step used (V; has_true_parameters)
