@@ -27,6 +27,8 @@ endforeach()
 set(RAC_TASK_TESTS test_task_two_link test_task_chain test_task_scenarios)
 # rac/chain/link_torques.hpp and the load identifier built on it (old-vs-new on panda_payload).
 list(APPEND RAC_TASK_TESTS test_link_torques)
+# rac/chain/aba.hpp's revolute-about-z path beside the general one (and its allocations).
+list(APPEND RAC_TASK_TESTS test_aba_fast)
 foreach(name IN LISTS RAC_TASK_TESTS)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE rac::rac)

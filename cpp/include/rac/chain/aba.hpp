@@ -12,11 +12,19 @@
 //                         qdd_i = (u_i - U_i^T a') / D_i,  a_i = a' + S_i qdd_i
 //    X^T IA X for IA = [A B; B^T D], X = (R, p):  with A' = R A R^T, B' = R B R^T,
 //    D' = R D R^T, P = S(p):  [A' + P B'^T - (B' + P D') P,  B' + P D';  (.)^T,  D'].
+//    IA is held by its blocks A, B, D (A, D symmetric: their upper triangles are
+//    computed and mirrored, R S R^T as (R S) R^T on 6 entries). A revolute joint about
+//    +z (S = [e_z; 0], the Panda's seven) takes U = column 2 of IA, D = IA(2, 2),
+//    u = tau - pA_n,z, and Ia S = 0 there: row and column 2 of Ia's A block and row 2 of
+//    its B block are not formed, A' = R_2 A_2 R_2^T, B' = R_2 B_2 R^T (R_2 the first
+//    two columns of R); any other axis or a prismatic joint takes the general S.
 // 2. CRBA + Cholesky: M = crba(q), b = rnea(q, qd, 0), qdd = LLT(M).solve(tau - b)
 //    (fixed-size Eigen::LLT in data.llt).
 // Joint friction is not included (friction.hpp: add it to tau). The overloads with
 // theta (10N) use those parameters. noexcept, allocation-free.
 #pragma once
+
+#include <array>
 
 #include "rac/chain/crba.hpp"
 #include "rac/chain/rnea.hpp"
@@ -25,13 +33,7 @@ namespace rac {
 
 namespace chain_detail {
 
-inline Vec6 to_vec6(const spatial::Force& f) noexcept {
-  Vec6 r;
-  r << f.n, f.f;
-  return r;
-}
-inline spatial::Force to_force(const Vec6& x) noexcept { return {x.head<3>(), x.tail<3>()}; }
-
+/// The 6x6 matrix of a rigid-body inertia, [I_o S(h); S(h)^T m 1] (spatial.hpp).
 inline Eigen::Matrix<double, 6, 6> inertia_matrix(const spatial::Inertia& I) noexcept {
   Eigen::Matrix<double, 6, 6> A;
   const Eigen::Matrix3d Sh = spatial::skew(I.h);
@@ -42,31 +44,84 @@ inline Eigen::Matrix<double, 6, 6> inertia_matrix(const spatial::Inertia& I) noe
   return A;
 }
 
-/// IA_parent += X^T Ia X (header comment), X = (R, p) = pose of the child in the parent.
-inline void add_articulated_to_parent(const Transform& X, const Eigen::Matrix<double, 6, 6>& Ia,
-                                      Eigen::Matrix<double, 6, 6>& out) noexcept {
+/// An articulated inertia [A B; B^T D] ([angular; linear] blocks) by its blocks; A and
+/// D symmetric, kept exactly symmetric (every routine below computes their upper
+/// triangle and mirrors it).
+struct ArticulatedInertia {
+  Eigen::Matrix3d A, B, D;
+};
+
+/// out = R S R^T for a symmetric S: T = R S, then the upper triangle of T R^T (mirrored).
+inline void rotate_symmetric(const Eigen::Matrix3d& R, const Eigen::Matrix3d& S, Eigen::Matrix3d& out) noexcept {
+  Eigen::Matrix3d T;
+  T.noalias() = R * S;
+  for (int r = 0; r < 3; ++r)
+    for (int c = r; c < 3; ++c) {
+      const double x = T(r, 0) * R(c, 0) + T(r, 1) * R(c, 1) + T(r, 2) * R(c, 2);
+      out(r, c) = x;
+      out(c, r) = x;
+    }
+}
+
+/// IA_parent += X^T Ia X (header comment), X = (R, p) = pose of the child in the parent:
+/// with P = S(p) and P^T = -P, (P B'^T)(r, c) = (p x B'_c)_r and (BPD P)(r, c) =
+/// -(p x BPD_r)_c (B'_c, BPD_r: rows c of B', r of BPD), on the upper triangle of the
+/// (symmetric) angular block. kZeroZ: row and column 2 of Ia.A and row 2 of Ia.B are
+/// zero and not read (Ia S = 0 after the update of a revolute joint about z), so that
+/// A' = R_2 A_2 R_2^T and B' = R_2 B_2 R^T (R_2 the first two columns of R).
+template <bool kZeroZ>
+inline void add_articulated_to_parent(const Transform& X, const ArticulatedInertia& Ia,
+                                      ArticulatedInertia& out) noexcept {
   const Eigen::Matrix3d& R = X.R;
-  const Eigen::Matrix3d A = R * Ia.topLeftCorner<3, 3>() * R.transpose();
-  const Eigen::Matrix3d B = R * Ia.topRightCorner<3, 3>() * R.transpose();
-  const Eigen::Matrix3d D = R * Ia.bottomRightCorner<3, 3>() * R.transpose();
-  const Eigen::Matrix3d P = spatial::skew(X.p);
-  const Eigen::Matrix3d BPD = B + P * D;
-  out.topLeftCorner<3, 3>() += A + P * B.transpose() - BPD * P;
-  out.topRightCorner<3, 3>() += BPD;
-  out.bottomLeftCorner<3, 3>() += BPD.transpose();
-  out.bottomRightCorner<3, 3>() += D;
+  const Eigen::Vector3d& p = X.p;
+  Eigen::Matrix3d A, D, T, B, BPD;
+  if (kZeroZ) {
+    Eigen::Matrix<double, 3, 2> T2;
+    T2.noalias() = R.template leftCols<2>() * Ia.A.template topLeftCorner<2, 2>();
+    for (int r = 0; r < 3; ++r)
+      for (int c = r; c < 3; ++c) {
+        const double x = T2(r, 0) * R(c, 0) + T2(r, 1) * R(c, 1);
+        A(r, c) = x;
+        A(c, r) = x;
+      }
+    T.noalias() = R.template leftCols<2>() * Ia.B.template topRows<2>();
+  } else {
+    rotate_symmetric(R, Ia.A, A);
+    T.noalias() = R * Ia.B;
+  }
+  B.noalias() = T * R.transpose();
+  rotate_symmetric(R, Ia.D, D);
+  for (int c = 0; c < 3; ++c) BPD.col(c) = B.col(c) + p.cross(D.col(c));
+  Eigen::Matrix3d E, F;  // E.col(c) = p x B'_c, F.col(r) = p x BPD_r
+  for (int k = 0; k < 3; ++k) {
+    E.col(k) = p.cross(Eigen::Vector3d(B.row(k).transpose()));
+    F.col(k) = p.cross(Eigen::Vector3d(BPD.row(k).transpose()));
+  }
+  for (int r = 0; r < 3; ++r)
+    for (int c = r; c < 3; ++c) {
+      const double x = out.A(r, c) + A(r, c) + E(r, c) + F(c, r);
+      out.A(r, c) = x;
+      out.A(c, r) = x;
+    }
+  out.B += BPD;
+  out.D += D;
 }
 
 }  // namespace chain_detail
 
-/// qdd by the articulated-body algorithm, with the inertial parameters theta.
+namespace chain_detail {
+
+/// The articulated-body algorithm after joint_transforms(model, data, q) (data.Xup
+/// current for q): qdd. IA is held by its blocks (ArticulatedInertia) on the stack;
+/// writes data.v, data.c, data.U, data.D, data.u, data.a.
 template <int N>
-inline JointVec<N> aba(const SerialChain<N>& model, ChainData<N>& data, const ChainParamsIn<N>& theta,
-                       const JointVecIn<N>& q, const JointVecIn<N>& qd, const JointVecIn<N>& tau) noexcept {
+inline JointVec<N> aba_from_transforms(const SerialChain<N>& model, ChainData<N>& data, const ChainParamsIn<N>& theta,
+                                       const JointVecIn<N>& qd, const JointVecIn<N>& tau) noexcept {
   using namespace spatial;
-  chain_detail::joint_transforms(model, data, q);
+  std::array<ArticulatedInertia, N> IA;
+  std::array<Force, N> pA;
   for (int i = 0; i < N; ++i) {
-    const Motion vJ = chain_detail::joint_motion(model, i, qd[i]);
+    const Motion vJ = joint_motion(model, i, qd[i]);
     if (i == 0) {
       data.v[0] = vJ;
       data.c[0] = Motion{};
@@ -75,31 +130,82 @@ inline JointVec<N> aba(const SerialChain<N>& model, ChainData<N>& data, const Ch
       data.c[i] = cross(data.v[i], vJ);
     }
     const Inertia I = from_parameters(theta.template segment<10>(10 * i));
-    data.IA[i] = chain_detail::inertia_matrix(I);
-    data.pA[i] = chain_detail::to_vec6(cross_force(data.v[i], apply(I, data.v[i])));
+    ArticulatedInertia& Ai = IA[i];
+    Ai.A = I.I;
+    Ai.B = skew(I.h);
+    Ai.D = I.m * Eigen::Matrix3d::Identity();
+    pA[i] = cross_force(data.v[i], apply(I, data.v[i]));
   }
   for (int i = N - 1; i >= 0; --i) {
     const Eigen::Vector3d& ax = model.axis(i);
-    if (model.is_revolute(i)) {
-      data.U[i].noalias() = data.IA[i].template leftCols<3>() * ax;
-      data.u[i] = tau[i] - ax.dot(data.pA[i].template head<3>());
+    const ArticulatedInertia& Ai = IA[i];
+    const Force& pAi = pA[i];
+    const bool zrev = model.is_revolute(i) && ax[0] == 0.0 && ax[1] == 0.0 && ax[2] == 1.0;
+    Eigen::Vector3d Ut, Ub;  // U = IA S = [Ut; Ub]
+    double Di, ui;
+    if (zrev) {  // S = [e_z; 0]: U = column 2 of IA
+      Ut = Ai.A.col(2);
+      Ub = Ai.B.row(2).transpose();
+      Di = Ai.A(2, 2);
+      ui = tau[i] - pAi.n[2];
+    } else if (model.is_revolute(i)) {
+      Ut.noalias() = Ai.A * ax;
+      Ub.noalias() = Ai.B.transpose() * ax;
+      Di = ax.dot(Ut);
+      ui = tau[i] - ax.dot(pAi.n);
     } else {
-      data.U[i].noalias() = data.IA[i].template rightCols<3>() * ax;
-      data.u[i] = tau[i] - ax.dot(data.pA[i].template tail<3>());
+      Ut.noalias() = Ai.B * ax;
+      Ub.noalias() = Ai.D * ax;
+      Di = ax.dot(Ub);
+      ui = tau[i] - ax.dot(pAi.f);
     }
-    data.D[i] = model.is_revolute(i) ? ax.dot(data.U[i].template head<3>()) : ax.dot(data.U[i].template tail<3>());
-    if (i > 0) {
-      const double invD = 1.0 / data.D[i];
-      Eigen::Matrix<double, 6, 6> Ia = data.IA[i];
-      Ia.noalias() -= (invD * data.U[i]) * data.U[i].transpose();
-      Vec6 ci;
-      ci << data.c[i].w, data.c[i].v;
-      Vec6 pa = data.pA[i];
-      pa.noalias() += Ia * ci;
-      pa += (data.u[i] * invD) * data.U[i];
-      chain_detail::add_articulated_to_parent(data.Xup[i], Ia, data.IA[i - 1]);
-      data.pA[i - 1] += chain_detail::to_vec6(force_to_parent(data.Xup[i], chain_detail::to_force(pa)));
+    data.U[i] << Ut, Ub;
+    data.D[i] = Di;
+    data.u[i] = ui;
+    if (i == 0) break;
+    const double invD = 1.0 / Di;
+    const Eigen::Vector3d wt = invD * Ut, wb = invD * Ub;  // U / D
+    const Motion& ci = data.c[i];
+    ArticulatedInertia Ia;  // IA - U U^T / D
+    Force pa;                             // pA + Ia c + U u / D
+    for (int r = 0; r < 3; ++r)
+      for (int c = r; c < 3; ++c) {
+        const double d = Ai.D(r, c) - wb[r] * Ub[c];
+        Ia.D(r, c) = d;
+        Ia.D(c, r) = d;
+      }
+    if (zrev) {  // row and column 2 of Ia.A, row 2 of Ia.B: zero (Ia S = 0), not formed
+      for (int r = 0; r < 2; ++r)
+        for (int c = r; c < 2; ++c) {
+          const double a = Ai.A(r, c) - wt[r] * Ut[c];
+          Ia.A(r, c) = a;
+          Ia.A(c, r) = a;
+        }
+      Ia.B.template topRows<2>().noalias() = Ai.B.template topRows<2>() - wt.template head<2>() * Ub.transpose();
+      pa.n.template head<2>().noalias() = Ia.A.template topLeftCorner<2, 2>() * ci.w.template head<2>();
+      pa.n.template head<2>().noalias() += Ia.B.template topRows<2>() * ci.v;
+      pa.n[2] = 0.0;
+      pa.f.noalias() = Ia.B.template topRows<2>().transpose() * ci.w.template head<2>();
+    } else {
+      for (int r = 0; r < 3; ++r)
+        for (int c = r; c < 3; ++c) {
+          const double a = Ai.A(r, c) - wt[r] * Ut[c];
+          Ia.A(r, c) = a;
+          Ia.A(c, r) = a;
+        }
+      Ia.B.noalias() = Ai.B - wt * Ub.transpose();
+      pa.n.noalias() = Ia.A * ci.w;
+      pa.n.noalias() += Ia.B * ci.v;
+      pa.f.noalias() = Ia.B.transpose() * ci.w;
     }
+    pa.n += pAi.n + ui * wt;
+    pa.f.noalias() += Ia.D * ci.v;
+    pa.f += pAi.f + ui * wb;
+    if (zrev)
+      add_articulated_to_parent<true>(data.Xup[i], Ia, IA[i - 1]);
+    else
+      add_articulated_to_parent<false>(data.Xup[i], Ia, IA[i - 1]);
+    pA[i - 1] = pA[i - 1] + force_to_parent(data.Xup[i], pa);
   }
   JointVec<N> qdd;
   Motion a{Eigen::Vector3d::Zero(), -model.gravity()};
@@ -107,10 +213,20 @@ inline JointVec<N> aba(const SerialChain<N>& model, ChainData<N>& data, const Ch
     a = motion_to_child(data.Xup[i], a) + data.c[i];
     const double Ua = data.U[i].template head<3>().dot(a.w) + data.U[i].template tail<3>().dot(a.v);
     qdd[i] = (data.u[i] - Ua) / data.D[i];
-    a = a + chain_detail::joint_motion(model, i, qdd[i]);
+    a = a + joint_motion(model, i, qdd[i]);
     data.a[i] = a;
   }
   return qdd;
+}
+
+}  // namespace chain_detail
+
+/// qdd by the articulated-body algorithm, with the inertial parameters theta.
+template <int N>
+inline JointVec<N> aba(const SerialChain<N>& model, ChainData<N>& data, const ChainParamsIn<N>& theta,
+                       const JointVecIn<N>& q, const JointVecIn<N>& qd, const JointVecIn<N>& tau) noexcept {
+  chain_detail::joint_transforms(model, data, q);
+  return chain_detail::aba_from_transforms(model, data, theta, qd, tau);
 }
 
 /// qdd by the articulated-body algorithm, with the model's parameters.

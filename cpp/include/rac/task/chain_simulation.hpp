@@ -22,6 +22,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <optional>
 #include <random>
@@ -207,6 +208,7 @@ class ChainTaskSimulation {
     typename Controller::Measurement m;
     JointVec<N> tau_prev = JointVec<N>::Zero();
     if (id_) id_->reset();
+    payload_events_ = -1;  // identifier_payload(): nothing cached
     L.load_events.clear();
     rng_.seed(sc_.noise_seed);
     std::normal_distribution<double> gauss(0.0, 1.0);
@@ -249,7 +251,7 @@ class ChainTaskSimulation {
         // the identifier sees what a real one would: (q_k, qd_k) and the torque held since t_{k-1}
         if (id_->update(m.q, m.qd, tau_prev) && L.load_events.size() < L.load_events.capacity())
           L.load_events.push_back(t);
-        const Params10 pl = id_->payload();
+        const Params10& pl = identifier_payload();
         for (int i = 0; i < 10; ++i) L.payload_id[10 * row + i] = pl[i];
         tau_prev = out.tau;
       }
@@ -278,18 +280,37 @@ class ChainTaskSimulation {
   const adaptation::LoadIdentifier<N>* identifier() const noexcept { return id_ ? &*id_ : nullptr; }
 
  private:
-  JointVec<N> accel(const JointVec<N>& q, const JointVec<N>& qd, const JointVec<N>& tau,
-                    const ChainParams<N>& theta) noexcept {
+  /// id_->payload() (a projection onto the prior's consistent set), computed again only
+  /// when what it reads changed: the raw payload block of the estimate (bit for bit) and
+  /// whether the block is open (!start_unloaded or an event seen, i.e. the event count).
+  /// With the identifier's decimation the estimate moves every decimation-th period.
+  const Params10& identifier_payload() noexcept {
+    constexpr int k0 = adaptation::LoadIdentifier<N>::kPayload;
+    const double* x = id_->estimate().data() + k0;
+    if (id_->events() != payload_events_ || std::memcmp(x, payload_raw_.data(), 10 * sizeof(double)) != 0) {
+      payload_ = id_->payload();
+      std::memcpy(payload_raw_.data(), x, 10 * sizeof(double));
+      payload_events_ = id_->events();
+    }
+    return payload_;
+  }
+  /// qdd of the true arm; xup_current: data_.Xup already holds the joint transforms at q
+  /// (the first stage of a period: run() called forward_kinematics(truth_, data_, q_)).
+  JointVec<N> accel(const JointVec<N>& q, const JointVec<N>& qd, const JointVec<N>& tau, const ChainParams<N>& theta,
+                    bool xup_current = false) noexcept {
     JointVec<N> tf = tau + friction_torque(truth_, qd, 0.0);  // the URDF's <dynamics> (sign)
     for (int i = 0; i < N; ++i)
       tf[i] -= sc_.friction.viscous[i] * qd[i] + sc_.friction.coulomb[i] * std::tanh(qd[i] / sc_.friction.eps);
-    return aba(truth_, data_, theta, q, qd, tf);
+    if (!xup_current) chain_detail::joint_transforms(truth_, data_, q);
+    return chain_detail::aba_from_transforms(truth_, data_, theta, qd, tf);
   }
+  /// One period of RK4 substeps from (q_, qd_); called after forward_kinematics(truth_,
+  /// data_, q_) with nothing writing data_ in between (the first stage reuses data_.Xup).
   void step_plant(const JointVec<N>& tau, const ChainParams<N>& theta, double dt) noexcept {
     const double h = dt / sc_.substeps;
     for (int s = 0; s < sc_.substeps; ++s) {
       const JointVec<N> q = q_, v = qd_;
-      const JointVec<N> a1 = accel(q, v, tau, theta);
+      const JointVec<N> a1 = accel(q, v, tau, theta, s == 0);
       const JointVec<N> v2 = v + 0.5 * h * a1;
       const JointVec<N> a2 = accel(q + 0.5 * h * v, v2, tau, theta);
       const JointVec<N> v3 = v + 0.5 * h * a2;
@@ -309,6 +330,8 @@ class ChainTaskSimulation {
   std::mt19937_64 rng_;
   ChainParams<N> theta_, theta_payload_;
   JointVec<N> q_ = JointVec<N>::Zero(), qd_ = JointVec<N>::Zero();
+  Params10 payload_ = Params10::Zero(), payload_raw_ = Params10::Zero();  ///< identifier_payload()'s cache
+  int payload_events_ = -1;                                              ///< its event count (-1: empty)
   std::size_t steps_ = 0;
   ChainTaskLog L_;
 };
