@@ -384,7 +384,7 @@ void bench_panda_loop(const rac::PandaPayloadScenario& sc, const ChainInputs<7>&
   ChainTaskSimulation<7, Position3> sim(sc);  // allocates the log; run() does not
   auto r = [&] { do_not_optimize(sim.run()); };
   rs.push_back(h.run_long("panda_payload/closed_loop_10s", "ChainTaskSimulation::run", r, std::min(loops, 30L), 2,
-                          "10 s at 1 kHz: 10001 controller steps, 10000 x 2 RK4 substeps (8 aba), every sample logged"));
+                          "10 s at 1 kHz: 10001 controller steps, 10000 RK4 steps of the arm (4 aba each), every sample logged"));
 }
 
 #if defined(RAC_BENCH_WITH_PINOCCHIO)

@@ -397,15 +397,7 @@ class TaskController {
     std::uint32_t st = status::kOk;
     const bool adapt = cfg_.adapts() && np_ > 0;
     if (cfg_.law == Law::pd_gravity) {
-      tau = tt_.J.transpose() * (cfg_.Kp.cwiseProduct(o.e) + cfg_.Kd.cwiseProduct(o.e_dot)) +
-            model_.gravity_nominal(m.q);
-      o.Z_x = cfg_.alpha * o.e + o.e_dot;
-      o.Z_q.setZero();
-      o.q_dot_p.setZero();
-      o.q_ddot_p.setZero();
-      o.u_a.setZero();
-      o.u_r.setZero();
-      o.rho = 0.0;
+      pd_gravity(m, o, tau);
     } else {
       o.Z_x = tt_.X_dot_p - tt_.X_dot;  // eq. (12)
       if (inv_.compute(tt_.J, cfg_.singular_threshold, cfg_.damping, tt_.det)) st |= status::kSingular;
@@ -502,44 +494,18 @@ class TaskController {
     }
     if (adapt && !extended_ && !freeze) {
       P_next_ += cfg_.dt * P_dot_;
-      const int b0 = cfg_.consistent_block;
-      if (b0 >= 0) {
-        // The consistent body (header): pi = pi_0 + P_hat[b0 .. b0 + 10).
-        Params10 pi = cfg_.consistent_offset + P_hat_.template segment<10>(b0);
-        const Params10 y = drive_.template segment<10>(b0);
-        bool acted = false;
-        if (cfg_.consistent_mode == adaptation::ConsistentMode::bregman) {
-          if (!adaptation::bregman_step(pi, y, cfg_.consistent_gain, cfg_.dt)) acted = true;
-          acted |= adaptation::project_consistent(pi, cfg_.consistent_prior);
-        } else {
-          pi += cfg_.dt * P_dot_.template segment<10>(b0);  // the gradient step with Gamma's block
-          acted |= adaptation::project_consistent(pi, cfg_.consistent_prior);
-        }
-        P_next_.template segment<10>(b0) = pi - cfg_.consistent_offset;
-        if (acted) {
+      if (cfg_.consistent_block >= 0) {
+        if (consistent_update()) {
           o.projected = true;
           st |= status::kProjected;
         }
-      }
-      if (cfg_.projection && b0 < 0) {
+      } else if (cfg_.projection) {
         const ParamVector c = P_next_.cwiseMax(cfg_.P_min).cwiseMin(cfg_.P_max);
         if (c != P_next_) {
           o.projected = true;
           st |= status::kProjected;
         }
         P_next_ = c;
-      } else if (cfg_.projection) {
-        bool moved = false;
-        for (int i = 0; i < np_; ++i) {
-          if (b0 >= 0 && i >= b0 && i < b0 + 10) continue;  // the consistent body has its own set
-          const double c = std::min(std::max(P_next_[i], cfg_.P_min[i]), cfg_.P_max[i]);
-          moved |= c != P_next_[i];
-          P_next_[i] = c;
-        }
-        if (moved) {
-          o.projected = true;
-          st |= status::kProjected;
-        }
       }
     }
     if (!(all_finite(tau) && all_finite(P_next_) && (!joint_terms_adapt || all_finite(d_next_))))
@@ -630,6 +596,48 @@ class TaskController {
     return ok;
   }
 
+  // The pd_gravity baseline: tau = J^T (Kp e + Kd e_dot) + g_k(q). Out of line, as the
+  // other options below: the common step stays small enough for the compiler to inline
+  // its model and inverse.
+  EIGEN_DONT_INLINE void pd_gravity(const Measurement& m, Output& o, VecN& tau) noexcept {
+    tau = tt_.J.transpose() * (cfg_.Kp.cwiseProduct(o.e) + cfg_.Kd.cwiseProduct(o.e_dot)) +
+          model_.gravity_nominal(m.q);
+    o.Z_x = cfg_.alpha * o.e + o.e_dot;
+    o.Z_q.setZero();
+    o.q_dot_p.setZero();
+    o.q_ddot_p.setZero();
+    o.u_a.setZero();
+    o.u_r.setZero();
+    o.rho = 0.0;
+  }
+
+  // The consistent body's step (header) on P_next_ (which holds P_hat + dt P_dot) and the
+  // box of the other parameters; true when the set or the box acted. Out of line.
+  EIGEN_DONT_INLINE bool consistent_update() noexcept {
+    const int b0 = cfg_.consistent_block;
+    // pi = pi_0 + P_hat[b0 .. b0 + 10).
+    Params10 pi = cfg_.consistent_offset + P_hat_.template segment<10>(b0);
+    const Params10 y = drive_.template segment<10>(b0);
+    bool acted = false;
+    if (cfg_.consistent_mode == adaptation::ConsistentMode::bregman) {
+      if (!adaptation::bregman_step(pi, y, cfg_.consistent_gain, cfg_.dt)) acted = true;
+      acted |= adaptation::project_consistent(pi, cfg_.consistent_prior);
+    } else {
+      pi += cfg_.dt * P_dot_.template segment<10>(b0);  // the gradient step with Gamma's block
+      acted |= adaptation::project_consistent(pi, cfg_.consistent_prior);
+    }
+    P_next_.template segment<10>(b0) = pi - cfg_.consistent_offset;
+    if (cfg_.projection) {
+      for (int i = 0; i < np_; ++i) {
+        if (i >= b0 && i < b0 + 10) continue;  // the consistent body has its own set
+        const double c = std::min(std::max(P_next_[i], cfg_.P_min[i]), cfg_.P_max[i]);
+        acted |= c != P_next_[i];
+        P_next_[i] = c;
+      }
+    }
+    return acted;
+  }
+
   // W = Y(q, qd, qdd) of the printed eq. (26): the model's own form when it has one
   // (TwoLinkModel::acceleration_regressor), else Y_sl(q, qd, qd, qdd).
   template <class Mo, class = void>
@@ -638,7 +646,7 @@ class TaskController {
   struct has_acceleration_regressor<Mo, std::void_t<decltype(std::declval<const Mo&>().acceleration_regressor(
                                             std::declval<const VecN&>(), std::declval<Regressor&>()))>>
       : std::true_type {};
-  void acceleration_regressor(const VecN& qd, const VecN& qdd) noexcept {
+  EIGEN_DONT_INLINE void acceleration_regressor(const VecN& qd, const VecN& qdd) noexcept {
     if constexpr (has_acceleration_regressor<Model>::value) {
       (void)qd;
       model_.acceleration_regressor(qdd, W_);
@@ -698,7 +706,7 @@ class TaskController {
   // Tracking regressor [W, joint columns at qd_p] (u_a gains the joint terms) and, for
   // the composite law, one sample of the filtered torque model with the torque applied
   // over the last period (out_.tau still holds it here).
-  void extended_prepare(const VecN& qd, Output& o) noexcept {
+  EIGEN_DONT_INLINE void extended_prepare(const VecN& qd, Output& o) noexcept {
     if constexpr (kExtendedLaw) {
       ext_.W.template leftCols<kP>() = W_;
       if (cfg_.estimates_joint_terms()) {
@@ -721,7 +729,7 @@ class TaskController {
   }
 
   // One update of [P_hat; joint terms] into P_next_, d_next_; true when the box acted.
-  bool extended_update(const Output& o, bool freeze) noexcept {
+  EIGEN_DONT_INLINE bool extended_update(const Output& o, bool freeze) noexcept {
     if constexpr (kExtendedLaw) {
       Eigen::Matrix<double, kPX, 1> x;
       x << P_hat_, d_hat_;

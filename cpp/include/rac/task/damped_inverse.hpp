@@ -36,7 +36,7 @@ struct DampedInverse {
   bool damped = false;
 
   /// Compute J^+ for J. `det2` is det J, used only when M == N == 2. Returns `damped`.
-  bool compute(const MatJ& J, double w0, double damping, double det2 = 0.0) noexcept {
+  EIGEN_ALWAYS_INLINE bool compute(const MatJ& J, double w0, double damping, double det2 = 0.0) noexcept {
     if constexpr (M == 2 && N == 2) {
       // Closed form J^-1 = adj(J) / det J.
       w = std::abs(det2);

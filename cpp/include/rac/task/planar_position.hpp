@@ -20,7 +20,7 @@ struct PlanarPosition {
   static constexpr int position_dim = 2;  ///< entries of p, p_dot, p_ddot (and a measured position) read
   static constexpr const char* name = "planar";
 
-  void evaluate(const Model& model, const ArmMeasurement<N>& m, const TaskReference& r, double alpha,
+  EIGEN_ALWAYS_INLINE void evaluate(const Model& model, const ArmMeasurement<N>& m, const TaskReference& r, double alpha,
                 TaskTerms<M, N>& t) const noexcept {
     t.J = model.planar_jacobian();
     const Eigen::Vector2d X = m.has_position ? Eigen::Vector2d(m.position.template head<2>())

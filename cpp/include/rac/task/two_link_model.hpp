@@ -80,7 +80,7 @@ class TwoLinkModel {
   Mat2 planar_jacobian_dot() const noexcept { return jacobian_dot(lj_[0], lj_[1], tr_, qd_); }
   double planar_det() const noexcept { return jacobian_det(lj_[0], lj_[1], tr_); }
 
-  void dynamics(const Vec2& v, const Vec2& a, Vec2& tau_nominal, Mat25* W) const noexcept {
+  EIGEN_ALWAYS_INLINE void dynamics(const Vec2& v, const Vec2& a, Vec2& tau_nominal, Mat25* W) const noexcept {
     const Mat25 Ysl = regressor_slotine_li(tr_, qd_, v, a);
     tau_nominal = Ysl * theta_k_;
     if (W) *W = Ysl;
