@@ -12,6 +12,7 @@
 #include <Eigen/Cholesky>
 
 #include "rac/adaptation/composite.hpp"
+#include "rac/adaptation/options.hpp"
 #include "rac/arm_parameters.hpp"
 #include "rac/fault_policy.hpp"
 #include "rac/law.hpp"
@@ -109,28 +110,7 @@ struct ControllerConfig {
       need(llt.info() == Eigen::Success, "Gamma", "must be positive definite");
     }
     need(all_finite(P_hat0), "P_hat0", "must be finite");
-    const int es = static_cast<int>(estimator);
-    need(es == 0 || es == 1, "estimator", "must be gradient or composite");
-    const bool dt_ok = std::isfinite(dt) && dt > 0.0 && dt <= 1.0;  // dt itself is checked (and named) below
-    need(std::isfinite(prediction_bandwidth) && prediction_bandwidth > 0.0 && (!dt_ok || prediction_bandwidth * dt < 1.0),
-         "prediction_bandwidth", "must be finite, > 0 and < 1 / dt");
-    need(std::isfinite(prediction_gain) && prediction_gain >= 0.0, "prediction_gain", "must be finite and >= 0");
-    need(std::isfinite(prediction_normalisation) && prediction_normalisation >= 0.0, "prediction_normalisation",
-         "must be finite and >= 0");
-    const int gu = static_cast<int>(gain_update);
-    need(gu == 0 || gu == 1, "gain_update", "must be constant or bounded_forgetting");
-    need(std::isfinite(forgetting) && forgetting >= 0.0, "forgetting", "must be finite and >= 0");
-    need(std::isfinite(gain_bound) && gain_bound > 0.0, "gain_bound", "must be finite and > 0");
-    need(std::isfinite(dead_zone) && dead_zone >= 0.0, "dead_zone", "must be finite and >= 0");
-    const int lk = static_cast<int>(leakage);
-    need(lk >= 0 && lk <= 2, "leakage", "must be none, sigma or e_modification");
-    need(std::isfinite(leakage_gain) && leakage_gain >= 0.0, "leakage_gain", "must be finite and >= 0");
-    need(all_finite(Gamma_joint) && (Gamma_joint.array() >= 0.0).all(), "Gamma_joint", "must be finite and >= 0");
-    need(all_finite(joint_max) && (joint_max.array() >= 0.0).all(), "joint_max", "must be finite and >= 0");
-    need(std::isfinite(coulomb_velocity) && coulomb_velocity > 0.0, "coulomb_velocity", "must be finite and > 0");
-    if (adapts() && (estimator == Estimator::composite || (Gamma_joint.array() != 0.0).any()))
-      need(regressor == RegressorForm::slotine_li, "estimator",
-           "composite adaptation and joint terms need regressor = slotine_li");
+    adaptation::validate_law_options(*this, need);  // estimator, composite law, joint terms
     if (adapts() && gain_update == adaptation::GainUpdate::bounded_forgetting)
       need(std::sqrt(Gamma.squaredNorm() + Gamma_joint.squaredNorm()) <= gain_bound, "gain_bound",
            "must be >= |Gamma|_F (the initial gain, joint terms included)");

@@ -67,6 +67,7 @@
 #include <utility>
 
 #include "rac/adaptation/composite.hpp"
+#include "rac/adaptation/options.hpp"
 #include "rac/adaptation/consistent.hpp"
 #include "rac/adaptation/filtered_regressor.hpp"
 #include "rac/fault_policy.hpp"
@@ -267,29 +268,7 @@ struct TaskControllerConfig {
     need(rf == 0 || rf == 1, "regressor", "must be slotine_li or acceleration");
     need(std::isfinite(qdd_filter_time_constant) && qdd_filter_time_constant >= 0.0, "qdd_filter_time_constant",
          "must be finite and >= 0");
-    const int es = static_cast<int>(estimator);
-    need(es == 0 || es == 1, "estimator", "must be gradient or composite");
-    const bool dt_ok = std::isfinite(dt) && dt > 0.0 && dt <= 1.0;
-    need(std::isfinite(prediction_bandwidth) && prediction_bandwidth > 0.0 &&
-             (!dt_ok || prediction_bandwidth * dt < 1.0),
-         "prediction_bandwidth", "must be finite, > 0 and < 1 / dt");
-    need(std::isfinite(prediction_gain) && prediction_gain >= 0.0, "prediction_gain", "must be finite and >= 0");
-    need(std::isfinite(prediction_normalisation) && prediction_normalisation >= 0.0, "prediction_normalisation",
-         "must be finite and >= 0");
-    const int gu = static_cast<int>(gain_update);
-    need(gu == 0 || gu == 1, "gain_update", "must be constant or bounded_forgetting");
-    need(std::isfinite(forgetting) && forgetting >= 0.0, "forgetting", "must be finite and >= 0");
-    need(std::isfinite(gain_bound) && gain_bound > 0.0, "gain_bound", "must be finite and > 0");
-    need(std::isfinite(dead_zone) && dead_zone >= 0.0, "dead_zone", "must be finite and >= 0");
-    const int lk = static_cast<int>(leakage);
-    need(lk >= 0 && lk <= 2, "leakage", "must be none, sigma or e_modification");
-    need(std::isfinite(leakage_gain) && leakage_gain >= 0.0, "leakage_gain", "must be finite and >= 0");
-    need(all_finite(Gamma_joint) && (Gamma_joint.array() >= 0.0).all(), "Gamma_joint", "must be finite and >= 0");
-    need(all_finite(joint_max) && (joint_max.array() >= 0.0).all(), "joint_max", "must be finite and >= 0");
-    need(std::isfinite(coulomb_velocity) && coulomb_velocity > 0.0, "coulomb_velocity", "must be finite and > 0");
-    if (adapts() && (estimator == Estimator::composite || estimates_joint_terms()))
-      need(regressor == RegressorForm::slotine_li, "estimator",
-           "composite adaptation and joint terms need regressor = slotine_li");
+    adaptation::validate_law_options(*this, need);  // estimator, composite law, joint terms
     if (uses_extended_law()) {
       need(kExtendedLaw, "estimator",
            "composite adaptation, joint terms, dead_zone and leakage need a model with a fixed parameter vector and a "
