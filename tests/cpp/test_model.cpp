@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <random>
 
 #include <Eigen/LU>  // determinant(), inverse() of the 2x2 references
@@ -237,6 +238,46 @@ void test_trig_shift(Rng& rng) {
   CHECK(std::isnan(n.s1) && std::isnan(n.c12));
 }
 
+// all_finite (rac/types.hpp, the guard of every real-time output): the branch-free sum of
+// 0 * x_i against std::isfinite entry by entry, for NaN, +-Inf and extreme finite values
+// (DBL_MAX, the smallest subnormal, -0) at every position of fixed and dynamic vectors
+// and matrices of sizes 0 to 9.
+void test_all_finite(Rng& rng) {
+  const double specials[] = {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
+                             -std::numeric_limits<double>::infinity(), std::numeric_limits<double>::max(),
+                             -std::numeric_limits<double>::max(), std::numeric_limits<double>::denorm_min(),
+                             -0.0, 1e300};
+  auto reference = [](const Eigen::MatrixXd& v) {
+    for (Eigen::Index i = 0; i < v.size(); ++i)
+      if (!std::isfinite(v.data()[i])) return false;
+    return true;
+  };
+  int cases = 0;
+  for (int n = 0; n <= 9; ++n) {
+    for (int pos = 0; pos < std::max(n, 1); ++pos) {
+      for (double x : specials) {
+        Eigen::VectorXd v(n);
+        for (int i = 0; i < n; ++i) v[i] = rng.uni(-1e3, 1e3);
+        if (n > 0) v[pos] = x;
+        CHECK(all_finite(v) == reference(v));
+        Eigen::MatrixXd m = Eigen::MatrixXd::Constant(n, 3, 0.5);
+        if (n > 0) m(pos, 1) = x;
+        CHECK(all_finite(m) == reference(m));
+        CHECK(all_finite(m.col(1)) == reference(Eigen::MatrixXd(m.col(1))));
+        cases += 3;
+      }
+    }
+  }
+  Vec5 p = Vec5::Constant(std::numeric_limits<double>::max());
+  CHECK(all_finite(p));  // 0 * DBL_MAX = 0: the sum never overflows
+  p[4] = std::numeric_limits<double>::infinity();
+  CHECK(!all_finite(p));
+  Vec2 t(1.0, -std::numeric_limits<double>::quiet_NaN());
+  CHECK(!all_finite(t));
+  CHECK(all_finite(Vec2(-0.0, 0.0)));
+  CHECK(cases > 500);
+}
+
 void test_initial_state() {
   const Scenario sc = paper_scenario();
   const Vec2 X0 = forward_kinematics(1.0, 1.0, sc.initial.q);
@@ -259,6 +300,7 @@ int main() {
   test_kinematics(rng);
   test_inverse_kinematics(rng);
   test_trig_shift(rng);
+  test_all_finite(rng);
   test_initial_state();
   return rac_test::finish("test_model");
 }

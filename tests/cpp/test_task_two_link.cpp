@@ -8,9 +8,9 @@
 //     filter, measured X_dot, V of eq. (28)), faults included: 1e-12 relative;
 // (2) over the closed loops of the shipped scenarios (10 s at 1 kHz, RK4 plant, exact
 //     measurement): the joint trajectory, torque and P_hat of rac::simulate equal the
-//     previous controller's closed loop bitwise here (asserted to 1e-12), V to 1e-12 (it is
-//     now TaskController::lyapunov: 1 / Gamma_ii instead of the Cholesky inverse) (paper_literal, unstable by design,
-//     up to where rac::simulate stops it);
+//     previous controller's closed loop bitwise here (asserted to 1e-12), V too
+//     (TaskController::lyapunov with the diagonal of the Cholesky inverse, as before)
+//     (paper_literal, unstable by design, up to where rac::simulate stops it);
 // (3) the generic controller alone (make_two_link_task_controller) equals rac::Controller;
 // (4) zero allocations in step().
 #include <cmath>

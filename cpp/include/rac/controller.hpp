@@ -26,8 +26,10 @@
 // interface (ControllerConfig, Measurement, Reference; rac/controller_config.hpp) to
 // TaskController<TwoLinkModel, PlanarPosition> (rac/task/controller.hpp,
 // rac/task/two_link_controller.hpp). It validates the two-link configuration (errors
-// name ControllerConfig's fields), passes the measured X (and X_dot) on, and fills the
-// diagnostic V of eq. (28) when the true parameters are known (has_true_parameters).
+// name ControllerConfig's fields), hands Measurement and Reference to the generic step
+// as they are (their accessors are in rac/controller_config.hpp: nothing is copied), and
+// fills the diagnostic V of eq. (28) when the true parameters are known
+// (has_true_parameters).
 #pragma once
 
 #include <stdexcept>
@@ -51,6 +53,7 @@ class Controller {
       : cfg_(validated(config)),
         gen_(TwoLinkModel(cfg_.known, cfg_.jacobian_lengths), two_link_task_config(cfg_, false)) {
     theta_k_ = theta(cfg_.known);
+    theta_tilde0_ = cfg_.theta_true - theta_k_;
     check_derived();
     reset();
   }
@@ -58,15 +61,12 @@ class Controller {
   /// Restore the initial state (P_hat = P_hat0, filters cleared). No allocation.
   void reset() noexcept {
     gen_.reset();
-    ref_ = TaskReference{};
-    arm_ = ArmMeasurement<2>{};
-    arm_.has_position = true;
   }
 
   /// One control period. Returns the output (valid until the next call).
   const ControlOutput& step(const Measurement& m, const Reference& r) noexcept {
     if (cfg_.has_true_parameters) P_before_ = P_hat();
-    return finish(gen_.step(arm(m), reference(r)));
+    return finish(gen_.step(m, r));
   }
 
   /// The same period for a caller that already holds tq = trig(m.q) (the closed loop
@@ -74,7 +74,7 @@ class Controller {
   /// when tq == trig(m.q); ignored on the fault path.
   const ControlOutput& step(const Measurement& m, const Reference& r, const Trig& tq) noexcept {
     if (cfg_.has_true_parameters) P_before_ = P_hat();
-    return finish(gen_.step(arm(m), reference(r), tq));
+    return finish(gen_.step(m, r, tq));
   }
 
   /// eq. (28) with Gamma^-1: V = e'e/2 + Z_q' M Z_q / 2 + P_tilde' Gamma^-1 P_tilde / 2
@@ -116,26 +116,11 @@ class Controller {
     return c;
   }
 
-  const ArmMeasurement<2>& arm(const Measurement& m) noexcept {
-    arm_.q = m.q;
-    arm_.qd = m.qd;
-    arm_.position.head<2>() = m.X;
-    arm_.has_velocity = m.has_X_dot;
-    if (m.has_X_dot) arm_.velocity.head<2>() = m.X_dot;
-    return arm_;
-  }
-  const TaskReference& reference(const Reference& r) noexcept {
-    ref_.p.head<2>() = r.Xd;
-    ref_.p_dot.head<2>() = r.Xd_dot;
-    ref_.p_ddot.head<2>() = r.Xd_ddot;
-    return ref_;
-  }
-
   // V of eq. (28) from the true parameters, at the estimate the step used.
   const ControlOutput& finish(const ControlOutput& o) noexcept {
     if (cfg_.has_true_parameters && !status::is_fault(o.status))
       gen_.record_lyapunov(lyapunov(o.e, o.Z_q, mass_matrix(cfg_.theta_true, gen_.model().trig_state()),
-                                    (cfg_.theta_true - theta_k_) - P_before_));
+                                    theta_tilde0_ - P_before_));
     return o;
   }
 
@@ -165,8 +150,7 @@ class Controller {
   ControllerConfig cfg_;
   TwoLinkTaskController gen_;
   Vec5 theta_k_;
-  ArmMeasurement<2> arm_;
-  TaskReference ref_;
+  Vec5 theta_tilde0_;  // theta_true - theta_k: P~ = theta_tilde0_ - P_hat (V; has_true_parameters)
   Vec5 P_before_ = Vec5::Zero();  // the estimate the step used (V; has_true_parameters)
 };
 

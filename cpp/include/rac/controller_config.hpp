@@ -16,6 +16,7 @@
 #include "rac/arm_parameters.hpp"
 #include "rac/fault_policy.hpp"
 #include "rac/law.hpp"
+#include "rac/path.hpp"
 #include "rac/task/task_types.hpp"
 #include "rac/types.hpp"
 
@@ -142,6 +143,37 @@ struct Measurement {
   Vec2 X_dot = Vec2::Zero();
   bool has_X_dot = false;
 };
+
+// The measurement and reference accessors of rac/task/task_types.hpp for the two-link
+// types (a planar task: K = 2), so that rac::Controller hands them to the generic
+// controller as they are, without copying.
+constexpr bool has_tip_position(const Measurement&) noexcept { return true; }
+template <int K>
+const Vec2& tip_position(const Measurement& m) noexcept {
+  static_assert(K == 2, "rac::Measurement holds a planar tip position");
+  return m.X;
+}
+inline bool has_tip_velocity(const Measurement& m) noexcept { return m.has_X_dot; }
+template <int K>
+const Vec2& tip_velocity(const Measurement& m) noexcept {
+  static_assert(K == 2, "rac::Measurement holds a planar tip velocity");
+  return m.X_dot;
+}
+template <int K>
+const Vec2& reference_position(const Reference& r) noexcept {
+  static_assert(K == 2, "rac::Reference is planar");
+  return r.Xd;
+}
+template <int K>
+const Vec2& reference_velocity(const Reference& r) noexcept {
+  static_assert(K == 2, "rac::Reference is planar");
+  return r.Xd_dot;
+}
+template <int K>
+const Vec2& reference_acceleration(const Reference& r) noexcept {
+  static_assert(K == 2, "rac::Reference is planar");
+  return r.Xd_ddot;
+}
 
 /// The torque, the status and the diagnostics of one step: the generic controller's
 /// output for two joints and a planar task (rac/task/controller.hpp), whose V the

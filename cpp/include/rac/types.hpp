@@ -73,12 +73,11 @@ inline Trig trig_shift(const Vec2& q0, const Trig& t0, const Vec2& dq) noexcept 
                    t0.c2 * cd2 - t0.s2 * sd2);
 }
 
-/// All entries finite (no NaN, no Inf); cheaper than Eigen's allFinite on 2-vectors.
+/// All entries finite (no NaN, no Inf): sum_i 0 * v_i is 0 exactly when every v_i is
+/// finite (0 * Inf and 0 * NaN are NaN); no branch per entry, vectorised by Eigen.
 template <typename Derived>
 inline bool all_finite(const Eigen::MatrixBase<Derived>& v) noexcept {
-  for (Eigen::Index i = 0; i < v.size(); ++i)
-    if (!std::isfinite(v.coeff(i))) return false;
-  return true;
+  return (v.derived().array() * 0.0).sum() == 0.0;
 }
 
 }  // namespace rac

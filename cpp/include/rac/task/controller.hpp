@@ -312,6 +312,7 @@ class TaskController {
     else Gamma_inv_ = ParamMatrix::Zero(np_, np_);
     Gamma_diagonal_ = cfg_.Gamma.isDiagonal(0.0);
     Gamma_diag_ = cfg_.Gamma.diagonal();
+    Gamma_inv_diag_ = Gamma_inv_.diagonal();
     W_ = Regressor::Zero(N, np_);
     P_dot_ = ParamVector::Zero(np_);
     drive_ = ParamVector::Zero(np_);
@@ -320,6 +321,8 @@ class TaskController {
     const double tf = cfg_.qdd_filter_time_constant;
     qdd_beta_ = tf > 0.0 ? cfg_.dt / (tf + cfg_.dt) : 1.0;
     extended_ = cfg_.uses_extended_law();
+    adapt_ = cfg_.adapts() && np_ > 0;
+    robust_ = cfg_.uses_robust();
     if constexpr (kExtendedLaw) configure_extended();
     reset();
   }
@@ -343,8 +346,11 @@ class TaskController {
     out_ = Output{};
   }
 
-  /// One control period. Returns the output (valid until the next call).
-  const Output& step(const Measurement& m, const TaskReference& r) noexcept {
+  /// One control period. Returns the output (valid until the next call). `m` and `r`
+  /// are an ArmMeasurement<N> and a TaskReference, or other types with their accessors
+  /// (rac/task/task_types.hpp; rac::Measurement and rac::Reference for the paper's arm).
+  template <class Meas = Measurement, class Ref = TaskReference>
+  const Output& step(const Meas& m, const Ref& r) noexcept {
     return step_impl(m, r, [this, &m]() noexcept { model_.update(m.q, m.qd); });
   }
 
@@ -352,14 +358,14 @@ class TaskController {
   /// form its update(state, qd) overload takes (the two-link closed loop shares the
   /// plant's sin/cos: TwoLinkModel::update(const Trig&, qd)). Identical to step(m, r)
   /// when `state` is that of m.q; not read on the fault path.
-  template <class State>
-  const Output& step(const Measurement& m, const TaskReference& r, const State& state) noexcept {
+  template <class Meas, class Ref, class State>
+  const Output& step(const Meas& m, const Ref& r, const State& state) noexcept {
     return step_impl(m, r, [this, &m, &state]() noexcept { model_.update(state, m.qd); });
   }
 
  private:
-  template <class Update>
-  const Output& step_impl(const Measurement& m, const TaskReference& r, const Update& update_model) noexcept {
+  template <class Meas, class Ref, class Update>
+  const Output& step_impl(const Meas& m, const Ref& r, const Update& update_model) noexcept {
     const double t_now = static_cast<double>(k_++) * cfg_.dt;  // every period counts, faulted or not
     (void)t_now;
     Output& o = out_;
@@ -368,19 +374,22 @@ class TaskController {
     if (!inputs_fine(m, r)) return fault(m, inputs_finite(m, r) ? status::kFaultRange : status::kFaultNonFinite);
 
     update_model();
-    task_.evaluate(model_, m, r, cfg_.alpha, tt_);
-    o.e = tt_.e;
-    o.e_dot = tt_.e_dot;
+    // The task terms and the inverse live in this frame (registers), not in members.
+    TaskTerms<M, N> tt;
+    DampedInverse<M, N> inv;
+    task_.evaluate(model_, m, r, cfg_.alpha, tt);
+    o.e = tt.e;
+    o.e_dot = tt.e_dot;
 
     VecN tau;
     std::uint32_t st = status::kOk;
-    const bool adapt = cfg_.adapts() && np_ > 0;
+    const bool adapt = adapt_;
     if (cfg_.law == Law::pd_gravity) {
-      pd_gravity(m, o, tau);
+      pd_gravity(m, tt, o, tau);
     } else {
-      o.Z_x = tt_.X_dot_p - tt_.X_dot;  // eq. (12)
-      if (inv_.compute(tt_.J, cfg_.singular_threshold, cfg_.damping, tt_.det)) st |= status::kSingular;
-      o.manipulability = inv_.w;
+      o.Z_x = tt.X_dot_p - tt.X_dot;  // eq. (12)
+      if (inv.compute(tt.J, cfg_.singular_threshold, cfg_.damping, tt.det)) st |= status::kSingular;
+      o.manipulability = inv.w;
       if constexpr (N > M) {
         // Redundant: posture velocity in the null space, exact derivative (header).
         // qd_0 = qd_r + k_0 (q_r - q), d/dt qd_0 = qdd_r + k_0 (qd_r - qd), q_r the posture.
@@ -396,20 +405,20 @@ class TaskController {
           }
         }
         const VecN qd0 = qd_r + cfg_.posture_gain * (q_r - m.q);
-        const VecM w = tt_.X_dot_p - tt_.J * qd0;
-        o.q_dot_p = inv_.Jp * w + qd0;  // eq. (14) with the null-space term
-        const VecN y = tt_.J_dot.transpose() * (inv_.A_inv * w) + qdd_r + cfg_.posture_gain * (qd_r - m.qd);
-        o.q_ddot_p = inv_.Jp * (tt_.X_ddot_p - tt_.J_dot * o.q_dot_p) + (y - inv_.Jp * (tt_.J * y));
+        const VecM w = tt.X_dot_p - tt.J * qd0;
+        o.q_dot_p = inv.Jp * w + qd0;  // eq. (14) with the null-space term
+        const VecN y = tt.J_dot.transpose() * (inv.A_inv * w) + qdd_r + cfg_.posture_gain * (qd_r - m.qd);
+        o.q_ddot_p = inv.Jp * (tt.X_ddot_p - tt.J_dot * o.q_dot_p) + (y - inv.Jp * (tt.J * y));
       } else {
-        o.q_dot_p = inv_.Jp * tt_.X_dot_p;                                   // eq. (14)
-        o.q_ddot_p = inv_.Jp * (tt_.X_ddot_p - tt_.J_dot * o.q_dot_p);       // eq. (15), docs/errata.md C1
+        o.q_dot_p = inv.Jp * tt.X_dot_p;                                   // eq. (14)
+        o.q_ddot_p = inv.Jp * (tt.X_ddot_p - tt.J_dot * o.q_dot_p);       // eq. (15), docs/errata.md C1
       }
       o.Z_q = o.q_dot_p - m.qd;  // eq. (16)
 
       VecN tau_nominal;
       model_.dynamics(o.q_dot_p, o.q_ddot_p, tau_nominal, adapt ? &W_ : nullptr);
-      if (cfg_.K_full) tau = tau_nominal + cfg_.K_matrix * o.Z_q + tt_.J.transpose() * o.e;
-      else tau = tau_nominal + cfg_.K.cwiseProduct(o.Z_q) + tt_.J.transpose() * o.e;
+      if (cfg_.K_full) tau = tau_nominal + cfg_.K_matrix * o.Z_q + tt.J.transpose() * o.e;
+      else tau = tau_nominal + cfg_.K.cwiseProduct(o.Z_q) + tt.J.transpose() * o.e;
 
       if (adapt) {
         if (cfg_.regressor == RegressorForm::slotine_li) {
@@ -433,7 +442,7 @@ class TaskController {
       } else {
         o.u_a.setZero();
       }
-      if (cfg_.uses_robust()) {
+      if (robust_) {
         o.rho = cfg_.rho_mode == RhoMode::constant ? cfg_.rho : cfg_.xi_f0 + cfg_.xi_f1 * m.qd.norm() + cfg_.xi_t;
         const double n = o.Z_q.norm();
         if (cfg_.robust_mode == RobustMode::discontinuous)
@@ -458,13 +467,12 @@ class TaskController {
       tau = clipped;
     }
 
-    P_next_ = P_hat_;
+    // The update of the estimate into P_next_ (d_next_), committed below once finite.
     const bool freeze = o.saturated && cfg_.freeze_adaptation_when_saturated;
-    bool joint_terms_adapt = false;
+    bool update = false, joint_terms_adapt = false;
     if constexpr (kExtendedLaw) {
       if (adapt && extended_) {
-        joint_terms_adapt = true;
-        d_next_ = d_hat_;
+        update = joint_terms_adapt = true;
         if (extended_update(o, freeze)) {
           o.projected = true;
           st |= status::kProjected;
@@ -472,7 +480,8 @@ class TaskController {
       }
     }
     if (adapt && !extended_ && !freeze) {
-      P_next_ += cfg_.dt * P_dot_;
+      update = true;
+      P_next_ = P_hat_ + cfg_.dt * P_dot_;
       if (cfg_.consistent_block >= 0) {
         if (consistent_update()) {
           o.projected = true;
@@ -487,15 +496,16 @@ class TaskController {
         P_next_ = c;
       }
     }
-    if (!(all_finite(tau) && all_finite(P_next_) && (!joint_terms_adapt || all_finite(d_next_))))
+    // tau was checked before the clip (a clipped finite torque stays finite).
+    if (update && !(all_finite(P_next_) && (!joint_terms_adapt || all_finite(d_next_))))
       return fault(m, status::kFaultNumerical);
 
     o.tau = tau;
     o.status = st;
     o.V = 0.0;
     fault_.good(tau);
-    P_hat_ = P_next_;
-    if (joint_terms_adapt) d_hat_ = d_next_;  // copied only when the joint terms adapt
+    if (update) P_hat_ = P_next_;
+    if (joint_terms_adapt) d_hat_ = d_next_;
     if (cfg_.regressor == RegressorForm::acceleration) {
       qdd_hat_ = qdd_next_;
       qd_prev_ = m.qd;
@@ -514,7 +524,7 @@ class TaskController {
     double V = 0.5 * e.squaredNorm() + 0.5 * Z_q.dot(M_true * Z_q);
     if (cfg_.adapts() && np_ > 0) {
       if (Gamma_diagonal_) {
-        for (int i = 0; i < np_; ++i) V += 0.5 * P_tilde[i] * P_tilde[i] / Gamma_diag_[i];
+        V += 0.5 * P_tilde.dot(Gamma_inv_diag_.cwiseProduct(P_tilde));  // Gamma^-1 diagonal too
       } else {
         V += 0.5 * P_tilde.dot(Gamma_inv_ * P_tilde);
       }
@@ -556,21 +566,21 @@ class TaskController {
   }
   // Only what the task reads is checked (a planar task never reads R, omega, p.z).
   static constexpr int kPd = Task::position_dim;
-  bool inputs_fine(const Measurement& m, const TaskReference& r) const noexcept {
+  template <class Meas, class Ref>
+  bool inputs_fine(const Meas& m, const Ref& r) const noexcept {
     const double L = cfg_.input_limit;
-    bool ok = within(m.q, L) & within(m.qd, L) & (!m.has_position || within(m.position.template head<kPd>(), L)) &
-              (!m.has_velocity || within(m.velocity.template head<kPd>(), L)) &
-              within(r.p.template head<kPd>(), L) & within(r.p_dot.template head<kPd>(), L) &
-              within(r.p_ddot.template head<kPd>(), L);
+    bool ok = within(m.q, L) & within(m.qd, L) & (!has_tip_position(m) || within(tip_position<kPd>(m), L)) &
+              (!has_tip_velocity(m) || within(tip_velocity<kPd>(m), L)) & within(reference_position<kPd>(r), L) &
+              within(reference_velocity<kPd>(r), L) & within(reference_acceleration<kPd>(r), L);
     if constexpr (Task::uses_orientation)
       ok = ok & within(r.omega, L) & within(r.omega_dot, L) & within(r.R, 1.0 + 1e-6);
     return ok;
   }
-  static bool inputs_finite(const Measurement& m, const TaskReference& r) noexcept {
-    bool ok = all_finite(m.q) && all_finite(m.qd) && (!m.has_position || all_finite(m.position.template head<kPd>())) &&
-              (!m.has_velocity || all_finite(m.velocity.template head<kPd>())) &&
-              all_finite(r.p.template head<kPd>()) && all_finite(r.p_dot.template head<kPd>()) &&
-              all_finite(r.p_ddot.template head<kPd>());
+  template <class Meas, class Ref>
+  static bool inputs_finite(const Meas& m, const Ref& r) noexcept {
+    bool ok = all_finite(m.q) && all_finite(m.qd) && (!has_tip_position(m) || all_finite(tip_position<kPd>(m))) &&
+              (!has_tip_velocity(m) || all_finite(tip_velocity<kPd>(m))) && all_finite(reference_position<kPd>(r)) &&
+              all_finite(reference_velocity<kPd>(r)) && all_finite(reference_acceleration<kPd>(r));
     if constexpr (Task::uses_orientation) ok = ok && all_finite(r.R) && all_finite(r.omega) && all_finite(r.omega_dot);
     return ok;
   }
@@ -578,8 +588,9 @@ class TaskController {
   // The pd_gravity baseline: tau = J^T (Kp e + Kd e_dot) + g_k(q). Out of line, as the
   // other options below: the common step stays small enough for the compiler to inline
   // its model and inverse.
-  EIGEN_DONT_INLINE void pd_gravity(const Measurement& m, Output& o, VecN& tau) noexcept {
-    tau = tt_.J.transpose() * (cfg_.Kp.cwiseProduct(o.e) + cfg_.Kd.cwiseProduct(o.e_dot)) +
+  template <class Meas>
+  EIGEN_DONT_INLINE void pd_gravity(const Meas& m, const TaskTerms<M, N>& tt, Output& o, VecN& tau) noexcept {
+    tau = tt.J.transpose() * (cfg_.Kp.cwiseProduct(o.e) + cfg_.Kd.cwiseProduct(o.e_dot)) +
           model_.gravity_nominal(m.q);
     o.Z_x = cfg_.alpha * o.e + o.e_dot;
     o.Z_q.setZero();
@@ -731,7 +742,8 @@ class TaskController {
   // The safe torque of a faulted step (rac/fault_policy.hpp):
   // G(theta_k + P_hat, q) - D qd by default (G of the estimate = g_k + W(q, 0, 0, 0) P_hat),
   // at the measured q when usable, else the last valid q; P_hat untouched.
-  const Output& fault(const Measurement& m, std::uint32_t bit) noexcept {
+  template <class Meas>
+  const Output& fault(const Meas& m, std::uint32_t bit) noexcept {
     Output& o = out_;
     const double L = cfg_.input_limit;
     const bool q_ok = all_finite(m.q) && within(m.q, L);
@@ -766,15 +778,13 @@ class TaskController {
   Config cfg_;
   int np_ = 0;
   ParamMatrix Gamma_inv_;
-  ParamVector Gamma_diag_;
+  ParamVector Gamma_diag_, Gamma_inv_diag_;
   bool Gamma_diagonal_ = true;
   ParamVector P_hat_, P_dot_, P_next_, drive_;
   std::uint64_t k_ = 0;   // periods since reset() (the clock of the posture excitation)
   bool excite_ = false;
   using Params10 = Eigen::Matrix<double, 10, 1>;
   Regressor W_;
-  TaskTerms<M, N> tt_;
-  DampedInverse<M, N> inv_;
   FaultResponse<N> fault_;
   VecN q_safe_ = VecN::Zero();
   bool have_safe_ = false;
@@ -783,6 +793,7 @@ class TaskController {
   double qdd_beta_ = 1.0;
   VecN qd_prev_ = VecN::Zero(), qdd_hat_ = VecN::Zero(), qdd_next_ = VecN::Zero();
   bool have_prev_ = false;
+  bool adapt_ = false, robust_ = false;  // cfg_.adapts() with parameters, cfg_.uses_robust()
   // Joint terms and the composite law.
   bool extended_ = false;
   JointVector d_hat_ = JointVector::Zero();

@@ -20,17 +20,18 @@ struct PlanarPosition {
   static constexpr int position_dim = 2;  ///< entries of p, p_dot, p_ddot (and a measured position) read
   static constexpr const char* name = "planar";
 
-  EIGEN_ALWAYS_INLINE void evaluate(const Model& model, const ArmMeasurement<N>& m, const TaskReference& r, double alpha,
-                TaskTerms<M, N>& t) const noexcept {
+  template <class Meas, class Ref>
+  EIGEN_ALWAYS_INLINE void evaluate(const Model& model, const Meas& m, const Ref& r, double alpha,
+                                    TaskTerms<M, N>& t) const noexcept {
     t.J = model.planar_jacobian();
-    const Eigen::Vector2d X = m.has_position ? Eigen::Vector2d(m.position.template head<2>())
-                                             : Eigen::Vector2d(model.planar_position());
-    if (m.has_velocity) t.X_dot = m.velocity.template head<2>();  // measured tip velocity
-    else t.X_dot = t.J * m.qd;                                     // eq. (6)
-    t.e = r.p.template head<2>() - X;
-    t.e_dot = r.p_dot.template head<2>() - t.X_dot;
-    t.X_dot_p = alpha * t.e + r.p_dot.template head<2>();       // eq. (11)
-    t.X_ddot_p = alpha * t.e_dot + r.p_ddot.template head<2>();  // its derivative
+    const Eigen::Vector2d X = has_tip_position(m) ? Eigen::Vector2d(tip_position<2>(m))
+                                                  : Eigen::Vector2d(model.planar_position());
+    if (has_tip_velocity(m)) t.X_dot = tip_velocity<2>(m);  // measured tip velocity
+    else t.X_dot = t.J * m.qd;                               // eq. (6)
+    t.e = reference_position<2>(r) - X;
+    t.e_dot = reference_velocity<2>(r) - t.X_dot;
+    t.X_dot_p = alpha * t.e + reference_velocity<2>(r);         // eq. (11)
+    t.X_ddot_p = alpha * t.e_dot + reference_acceleration<2>(r);  // its derivative
     t.J_dot = model.planar_jacobian_dot();
     if constexpr (N == 2) t.det = model.planar_det();
   }

@@ -27,21 +27,21 @@ struct Pose6 {
   static constexpr const char* name = "pose";
   static_assert(N >= 6, "a 6-D pose task needs at least 6 joints");
 
-  void evaluate(const Model& model, const ArmMeasurement<N>& m, const TaskReference& r, double alpha,
-                TaskTerms<M, N>& t) const noexcept {
+  template <class Meas, class Ref>
+  void evaluate(const Model& model, const Meas& m, const Ref& r, double alpha, TaskTerms<M, N>& t) const noexcept {
     t.J = model.tip_jacobian();
-    const Eigen::Vector3d p = m.has_position ? m.position : model.tip_position();
+    const Eigen::Vector3d p = has_tip_position(m) ? Eigen::Vector3d(tip_position<3>(m)) : model.tip_position();
     t.X_dot = t.J * m.qd;
-    if (m.has_velocity) t.X_dot.template head<3>() = m.velocity;  // measured linear velocity
+    if (has_tip_velocity(m)) t.X_dot.template head<3>() = tip_velocity<3>(m);  // measured linear velocity
     const so3::OrientationError oe =
         so3::orientation_error(r.R, r.omega, model.tip_rotation(), t.X_dot.template tail<3>());
-    t.e.template head<3>() = r.p - p;
+    t.e.template head<3>() = reference_position<3>(r) - p;
     t.e.template tail<3>() = oe.phi;
-    t.e_dot.template head<3>() = r.p_dot - t.X_dot.template head<3>();
+    t.e_dot.template head<3>() = reference_velocity<3>(r) - t.X_dot.template head<3>();
     t.e_dot.template tail<3>() = oe.phi_dot;
-    t.X_dot_p.template head<3>() = alpha * t.e.template head<3>() + r.p_dot;
+    t.X_dot_p.template head<3>() = alpha * t.e.template head<3>() + reference_velocity<3>(r);
     t.X_dot_p.template tail<3>() = alpha * oe.phi + r.omega;
-    t.X_ddot_p.template head<3>() = alpha * t.e_dot.template head<3>() + r.p_ddot;
+    t.X_ddot_p.template head<3>() = alpha * t.e_dot.template head<3>() + reference_acceleration<3>(r);
     t.X_ddot_p.template tail<3>() = alpha * oe.phi_dot + r.omega_dot;
     t.J_dot = model.tip_jacobian_dot();
   }

@@ -21,16 +21,16 @@ struct Position3 {
   static constexpr const char* name = "position";
   static_assert(N >= 3, "a 3-D position task needs at least 3 joints");
 
-  void evaluate(const Model& model, const ArmMeasurement<N>& m, const TaskReference& r, double alpha,
-                TaskTerms<M, N>& t) const noexcept {
+  template <class Meas, class Ref>
+  void evaluate(const Model& model, const Meas& m, const Ref& r, double alpha, TaskTerms<M, N>& t) const noexcept {
     t.J = model.tip_jacobian().template topRows<3>();
-    const Eigen::Vector3d p = m.has_position ? m.position : model.tip_position();
-    if (m.has_velocity) t.X_dot = m.velocity;  // measured tip velocity
+    const Eigen::Vector3d p = has_tip_position(m) ? Eigen::Vector3d(tip_position<3>(m)) : model.tip_position();
+    if (has_tip_velocity(m)) t.X_dot = tip_velocity<3>(m);  // measured tip velocity
     else t.X_dot = t.J * m.qd;
-    t.e = r.p - p;
-    t.e_dot = r.p_dot - t.X_dot;
-    t.X_dot_p = alpha * t.e + r.p_dot;
-    t.X_ddot_p = alpha * t.e_dot + r.p_ddot;
+    t.e = reference_position<3>(r) - p;
+    t.e_dot = reference_velocity<3>(r) - t.X_dot;
+    t.X_dot_p = alpha * t.e + reference_velocity<3>(r);
+    t.X_ddot_p = alpha * t.e_dot + reference_acceleration<3>(r);
     t.J_dot = model.tip_jacobian_dot().template topRows<3>();
   }
 };

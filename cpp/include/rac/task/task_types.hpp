@@ -12,6 +12,16 @@
 //   X_dot_p alpha e + Xd_dot                    (eq. 11)
 //   X_ddot_p alpha e_dot + Xd_ddot              (its exact time derivative)
 //   J, J_dot the task Jacobian (M x N) and d/dt J along qd
+//
+// The controller and the tasks read a measurement m and a reference r through the
+// accessors below (found by argument-dependent lookup), so an interface with its own
+// types passes them on without copying: rac::Measurement and rac::Reference of the
+// paper's two-link controller (rac/controller_config.hpp) offer the planar ones.
+//   m.q, m.qd                                   joint position and velocity (N-vectors)
+//   has_tip_position(m), tip_position<K>(m)     the measured tip position (first K rows)
+//   has_tip_velocity(m), tip_velocity<K>(m)     the measured tip velocity (first K rows)
+//   reference_position<K>(r), reference_velocity<K>(r), reference_acceleration<K>(r)
+//   r.R, r.omega, r.omega_dot                   orientation tasks only (TaskReference)
 #pragma once
 
 #include <cstdint>
@@ -46,6 +56,35 @@ struct TaskReference {
   Eigen::Vector3d omega = Eigen::Vector3d::Zero();
   Eigen::Vector3d omega_dot = Eigen::Vector3d::Zero();
 };
+
+template <int N>
+bool has_tip_position(const ArmMeasurement<N>& m) noexcept {
+  return m.has_position;
+}
+template <int K, int N>
+auto tip_position(const ArmMeasurement<N>& m) noexcept {
+  return m.position.template head<K>();
+}
+template <int N>
+bool has_tip_velocity(const ArmMeasurement<N>& m) noexcept {
+  return m.has_velocity;
+}
+template <int K, int N>
+auto tip_velocity(const ArmMeasurement<N>& m) noexcept {
+  return m.velocity.template head<K>();
+}
+template <int K>
+auto reference_position(const TaskReference& r) noexcept {
+  return r.p.template head<K>();
+}
+template <int K>
+auto reference_velocity(const TaskReference& r) noexcept {
+  return r.p_dot.template head<K>();
+}
+template <int K>
+auto reference_acceleration(const TaskReference& r) noexcept {
+  return r.p_ddot.template head<K>();
+}
 
 /// What a task space computes for the controller (see the header comment).
 template <int M, int N>
