@@ -350,13 +350,10 @@ def task_targets(t: dict, tl: dict | None, py: dict | None) -> str:
     if ur5:
         out.append(f"| UR5 pose step (for the record) | {_ns(ur5['batch']['median'])} | - |")
     if tl:
-        for r in tl["ratios"]:
-            if r["name"].startswith("TaskController paper / reference Controller paper, V on") or \
-               r["name"].startswith("Controller paper, V on") or r["name"].startswith("TaskController paper / "
-                                                                                       "reference Controller paper, no V"):
-                v = r["median_of_round_ratios"]
-                out.append(f"| two-link: {r['name']} <= 1.0 | {v:.2f}x (median of {tl['rounds']} round ratios) | "
-                           f"{_verdict(v <= 1.0)} |")
+        for r in tl["ratios"]:  # every pairing: rac::Controller and the generic law, with V and without
+            v = r["median_of_round_ratios"]
+            out.append(f"| two-link: {r['name']} <= 1.0 | {v:.2f}x (median of {tl['rounds']} round ratios) | "
+                       f"{_verdict(v <= 1.0)} |")
     if py:
         loop = _py(py, "rac.simulate('panda_payload') 10 s")
         ratio = _py(py, "rac.simulate('panda_payload') / MuJoCo rollout (10 000 mj_step)")

@@ -65,16 +65,18 @@ class Controller {
 
   /// One control period. Returns the output (valid until the next call).
   const ControlOutput& step(const Measurement& m, const Reference& r) noexcept {
-    if (cfg_.has_true_parameters) P_before_ = P_hat();
-    return finish(gen_.step(m, r));
+    if (!cfg_.has_true_parameters) return gen_.step(m, r);  // the law alone: no V
+    P_before_ = P_hat();
+    return with_lyapunov(gen_.step(m, r));
   }
 
   /// The same period for a caller that already holds tq = trig(m.q) (the closed loop
   /// shares the plant's): saves one sin/cos pair per angle. Identical to step(m, r)
   /// when tq == trig(m.q); ignored on the fault path.
   const ControlOutput& step(const Measurement& m, const Reference& r, const Trig& tq) noexcept {
-    if (cfg_.has_true_parameters) P_before_ = P_hat();
-    return finish(gen_.step(m, r, tq));
+    if (!cfg_.has_true_parameters) return gen_.step(m, r, tq);
+    P_before_ = P_hat();
+    return with_lyapunov(gen_.step(m, r, tq));
   }
 
   /// eq. (28) with Gamma^-1: V = e'e/2 + Z_q' M Z_q / 2 + P_tilde' Gamma^-1 P_tilde / 2
@@ -117,8 +119,8 @@ class Controller {
   }
 
   // V of eq. (28) from the true parameters, at the estimate the step used.
-  const ControlOutput& finish(const ControlOutput& o) noexcept {
-    if (cfg_.has_true_parameters && !status::is_fault(o.status))
+  const ControlOutput& with_lyapunov(const ControlOutput& o) noexcept {
+    if (!status::is_fault(o.status))
       gen_.record_lyapunov(lyapunov(o.e, o.Z_q, mass_matrix(cfg_.theta_true, gen_.model().trig_state()),
                                     theta_tilde0_ - P_before_));
     return o;

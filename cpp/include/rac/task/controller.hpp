@@ -51,6 +51,10 @@
 // holds, and status::kSingular says so. For M = N the null-space terms vanish and
 // the law is the paper's (qdd_p = J^-1 (X_ddot_p - J_dot qd_p), docs/errata.md C1).
 //
+// step(m, r) takes an ArmMeasurement<N> and a TaskReference, or any types with their
+// accessors (rac/task/task_types.hpp): rac::Controller passes the paper's two-link
+// Measurement and Reference through without a copy.
+//
 // Diagnostics cost nothing when unread: the Lyapunov function V is not computed in
 // step(); call lyapunov() with the true M and P~ when you want it (simulation only).
 #pragma once
@@ -366,7 +370,9 @@ class TaskController {
  private:
   template <class Meas, class Ref, class Update>
   const Output& step_impl(const Meas& m, const Ref& r, const Update& update_model) noexcept {
-    const double t_now = static_cast<double>(k_++) * cfg_.dt;  // every period counts, faulted or not
+    // The clock of the posture excitation (redundant arms): every period counts, faulted or not.
+    double t_now = 0.0;
+    if constexpr (N > M) t_now = static_cast<double>(k_++) * cfg_.dt;
     (void)t_now;
     Output& o = out_;
     o.saturated = o.projected = false;
@@ -435,8 +441,7 @@ class TaskController {
           o.u_a = W_ * P_hat_;
         }
         if (!extended_) {
-          drive_.noalias() = W_.transpose() * o.Z_q;
-          P_dot_ = gamma_times(drive_);
+          drive_.noalias() = W_.transpose() * o.Z_q;  // P_hat' = Gamma drive_ (eq. 36), below
         }
         tau += o.u_a;
       } else {
@@ -445,10 +450,11 @@ class TaskController {
       if (robust_) {
         o.rho = cfg_.rho_mode == RhoMode::constant ? cfg_.rho : cfg_.xi_f0 + cfg_.xi_f1 * m.qd.norm() + cfg_.xi_t;
         const double n = o.Z_q.norm();
-        if (cfg_.robust_mode == RobustMode::discontinuous)
-          o.u_r = n > 0.0 ? VecN(o.rho / n * o.Z_q) : VecN::Zero();  // eq. (36)
-        else
-          o.u_r = (o.rho / std::max(n, cfg_.boundary_layer)) * o.Z_q;  // docs/errata.md C6
+        // eq. (36) (u_r = 0 at Z_q = 0), or the boundary layer of docs/errata.md C6; one
+        // gain times Z_q either way (no vector temporary on the torque's critical path).
+        const double g = cfg_.robust_mode == RobustMode::discontinuous ? (n > 0.0 ? o.rho / n : 0.0)
+                                                                        : o.rho / std::max(n, cfg_.boundary_layer);
+        o.u_r = g * o.Z_q;
         tau += o.u_r;
       } else {
         o.u_r.setZero();
@@ -481,7 +487,12 @@ class TaskController {
     }
     if (adapt && !extended_ && !freeze) {
       update = true;
-      P_next_ = P_hat_ + cfg_.dt * P_dot_;
+      if (Gamma_diagonal_) {
+        P_next_ = P_hat_ + cfg_.dt * Gamma_diag_.cwiseProduct(drive_);
+      } else {
+        P_dot_.noalias() = cfg_.Gamma * drive_;
+        P_next_ = P_hat_ + cfg_.dt * P_dot_;
+      }
       if (cfg_.consistent_block >= 0) {
         if (consistent_update()) {
           o.projected = true;
@@ -560,9 +571,7 @@ class TaskController {
  private:
   template <class V>
   static bool within(const V& v, double L) noexcept {
-    bool ok = true;
-    for (Eigen::Index i = 0; i < v.size(); ++i) ok &= std::abs(v.coeff(i)) <= L;
-    return ok;
+    return (v.array().abs() <= L).all();  // false for NaN
   }
   // Only what the task reads is checked (a planar task never reads R, omega, p.z).
   static constexpr int kPd = Task::position_dim;
@@ -613,6 +622,7 @@ class TaskController {
       if (!adaptation::bregman_step(pi, y, cfg_.consistent_gain, cfg_.dt)) acted = true;
       acted |= adaptation::project_consistent(pi, cfg_.consistent_prior);
     } else {
+      P_dot_ = gamma_times(drive_);
       pi += cfg_.dt * P_dot_.template segment<10>(b0);  // the gradient step with Gamma's block
       acted |= adaptation::project_consistent(pi, cfg_.consistent_prior);
     }
