@@ -146,7 +146,7 @@ class Controller {
       need(all_finite(Vec5(theta_k_ + cfg_.P_min)) && all_finite(Vec5(theta_k_ + cfg_.P_max)),
            "P_min/P_max give a non-finite theta_k + P");
     if (cfg_.has_true_parameters)
-      need(all_finite(Vec5(cfg_.theta_true - theta_k_)), "theta_true - theta_k is not finite");
+      need(all_finite(theta_tilde0_), "theta_true - theta_k is not finite");
   }
 
   ControllerConfig cfg_;

@@ -33,9 +33,9 @@ struct DampedInverse {
   MatJp Jp;          ///< J^+ (N x M)
   MatA A_inv = MatA::Zero();  ///< (J J^T + lambda^2 I)^-1 (2 x 2 square case: only when damped)
   double w = 0.0;    ///< manipulability sqrt(det(J J^T)) (|det J| for 2 x 2)
-  bool damped = false;
 
-  /// Compute J^+ for J. `det2` is det J, used only when M == N == 2. Returns `damped`.
+  /// Compute J^+ for J. `det2` is det J, used only when M == N == 2. Returns whether damping acted
+  /// (the caller raises status::kSingular).
   EIGEN_ALWAYS_INLINE bool compute(const MatJ& J, double w0, double damping, double det2 = 0.0) noexcept {
     if constexpr (M == 2 && N == 2) {
       // Closed form J^-1 = adj(J) / det J.
@@ -43,7 +43,6 @@ struct DampedInverse {
       if (w >= w0) {
         Jp << J(1, 1), -J(0, 1), -J(1, 0), J(0, 0);
         Jp /= det2;  // A_inv is not needed (and not written): a square arm has no null space
-        damped = false;
         return false;
       }
       const double ratio = det2 / w0;
@@ -56,7 +55,6 @@ struct DampedInverse {
       Ainv << A(1, 1), -A(0, 1), -A(1, 0), A(0, 0);
       A_inv = Ainv * inv_det_A;
       Jp = J.transpose() * A_inv;
-      damped = true;
       return true;
     } else {
       MatA A = J * J.transpose();
@@ -68,7 +66,7 @@ struct DampedInverse {
         det = det * det;
       }
       w = std::sqrt(std::max(det, 0.0));
-      damped = !(w >= w0);
+      const bool damped = !(w >= w0);
       if (damped) {
         const double r = w / w0;
         const double lambda2 = damping * damping * (1.0 - r * r);
