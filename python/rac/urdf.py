@@ -1,10 +1,33 @@
 """rac.urdf: a URDF file -> the description of one serial chain (configuration time).
 
-The URDF is parsed by yourdfpy (a maintained parser); this module only walks the
-kinematic tree and applies the rules below, producing a :class:`ChainDescription`
-in the conventions of ``cpp/include/rac/chain/description.hpp`` (the same as
-Pinocchio's, so that every number can be cross-checked against
+The file is read with the standard library's expat (``xml.parsers.expat``), strictly,
+and the kinematic tree is walked with the rules below, producing a
+:class:`ChainDescription` in the conventions of ``cpp/include/rac/chain/description.hpp``
+(the same as Pinocchio's, so that every number can be cross-checked against
 ``pinocchio.buildModelFromUrdf``):
+
+* Reading. The file must be well-formed XML (UTF-8 unless its XML declaration names
+  another encoding expat knows) whose document element is ``<robot name=...>``.
+  Refused, with a ``ValueError`` naming the file and the line (and column): malformed
+  XML (a truncated file, a stray ``<``, an empty file, bytes that are not the declared
+  encoding), a ``<!DOCTYPE>`` (so no DTD, no entity declarations, no external
+  entities; a reference to an undefined entity is malformed XML), an XInclude
+  element, an undeclared namespace prefix, a file larger than ``MAX_FILE_BYTES``
+  (64 MiB), a comment, attribute value or run of text longer than ``MAX_TEXT_CHARS``
+  (2**20 characters), a ``<link>`` or ``<joint>`` without ``name``, a joint without
+  ``type``, ``<parent link>`` or ``<child link>``, a ``<mimic>`` without ``joint``, a
+  non-numeric attribute rac reads, an ``xyz``/``rpy`` that is not 3 numbers. Nothing
+  is recovered: the file loads whole or not at all. Elements rac does not read
+  (visuals, collisions, materials, transmissions, ``<gazebo>``, other namespaces) are
+  checked for well-formedness and ignored. Only the first ``<origin>``, ``<axis>``,
+  ``<limit>``, ``<dynamics>``, ``<mimic>`` of a joint and the first ``<inertial>`` of
+  a link (and its first ``<origin>``, ``<mass>``, ``<inertia>``) are read. Defaults:
+  ``<origin>`` xyz and rpy 0; ``<axis>`` (1, 0, 0); an ``<inertia>`` attribute left
+  out is 1 for a moment, 0 for a product; ``<mass>`` without value 0; a link without
+  ``<inertial>`` (or without ``<mass>``) has no mass. ``rpy`` is the rotation
+  Rz(yaw) Ry(pitch) Rx(roll). These are the rules of yourdfpy (rac's parser up to
+  0.2.0), with its float operations: a file it read without recovering gives the same
+  description to the bit.
 
 * Frames. Joint i's frame F_i is the frame of its URDF child link. ``placement`` is
   the 4x4 pose of F_i in F_{i-1} at q_i = 0 (F_0 = the frame of ``base_link``) with
@@ -40,6 +63,9 @@ Pinocchio's, so that every number can be cross-checked against
   (``SerialChain`` needs m > 0 per link; Pinocchio would accept it). A point mass
   (zero rotational inertia) is allowed; whether the assembled mass matrix is
   positive definite is checked by :class:`rac.Arm`.
+* Cost. The tree walk (loop check, path, merged bodies) is linear in the number of
+  links and uses no recursion: thousands of fixed joints in a row (in the chain or
+  below ``tip_link``) load.
 * Defaults, reported in ``ChainDescription.notes`` (not as warnings): a missing or
   zero effort or velocity limit is +inf; a continuous joint has position limits
   -inf..+inf; missing ``<dynamics>`` damping/friction are 0.
@@ -118,6 +144,10 @@ class ChainDescription:
 # ---------------------------------------------------------------------------------------
 # Small rigid-body helpers (4x4 homogeneous transforms, numpy).
 
+_I3, _I4 = np.eye(3), np.eye(4)
+_I3.setflags(write=False)
+_I4.setflags(write=False)
+
 
 def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
     """Rotation matrix about the unit `axis` by `angle` (Rodrigues)."""
@@ -149,13 +179,13 @@ def _link_parameters(T: np.ndarray, mass: float, com: np.ndarray, I_c: np.ndarra
     about the centre of mass, in that frame, is I_c."""
     R = T[:3, :3] @ com[:3, :3]
     c = T[:3, :3] @ com[:3, 3] + T[:3, 3]
-    I = R @ I_c @ R.T + mass * (np.dot(c, c) * np.eye(3) - np.outer(c, c))
+    I = R @ I_c @ R.T + mass * (np.dot(c, c) * _I3 - np.outer(c, c))
     h = mass * c
     return np.array([mass, h[0], h[1], h[2], I[0, 0], I[0, 1], I[1, 1], I[0, 2], I[1, 2], I[2, 2]])
 
 
 def _check_link_inertia(link) -> tuple:
-    """(mass, com 4x4, I_c 3x3) of a yourdfpy Link, validated; ValueError naming the link."""
+    """(mass, com 4x4, I_c 3x3) of a link, validated; ValueError naming the link."""
     inertial = link.inertial
     if inertial is None:
         return 0.0, np.eye(4), np.zeros((3, 3))
@@ -189,6 +219,301 @@ def _float_or(value, default: float) -> float:
 
 
 # ---------------------------------------------------------------------------------------
+# The XML reader: the standard library's expat, strict, no DTD. Only the elements rac
+# reads are kept (robot > link > inertial > origin/mass/inertia, robot > joint >
+# parent/child/origin/axis/limit/dynamics/mimic); every other element is checked for
+# well-formedness and dropped. The numbers are converted with the operations yourdfpy
+# (the former parser) used, so that every description is the same to the bit.
+
+#: Largest URDF file read [bytes]; a 20 000-link chain with inertias is about 9 MB.
+MAX_FILE_BYTES = 64 * 2**20
+#: Longest comment, attribute value or run of character data [characters].
+MAX_TEXT_CHARS = 2**20
+
+_PIECE = 2**20  # bytes handed to expat at a time
+_MARKUP = ((b"<!--", "comment"), (b"<![CDATA[", "CDATA section"), (b"<?", "processing instruction"),
+           (b"<!", "declaration"), (b"<", "tag"))
+_XINCLUDE = ("http://www.w3.org/2001/XInclude", "http://www.w3.org/2003/XInclude")
+_KEEP = {  # parent tag -> the child tags read (None: the document, whose element must be <robot>)
+    None: ("robot",),
+    "robot": ("link", "joint"),
+    "link": ("inertial",),
+    "inertial": ("origin", "mass", "inertia"),
+    "joint": ("parent", "child", "origin", "axis", "limit", "dynamics", "mimic"),
+}
+
+
+class _Element:
+    __slots__ = ("tag", "attrib", "line", "children")
+
+    def __init__(self, tag: str, attrib: dict, line: int):
+        self.tag, self.attrib, self.line, self.children = tag, attrib, line, []
+
+    def find(self, tag: str):
+        """The first child element `tag` (the one yourdfpy read), or None."""
+        for c in self.children:
+            if c.tag == tag:
+                return c
+        return None
+
+    def get(self, key: str, default=None):
+        return self.attrib.get(key, default)
+
+
+def _name(tag: str) -> str:
+    """expat's "uri}local" as ElementTree spells it, "{uri}local"."""
+    return "{" + tag if "}" in tag else tag
+
+
+class _Refused(Exception):
+    def __init__(self, line: int, column: int, reason: str):
+        super().__init__(reason)
+        self.line, self.column, self.reason = line, column, reason
+
+
+def _parse_xml(path: str) -> _Element:
+    """The document element of the file, kept elements only; ValueError naming the file
+    and the line for anything that is not well-formed, DTD-free, namespace-valid XML."""
+    from xml.parsers import expat  # the standard library's (pyexpat); imported here: `import rac` stays light
+
+    with open(path, "rb") as f:
+        too_big = os.fstat(f.fileno()).st_size > MAX_FILE_BYTES
+        data = b"" if too_big else f.read(MAX_FILE_BYTES + 1)
+    if too_big or len(data) > MAX_FILE_BYTES:
+        raise ValueError(f"{path}: not a readable URDF: larger than {MAX_FILE_BYTES} bytes (rac.urdf.MAX_FILE_BYTES)")
+    p = expat.ParserCreate(namespace_separator="}")  # "{uri}tag" is spelled "uri}tag"
+    p.buffer_text = True
+    p.SetParamEntityParsing(expat.XML_PARAM_ENTITY_PARSING_NEVER)
+    document = _Element(None, {}, 0)
+    stack: List[Optional[_Element]] = [document]  # None: inside an element that is not kept
+    text = [0]  # characters of the current run of character data
+    keep, new_element, limit = _KEEP, _Element, MAX_TEXT_CHARS
+
+    def refuse(reason: str):
+        raise _Refused(p.CurrentLineNumber, p.CurrentColumnNumber + 1, reason)
+
+    def start(tag, attrib):
+        text[0] = 0
+        if "}" in tag and tag.partition("}")[0] in _XINCLUDE:
+            refuse(f"XInclude (<{_name(tag)}>) is refused: a URDF is one file")
+        if attrib and max(map(len, attrib.values())) > limit:
+            k = max(attrib, key=lambda k: len(attrib[k]))
+            refuse(f"attribute '{_name(k)}' of <{_name(tag)}> has more than {limit} characters")
+        parent = stack[-1]
+        if parent is not None:
+            if tag in keep[parent.tag]:
+                el = new_element(tag, attrib, p.CurrentLineNumber)
+                parent.children.append(el)
+                stack.append(el)
+                return
+            if parent is document:
+                refuse(f"the document element is <{_name(tag)}>, not <robot>")
+        stack.append(None)
+
+    def end(tag):
+        text[0] = 0
+        stack.pop()
+
+    def characters(data):
+        text[0] += len(data)
+        if text[0] > limit:
+            refuse(f"more than {limit} characters of text in a row")
+
+    def comment(data):
+        if len(data) > limit:
+            refuse(f"a comment of more than {limit} characters")
+
+    def doctype(name, *_):
+        refuse(f"a DOCTYPE declaration (<!DOCTYPE {name} ...>) is refused: no DTD, no entity declarations")
+
+    def entity(name, *_):
+        refuse(f"an entity declaration ('{name}') is refused")
+
+    def external(*_):
+        refuse("an external entity reference is refused")
+
+    p.StartElementHandler, p.EndElementHandler = start, end
+    p.CharacterDataHandler, p.CommentHandler = characters, comment
+    p.StartDoctypeDeclHandler, p.EntityDeclHandler = doctype, entity
+    p.UnparsedEntityDeclHandler = p.NotationDeclHandler = entity
+    p.ExternalEntityRefHandler = external
+    try:
+        # In pieces: a piece of markup still unfinished after 4 * MAX_TEXT_CHARS bytes (at
+        # least MAX_TEXT_CHARS characters in any encoding) is refused before it is complete.
+        for i in range(0, len(data), _PIECE):
+            p.Parse(data[i:i + _PIECE], False)
+            at = p.CurrentByteIndex
+            if at >= 0 and min(i + _PIECE, len(data)) - at > 4 * limit:
+                kind = next((k for m, k in _MARKUP if data.startswith(m, at)), "piece of markup")
+                refuse(f"a {kind} of more than {limit} characters")
+        p.Parse(b"", True)
+    except _Refused as e:
+        raise ValueError(f"{path}: line {e.line}, column {e.column}: not a readable URDF: {e.reason}") from None
+    except expat.ExpatError as e:
+        raise ValueError(f"{path}: line {e.lineno}, column {e.offset + 1}: not a readable URDF: malformed XML "
+                         f"({expat.ErrorString(e.code)})") from None
+    return document.children[0]
+
+
+class _Bad(Exception):
+    """An attribute rac cannot read; raised with the element, turned into a ValueError."""
+
+    def __init__(self, el: _Element, reason: str):
+        super().__init__(reason)
+        self.el, self.reason = el, reason
+
+
+def _required(el: _Element, key: str) -> str:
+    v = el.get(key)
+    if v is None:
+        raise _Bad(el, f"<{el.tag}> has no '{key}' attribute")
+    return v
+
+
+def _float_attr(el: _Element, key: str, default=None):
+    """float(attribute), or `default` when absent (yourdfpy's _str2float)."""
+    v = el.get(key, default)
+    if v is None:
+        return None
+    try:
+        return float(v)
+    except ValueError:
+        raise _Bad(el, f"<{el.tag} {key}=\"{v}\">: not a number") from None
+
+
+def _vector3(el: _Element, key: str, default: str) -> np.ndarray:
+    v = el.get(key, default)
+    try:
+        a = np.array(list(map(float, v.split())))
+    except ValueError:
+        raise _Bad(el, f"<{el.tag} {key}=\"{v}\">: not 3 numbers") from None
+    if a.shape != (3,):
+        raise _Bad(el, f"<{el.tag} {key}=\"{v}\">: {a.size} numbers, not 3")
+    return a
+
+
+def _euler_sxyz(ai, aj, ak) -> np.ndarray:
+    """4x4 rotation of static-axes roll ai, pitch aj, yaw ak (R = Rz(ak) Ry(aj) Rx(ai)), with
+    the float operations of trimesh.transformations.euler_matrix(ai, aj, ak, 'sxyz')."""
+    si, sj, sk = np.sin(ai), np.sin(aj), np.sin(ak)
+    ci, cj, ck = np.cos(ai), np.cos(aj), np.cos(ak)
+    cc, cs = ci * ck, ci * sk
+    sc, ss = si * ck, si * sk
+    M = _I4.copy()
+    M[0, 0] = cj * ck
+    M[0, 1] = sj * sc - cs
+    M[0, 2] = sj * cc + ss
+    M[1, 0] = cj * sk
+    M[1, 1] = sj * ss + cc
+    M[1, 2] = sj * cs - sc
+    M[2, 0] = -sj
+    M[2, 1] = cj * si
+    M[2, 2] = cj * ci
+    return M
+
+
+def _origin(el: Optional[_Element]) -> Optional[np.ndarray]:
+    """4x4 pose of <origin xyz rpy> (None when absent), as trimesh.transformations.compose_matrix
+    (translate=xyz, angles=rpy) forms it."""
+    if el is None:
+        return None
+    xyz = _vector3(el, "xyz", "0 0 0")
+    rpy = _vector3(el, "rpy", "0 0 0")
+    T = _I4.copy()
+    T[:3, 3] = xyz[:3]
+    M = np.dot(_I4, T)
+    M = np.dot(M, _euler_sxyz(rpy[0], rpy[1], rpy[2]))
+    M /= M[3, 3]
+    return M
+
+
+class _Inertial:
+    __slots__ = ("origin", "mass", "inertia")
+
+    def __init__(self, el: _Element):
+        self.origin = _origin(el.find("origin"))
+        m = el.find("mass")
+        self.mass = None if m is None else _float_attr(m, "value", 0.0)
+        x = el.find("inertia")
+        self.inertia = None
+        if x is not None:  # a missing moment is 1, a missing product 0 (yourdfpy's defaults)
+            g = x.attrib.get
+            xx, yy, zz = g("ixx", 1.0), g("iyy", 1.0), g("izz", 1.0)
+            xy, xz, yz = g("ixy", 0.0), g("ixz", 0.0), g("iyz", 0.0)
+            try:
+                self.inertia = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]], dtype=np.float64)
+            except ValueError:
+                for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
+                    _float_attr(x, k)  # names the non-number
+                raise
+
+
+class _Link:
+    __slots__ = ("name", "line", "inertial")
+
+    def __init__(self, el: _Element):
+        self.name, self.line = _required(el, "name"), el.line
+        i = el.find("inertial")
+        self.inertial = None if i is None else _Inertial(i)
+
+
+class _Limit:
+    __slots__ = ("lower", "upper", "velocity", "effort")
+
+    def __init__(self, el: _Element):
+        self.lower, self.upper = _float_attr(el, "lower"), _float_attr(el, "upper")
+        self.velocity, self.effort = _float_attr(el, "velocity"), _float_attr(el, "effort")
+
+
+class _Dynamics:
+    __slots__ = ("damping", "friction")
+
+    def __init__(self, el: _Element):
+        self.damping, self.friction = _float_attr(el, "damping"), _float_attr(el, "friction")
+
+
+class _Mimic:
+    __slots__ = ("joint", "multiplier", "offset")
+
+    def __init__(self, el: _Element):
+        self.joint = _required(el, "joint")
+        self.multiplier, self.offset = _float_attr(el, "multiplier", 1.0), _float_attr(el, "offset", 0.0)
+
+
+class _Joint:
+    __slots__ = ("name", "line", "type", "parent", "child", "origin", "axis", "limit", "dynamics", "mimic")
+
+    def __init__(self, el: _Element):
+        self.name, self.line = _required(el, "name"), el.line
+        self.type = _required(el, "type")
+        for role in ("parent", "child"):
+            r = el.find(role)
+            if r is None:
+                raise _Bad(el, f"joint '{self.name}' has no <{role}>")
+            setattr(self, role, _required(r, "link"))
+        self.origin = _origin(el.find("origin"))
+        a = el.find("axis")
+        self.axis = np.array([1.0, 0, 0]) if a is None else _vector3(a, "xyz", "1 0 0")
+        sub = {t: el.find(t) for t in ("limit", "dynamics", "mimic")}
+        self.limit = None if sub["limit"] is None else _Limit(sub["limit"])
+        self.dynamics = None if sub["dynamics"] is None else _Dynamics(sub["dynamics"])
+        self.mimic = None if sub["mimic"] is None else _Mimic(sub["mimic"])
+
+
+class _Robot:
+    __slots__ = ("name", "links", "joints")
+
+    def __init__(self, path: str):
+        root = _parse_xml(path)
+        try:
+            self.name = _required(root, "name")
+            self.links = [_Link(e) for e in root.children if e.tag == "link"]
+            self.joints = [_Joint(e) for e in root.children if e.tag == "joint"]
+        except _Bad as e:
+            raise ValueError(f"{path}: line {e.el.line}: not a readable URDF: {e.reason}") from None
+
+
+# ---------------------------------------------------------------------------------------
 
 
 def load_urdf(path, base_link: str, tip_link: str, locked_joints: Optional[Mapping[str, float]] = None,
@@ -200,17 +525,10 @@ def load_urdf(path, base_link: str, tip_link: str, locked_joints: Optional[Mappi
     frame of `base_link` [m/s^2]. Returns a :class:`ChainDescription`; raises ValueError
     naming the offending element (module docstring), FileNotFoundError for a missing file.
     """
-    import yourdfpy  # a runtime dependency; imported here so that `import rac` stays light
-
     path = os.fspath(path)
     if not os.path.isfile(path):
         raise FileNotFoundError(f"URDF file not found: {path}")
-    try:
-        urdf = yourdfpy.URDF.load(path, build_scene_graph=False, build_collision_scene_graph=False,
-                                  load_meshes=False, load_collision_meshes=False)
-    except (KeyError, AttributeError, TypeError, ValueError) as e:
-        raise ValueError(f"{path}: not a readable URDF ({type(e).__name__}: {e})") from e
-    robot = urdf.robot
+    robot = _Robot(path)
     g = np.asarray(gravity, dtype=float)
     if g.shape != (3,) or not np.all(np.isfinite(g)):
         raise ValueError(f"gravity must be 3 finite numbers (got {gravity!r})")
@@ -239,13 +557,18 @@ def load_urdf(path, base_link: str, tip_link: str, locked_joints: Optional[Mappi
                              f"'{j.name}'): a kinematic loop, which a serial chain cannot hold")
         parent_joint[j.child] = j
         children[j.parent].append(j)
-    for start in links:  # a cycle of parent pointers (every link has at most one parent)
-        seen, ln = set(), start
-        while ln in parent_joint:
-            if ln in seen:
+    # A cycle of parent pointers (every link has at most one parent): walk up from each link
+    # until a link already known to reach a root; each link is walked over once.
+    reaches_root = set()
+    for start in links:
+        walk, on_walk, ln = [], set(), start
+        while ln in parent_joint and ln not in reaches_root:
+            if ln in on_walk:
                 raise ValueError(f"kinematic loop through link '{ln}' (joint '{parent_joint[ln].name}')")
-            seen.add(ln)
+            walk.append(ln)
+            on_walk.add(ln)
             ln = parent_joint[ln].parent
+        reaches_root.update(walk)
     for role, ln in (("base_link", base_link), ("tip_link", tip_link)):
         if ln not in links:
             raise ValueError(f"{role} '{ln}' is not a link of robot '{robot.name}'")
@@ -325,17 +648,25 @@ def load_urdf(path, base_link: str, tip_link: str, locked_joints: Optional[Mappi
     notes: List[str] = []
 
     # --- bodies rigidly attached to each moving link --------------------------------------
-    def collect(link_name: str, T: np.ndarray, acc: np.ndarray) -> np.ndarray:
-        """Adds the parameters (in F) of `link_name` (pose T in F) and of everything rigidly
-        attached below it, stopping at the next moving joint of the chain."""
-        mass, com, I_c = _check_link_inertia(links[link_name])
-        if mass != 0.0:
-            acc = acc + _link_parameters(T, mass, com, I_c)
-        for cj in children[link_name]:
+    def collect(link_name: str) -> np.ndarray:
+        """The parameters, in the frame of `link_name`, of that link and of everything rigidly
+        attached below it, stopping at the next moving joint of the chain. Depth first, children
+        in file order, on an explicit stack (a branch may be thousands of links deep)."""
+        acc = np.zeros(10)
+        stack = [(link_name, np.eye(4))]  # (link, its pose in the frame of link_name) or (joint, parent's pose)
+        while stack:
+            item, T = stack.pop()
+            if isinstance(item, str):
+                mass, com, I_c = _check_link_inertia(links[item])
+                if mass != 0.0:
+                    acc = acc + _link_parameters(T, mass, com, I_c)
+                stack.extend((cj, T) for cj in reversed(children[item]))
+                continue
+            cj = item
             if cj.name in moving_names:
                 continue
             if cj.type == "fixed" or cj.name in locked:
-                acc = collect(cj.child, T @ fold(cj), acc)
+                stack.append((cj.child, T @ fold(cj)))
             else:
                 kind = "mimic " if cj.mimic is not None else ""
                 raise ValueError(f"joint '{cj.name}' ({kind}{cj.type}, child of link '{cj.parent}') is movable and "
@@ -390,7 +721,7 @@ def load_urdf(path, base_link: str, tip_link: str, locked_joints: Optional[Mappi
         for what, v in (("damping", damping), ("friction", friction)):
             if not (math.isfinite(v) and v >= 0.0):
                 raise ValueError(f"joint '{j.name}': <dynamics> {what} must be finite and >= 0 (got {v})")
-        inertia = collect(j.child, np.eye(4), np.zeros(10))
+        inertia = collect(j.child)
         if not inertia[0] > 0.0:
             raise ValueError(f"link '{j.child}' (moved by joint '{j.name}') has no mass, counting every body rigidly "
                              "attached to it: a moving link needs mass > 0 (merge a massless link into its "
@@ -401,19 +732,17 @@ def load_urdf(path, base_link: str, tip_link: str, locked_joints: Optional[Mappi
             effort=float(eff), damping=damping, friction=friction))
         prev_link = j.child
     tip = between(prev_link, None) if prev_link != tip_link else np.eye(4)
-    for name in locked:
-        j = joints[name]
-        if name not in on_path and not _below(j.parent, moving[0].child, parent_joint):
-            notes.append(f"locked joint '{name}' moves no body of the chain (it hangs on the base)")
+    off_path = [name for name in locked if name not in on_path]
+    if off_path:
+        below_first = {moving[0].child}  # the links below the first moving joint
+        stack = [moving[0].child]
+        while stack:
+            for cj in children[stack.pop()]:
+                below_first.add(cj.child)
+                stack.append(cj.child)
+        for name in off_path:
+            if joints[name].parent not in below_first:
+                notes.append(f"locked joint '{name}' moves no body of the chain (it hangs on the base)")
     return ChainDescription(name=robot.name, base_link=base_link, tip_link=tip_link, joints=descs, tip=tip,
                             gravity=g, notes=notes)
 
-
-def _below(link: str, ancestor: str, parent_joint) -> bool:
-    """True when `link` is `ancestor` or lies below it in the tree."""
-    while True:
-        if link == ancestor:
-            return True
-        if link not in parent_joint:
-            return False
-        link = parent_joint[link].parent

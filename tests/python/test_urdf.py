@@ -401,3 +401,202 @@ def test_locked_joint_on_the_base_is_noted(tmp_path):
     assert d.dof == 2
     d = ru.load_urdf(write(tmp_path, body), "base", "b", {"jcam": 0.5})
     assert any("jcam" in n and "base" in n for n in d.notes)
+
+
+# --------------------------------------------------------------------------------------
+# Reading: strict XML (expat), refused with the file and the line
+
+
+GOOD = ('<?xml version="1.0"?>\n<robot name="robot">\n' + "\n".join(
+    [LINK.format("base"), LINK.format("a"), LINK.format("b"), rev("ja", "base", "a"), rev("jb", "a", "b")])
+    + "\n</robot>\n")
+
+
+def _bad_file(tmp_path, data: bytes):
+    p = tmp_path / "bad.urdf"
+    p.write_bytes(data)
+    return p
+
+
+def _line_of(text: str, needle: str) -> int:
+    return text[:text.index(needle)].count("\n") + 1
+
+
+# (name, file bytes, line the message must name, regex the message must match)
+MALFORMED = [
+    ("empty", b"", 1, "malformed XML .*no element found"),
+    ("truncated inside a link", GOOD[:GOOD.index('<link name="b">') + 40].encode(), 5, "malformed XML"),
+    ("a stray <", GOOD.replace('<link name="a">', '<link name="a"> < ').encode(), 4, "malformed XML"),
+    ("an unclosed element", GOOD.replace("</robot>", "").encode(), 9, "malformed XML .*no element found"),
+    ("not UTF-8", GOOD.replace('name="b"', 'name="b\xe9\xff"').encode("latin-1"), 5, "malformed XML"),
+    ("binary", b"\x00\x01\x02<robot>", 1, "malformed XML"),
+    ("an undefined entity", GOOD.replace('name="a">', 'name="&a;">').encode(), 4,
+     "malformed XML .*undefined entity"),
+    ("a DOCTYPE", GOOD.replace("<robot", '<!DOCTYPE robot [<!ENTITY a "aaaa">]>\n<robot').encode(), 2,
+     "DOCTYPE declaration .* refused"),
+    ("entity expansion", ('<?xml version="1.0"?>\n<!DOCTYPE lolz [<!ENTITY lol "lol">'
+                          '<!ENTITY lol2 "&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;">]>\n'
+                          '<robot name="&lol2;"/>').encode(), 2, "DOCTYPE declaration .* refused"),
+    ("an external entity", ('<?xml version="1.0"?>\n<!DOCTYPE robot [<!ENTITY x SYSTEM "file:///etc/passwd">]>'
+                            '\n<robot name="&x;"/>').encode(), 2, "DOCTYPE declaration .* refused"),
+    ("an external DTD", b'<?xml version="1.0"?>\n<!DOCTYPE robot SYSTEM "robot.dtd">\n<robot name="r"/>', 2,
+     "DOCTYPE declaration .* refused"),
+    ("XInclude", GOOD.replace('<robot name="robot">', '<robot name="robot" '
+                              'xmlns:xi="http://www.w3.org/2001/XInclude">\n<xi:include href="arm.urdf"/>').encode(),
+     3, "XInclude .* refused"),
+    ("an undeclared prefix", GOOD.replace("</robot>", "<xacro:include filename='arm.xacro'/></robot>").encode(),
+     8, "malformed XML .*unbound prefix"),
+    ("not a robot", b'<?xml version="1.0"?>\n\n<sdf name="r"/>', 3, "document element is <sdf>, not <robot>"),
+    ("a robot without name", GOOD.replace(' name="robot"', "").encode(), 2, "<robot> has no 'name'"),
+    ("a link without name", GOOD.replace('<link name="a">', "<link>").encode(), 4, "<link> has no 'name'"),
+    ("a joint without type", GOOD.replace('name="jb" type="revolute"', 'name="jb"').encode(), 7,
+     "<joint> has no 'type'"),
+    ("a joint without child", GOOD.replace('<child link="b"/>', "").encode(), 7, "joint 'jb' has no <child>"),
+    ("a child without link", GOOD.replace('<child link="b"/>', "<child/>").encode(), 7, "<child> has no 'link'"),
+    ("a non-numeric mass", GOOD.replace('<mass value="1"/>', '<mass value="one"/>', 1).encode(), 3,
+     '<mass value="one">: not a number'),
+    ("a non-numeric limit", GOOD.replace('effort="5"', 'effort="5 N m"', 1).encode(), 6,
+     '<limit effort="5 N m">: not a number'),
+    ("a two-number xyz", GOOD.replace('<axis xyz="0 0 1"/>', '<origin xyz="0 1"/><axis xyz="0 0 1"/>', 1).encode(),
+     6, '<origin xyz="0 1">: 2 numbers, not 3'),
+    ("a four-number axis", GOOD.replace('<axis xyz="0 0 1"/>', '<axis xyz="0 0 1 0"/>', 1).encode(), 6,
+     '<axis xyz="0 0 1 0">: 4 numbers, not 3'),
+]
+
+
+@pytest.mark.parametrize("what, data, line, match", MALFORMED, ids=[m[0] for m in MALFORMED])
+def test_malformed_file_is_refused_with_its_line(tmp_path, what, data, line, match):
+    p = _bad_file(tmp_path, data)
+    with pytest.raises(ValueError, match=match) as e:
+        ru.load_urdf(p, "base", "b")
+    msg = str(e.value)
+    assert msg.startswith(f"{p}: line {line}"), msg
+    assert "not a readable URDF" in msg
+
+
+def test_good_file_of_the_malformed_cases_loads(tmp_path):
+    # the files above differ from this one by the fault alone
+    d = ru.load_urdf(_bad_file(tmp_path, GOOD.encode()), "base", "b")
+    assert d.dof == 2 and d.notes == []
+
+
+def test_truncated_shipped_robot_is_refused(tmp_path):
+    """A file cut anywhere (here: inside each link in turn) is refused, never loaded with
+    the links after the cut missing."""
+    text = (ROBOTS / "ur5.urdf").read_text()
+    starts = [i for i in range(len(text)) if text.startswith("<link ", i)]
+    assert len(starts) > 5
+    for i in starts:
+        cut = text[:i + 20]
+        with pytest.raises(ValueError, match=rf"line {cut.count(chr(10)) + 1}, column \d+: not a readable URDF"):
+            ru.load_urdf(_bad_file(tmp_path, cut.encode()), "base_link", "tool0")
+
+
+def test_oversized_text_is_refused_with_its_line(tmp_path):
+    big = "x" * (50 * 2**20)  # a 50 MB comment
+    data = GOOD.replace('<link name="a">', f'<!--{big}-->\n<link name="a">').encode()
+    with pytest.raises(ValueError, match=r"line 4, column 1: not a readable URDF: a comment of more than 1048576 "):
+        ru.load_urdf(_bad_file(tmp_path, data), "base", "b")
+    data = GOOD.replace('<link name="a">', f'<!--{"x" * (ru.MAX_TEXT_CHARS + 1)}-->\n<link name="a">')
+    with pytest.raises(ValueError, match=r"line 4, column 1: not a readable URDF: a comment of more than 1048576 "):
+        ru.load_urdf(_bad_file(tmp_path, data.encode()), "base", "b")
+    data = GOOD.replace('<robot name="robot">', f'<robot name="robot" note="{"y" * (ru.MAX_TEXT_CHARS + 1)}">')
+    with pytest.raises(ValueError, match="line 2.*attribute 'note' of <robot> has more than 1048576 characters"):
+        ru.load_urdf(_bad_file(tmp_path, data.encode()), "base", "b")
+    data = GOOD.replace('<robot name="robot">', f'<robot name="robot" note="{"y" * (50 * 2**20)}">')
+    with pytest.raises(ValueError, match="line 2, column 1: not a readable URDF: a tag of more than 1048576 characters"):
+        ru.load_urdf(_bad_file(tmp_path, data.encode()), "base", "b")
+    data = GOOD.replace('<link name="a">', '<link name="a">' + "z" * (ru.MAX_TEXT_CHARS + 1))
+    with pytest.raises(ValueError, match="line 4.*characters of text in a row"):
+        ru.load_urdf(_bad_file(tmp_path, data.encode()), "base", "b")
+    p = tmp_path / "huge.urdf"
+    with open(p, "wb") as f:
+        f.truncate(ru.MAX_FILE_BYTES + 1)
+    with pytest.raises(ValueError, match=f"{p}: not a readable URDF: larger than {ru.MAX_FILE_BYTES} bytes"):
+        ru.load_urdf(p, "base", "b")
+
+
+def test_what_rac_does_not_read_is_ignored(tmp_path):
+    """Comments, processing instructions, CDATA, other namespaces and elements rac does not
+    read (visuals, materials, <gazebo>, a second <origin>) leave the description as it is."""
+    ref = ru.load_urdf(_bad_file(tmp_path, GOOD.encode()), "base", "b")
+    text = (GOOD.replace('<robot name="robot">', '<robot name="robot" xmlns:xacro="http://www.ros.org/wiki/xacro">'
+                         '<!-- a comment --><?pi data?><material name="m"><color rgba="1 0 0 1"/></material>'
+                         '<gazebo reference="a"><mu1>0.2</mu1><![CDATA[ <not parsed> ]]></gazebo>'
+                         '<xacro:property name="p" value="1"/>')
+            .replace('<axis xyz="0 0 1"/>', '<origin xyz="0 0 0"/><axis xyz="0 0 1"/><origin xyz="5 5 5"/>'
+                     '<axis xyz="1 0 0"/>', 1)
+            .replace('</joint>', '<limit lower="-9" upper="9" effort="9" velocity="9"/></joint>', 1)
+            .replace('<inertial>', '<visual><geometry><mesh filename="package://x.stl"/></geometry></visual>'
+                                   '<inertial>', 1))
+    text = text.replace('<?xml version="1.0"?>', '<?xml version="1.0" encoding="ISO-8859-1"?>')
+    d = ru.load_urdf(_bad_file(tmp_path, text.encode("latin-1")), "base", "b")
+    for a, b in zip(d.joints, ref.joints):
+        for k, v in a.to_dict().items():
+            np.testing.assert_array_equal(v, b.to_dict()[k])
+
+
+def test_origin_rpy_is_rz_ry_rx(tmp_path):
+    """rpy (roll, pitch, yaw) about the fixed axes: R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    r, p, y = 0.3, -0.7, 1.9
+    joint = rev("jb", "a", "b").replace('<axis', f'<origin xyz="0.1 -0.2 0.3" rpy="{r} {p} {y}"/><axis')
+    d = ru.load_urdf(write(tmp_path, two_link(joint2=joint)), "base", "b")
+    Rx = ru._rotation(np.array([1.0, 0, 0]), r)
+    Ry = ru._rotation(np.array([0, 1.0, 0]), p)
+    Rz = ru._rotation(np.array([0, 0, 1.0]), y)
+    np.testing.assert_allclose(d.joints[1].placement[:3, :3], Rz @ Ry @ Rx, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(d.joints[1].placement[:3, 3], [0.1, -0.2, 0.3])
+    np.testing.assert_array_equal(d.joints[1].placement[3], [0, 0, 0, 1])
+
+
+# --------------------------------------------------------------------------------------
+# The graph walk is linear and iterative: long chains, deep branches, long cycles
+
+FRAME = '<link name="{0}"><inertial><mass value="0.5"/><inertia ixx="0.01" iyy="0.01" izz="0.01"/></inertial></link>'
+
+
+def fixed(name, parent, child):
+    return (f'<joint name="{name}" type="fixed"><parent link="{parent}"/><child link="{child}"/>'
+            f'<origin xyz="0.001 0 0" rpy="0 0 0.001"/></joint>')
+
+
+def test_long_fixed_chain_loads_in_linear_time(tmp_path):
+    """base -ja-> a, then 20 000 fixed joints: the tip is the last link; every body merges into a."""
+    import time
+    n = 20000
+    body = LINK.format("base") + LINK.format("a") + rev("ja", "base", "a")
+    body += "".join(FRAME.format(f"f{i}") for i in range(n))
+    body += fixed("x0", "a", "f0") + "".join(fixed(f"x{i}", f"f{i - 1}", f"f{i}") for i in range(1, n))
+    p = write(tmp_path, body)
+    t = time.process_time()
+    d = ru.load_urdf(p, "base", f"f{n - 1}")
+    cpu = time.process_time() - t
+    assert d.dof == 1 and d.joints[0].inertia[0] == pytest.approx(1.0 + 0.5 * n, rel=1e-12)
+    np.testing.assert_allclose(d.tip[:3, :3], ru._rotation(np.array([0, 0, 1.0]), 0.001 * n), atol=1e-9)
+    # about 1.5 s of CPU on a quiet core (a loaded machine doubles it); rac 0.2.0 spent
+    # 100 s in its quadratic loop check, then its recursive walk overflowed the stack
+    assert cpu < 15.0, cpu
+
+
+def test_deep_tool_below_the_tip_loads(tmp_path):
+    """5 000 fixed links hanging below tip_link (a deep tool) merge into the last moving link."""
+    n = 5000
+    body = two_link() + "".join(FRAME.format(f"f{i}") for i in range(n))
+    body += fixed("x0", "b", "f0") + "".join(fixed(f"x{i}", f"f{i - 1}", f"f{i}") for i in range(1, n))
+    d = ru.load_urdf(write(tmp_path, body), "base", "b")
+    assert d.dof == 2 and d.joints[1].inertia[0] == pytest.approx(1.0 + 0.5 * n, rel=1e-12)
+    np.testing.assert_array_equal(d.tip, np.eye(4))
+    # the same bodies on a side branch with a locked joint at its root
+    body = body.replace(fixed("x0", "b", "f0"), rev("x0", "a", "f0"))
+    d2 = ru.load_urdf(write(tmp_path, body), "base", "b", {"x0": 0.0})
+    assert d2.joints[0].inertia[0] == pytest.approx(1.0 + 0.5 * n, rel=1e-12)
+
+
+def test_long_cycle_is_refused_naming_the_link(tmp_path):
+    """A ring of 20 000 links (each with one parent) hanging nowhere: refused at once."""
+    n = 20000
+    body = two_link() + "".join(f'<link name="r{i}"/>' for i in range(n))
+    body += "".join(f'<joint name="y{i}" type="fixed"><parent link="r{i}"/><child link="r{(i + 1) % n}"/></joint>'
+                    for i in range(n))
+    with pytest.raises(ValueError, match=r"kinematic loop through link 'r\d+' \(joint 'y\d+'\)"):
+        ru.load_urdf(write(tmp_path, body), "base", "b")

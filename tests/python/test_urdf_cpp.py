@@ -6,7 +6,7 @@ tests/cpp/urdf/ is a small CMake project that takes rac from this source tree an
 rac::urdf; its program urdf_to_json prints the description as JSON. Skipped, with the
 reason, when cmake or urdfdom (PyPI cmeel-urdfdom + cmeel-urdfdom-headers, or the
 system's liburdfdom-dev) is not available. Tolerance 1e-14: urdfdom turns rpy into a
-quaternion, yourdfpy into a matrix."""
+quaternion, rac.urdf into a matrix."""
 
 import json
 import math
