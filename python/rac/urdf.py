@@ -225,7 +225,7 @@ def _float_or(value, default: float) -> float:
 # well-formedness and dropped. The numbers are converted with the operations yourdfpy
 # (the former parser) used, so that every description is the same to the bit.
 
-#: Largest URDF file read [bytes]; a 20 000-link chain with inertias is about 9 MB.
+#: Largest URDF file read [bytes]; a 20 000-link chain with inertias is about 5 MB.
 MAX_FILE_BYTES = 64 * 2**20
 #: Longest comment, attribute value or run of character data [characters].
 MAX_TEXT_CHARS = 2**20
@@ -445,7 +445,7 @@ class _Inertial:
             except ValueError:
                 for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
                     _float_attr(x, k)  # names the non-number
-                raise
+                raise _Bad(x, "<inertia>: not six numbers") from None
 
 
 class _Link:
@@ -538,14 +538,14 @@ def load_urdf(path, base_link: str, tip_link: str, locked_joints: Optional[Mappi
     links: Dict[str, object] = {}
     for link in robot.links:
         if link.name in links:
-            raise ValueError(f"link '{link.name}' is defined twice")
+            raise ValueError(f"link '{link.name}' is defined twice (lines {links[link.name].line} and {link.line})")
         links[link.name] = link
     joints: Dict[str, object] = {}
     parent_joint: Dict[str, object] = {}
     children: Dict[str, list] = {name: [] for name in links}
     for j in robot.joints:
         if j.name in joints:
-            raise ValueError(f"joint '{j.name}' is defined twice")
+            raise ValueError(f"joint '{j.name}' is defined twice (lines {joints[j.name].line} and {j.line})")
         joints[j.name] = j
         if j.type not in _KNOWN:
             raise ValueError(f"joint '{j.name}' has unknown type '{j.type}'")

@@ -573,8 +573,8 @@ def test_long_fixed_chain_loads_in_linear_time(tmp_path):
     cpu = time.process_time() - t
     assert d.dof == 1 and d.joints[0].inertia[0] == pytest.approx(1.0 + 0.5 * n, rel=1e-12)
     np.testing.assert_allclose(d.tip[:3, :3], ru._rotation(np.array([0, 0, 1.0]), 0.001 * n), atol=1e-9)
-    # about 1.5 s of CPU on a quiet core (a loaded machine doubles it); rac 0.2.0 spent
-    # 100 s in its quadratic loop check, then its recursive walk overflowed the stack
+    # about 3 s of CPU on a loaded 2-core machine; rac 0.2.0 spent 100 s (45 s of CPU) in
+    # its quadratic loop check, then its recursive walk overflowed the stack
     assert cpu < 15.0, cpu
 
 
