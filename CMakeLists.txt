@@ -79,6 +79,13 @@ endif()
 
 if(RAC_BUILD_PYTHON)
   find_package(pybind11 CONFIG REQUIRED)
+  if(DEFINED SKBUILD)
+    # pip's isolated build environment has a new path each time: mirror its headers so
+    # that a second `pip install .` reuses the build (cmake/MirrorIncludes.cmake).
+    include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/MirrorIncludes.cmake)
+    rac_mirror_includes(pybind11::pybind11_headers pybind11 "${pybind11_VERSION}")
+    rac_mirror_includes(Eigen3::Eigen eigen3 "${Eigen3_VERSION}")
+  endif()
   # No link-time optimisation (pybind11's default in Release): across the four binding
   # units GCC's LTO inlines less of the chain loops; the 10 s Panda loop from Python took
   # 111 ms with it and 96 ms without (two-link simulate 2.15 vs 2.21 ms), bench/README.md.
