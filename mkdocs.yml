@@ -51,6 +51,7 @@ nav:
       - The paper's scenario, step by step: tutorials/first_run.md
       - Your own loop in Python: tutorials/control_loop.md
       - Scenarios as files, figures and animations: tutorials/provenance.md
+      - Your own arm, from its URDF: tutorials/your_own_arm.md
   - Guides:
       - The comparison study: study.md
       - MuJoCo as an independent plant: mujoco.md

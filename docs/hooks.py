@@ -178,6 +178,10 @@ def run_python_blocks(markdown: str, where: str) -> str:
                 pieces.append(markdown[last:m.end()])
                 last = m.end()
                 if m.group(1) != "python":
+                    mark = re.search(r"<!--\s*test-file:\s*(\S+)\s*-->\s*$", markdown[:m.start()].rstrip("\n"))
+                    if mark:  # a file the next blocks read (a URDF, a TOML file)
+                        with open(mark.group(1), "w", encoding="utf-8") as fh:
+                            fh.write(m.group(2))
                     continue
                 buf = io.StringIO()
                 t0 = time.perf_counter()

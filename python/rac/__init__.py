@@ -8,7 +8,11 @@ Install with ``pip install rac-control`` (the import name is ``rac``).
 Main entry points
 -----------------
 Controller, ControllerConfig
-    The controller and its validated configuration.
+    The paper's two-link controller and its validated configuration.
+TaskController
+    eq. (38) on any serial arm (a rac.Arm from a URDF), stepped from Python.
+Scenario, Payload, Sensor, Friction, TaskPath
+    A run on any arm as data: ``rac.Scenario.for_arm(rac.Arm.from_urdf(...), task="pose")``.
 Plant
     The simulated arm (RK4).
 simulate(scenario, duration=None)
@@ -42,7 +46,6 @@ from ._core import (  # noqa: F401
     RegressorForm,
     RhoMode,
     RobustMode,
-    Scenario,
     SensorModel,
     UnstructuredTerms,
     initial_state_for_error,
@@ -51,8 +54,12 @@ from ._core import (  # noqa: F401
     table2_known_arm,
     theta,
 )
-from .results import SimulationResult, Summary, simulate, simulate_many  # noqa: F401
+from .results import SimulationResult, Summary  # noqa: F401
+from .run import simulate, simulate_many  # noqa: F401
 from .scenarios import SCENARIOS, scenario, scenario_names  # noqa: F401
+from .scenario_type import Scenario, TwoLinkScenario  # noqa: F401  (one scenario name for every arm)
+from .arm_scenario import Friction, Payload, Sensor, TaskPath  # noqa: F401
+from .task_controller import TaskController  # noqa: F401
 from ._paths import cmake_dir, include_dir  # noqa: F401
 from .arm import Arm  # noqa: F401  (an N-joint arm from a URDF: rac.Arm.panda(), .ur5(), .two_link())
 from ._version import __version__  # noqa: F401

@@ -35,8 +35,15 @@ def _make_status():
         w = int(word)
         return [m.name.lower() for m in Status if m.value and (m.value & (m.value - 1)) == 0 and w & m.value]
 
+    def __str__(self) -> str:  # print(rac.status(6)) -> "SATURATED|PROJECTED" (IntFlag prints the number)
+        bits = [m.name for m in Status if m.value and (m.value & (m.value - 1)) == 0 and int(self) & m.value]
+        return "|".join(bits) if bits else "OK"
+
     Status.is_fault = staticmethod(is_fault)
     Status.names = staticmethod(names)
+    Status.__str__ = __str__
+    Status.__format__ = lambda self, spec: format(str(self), spec) if not spec or spec[-1] not in "dxXob" \
+        else format(int(self), spec)
     return Status
 
 

@@ -141,6 +141,15 @@ class Arm:
     def _init(self, chain, notes):
         self._chain = chain
         self._notes = tuple(notes)
+        self._source = None  # where the arm came from (a shipped robot or a URDF file), for scenario files
+
+    @property
+    def source(self) -> Optional[dict]:
+        """Where this arm was loaded from: ``{"robot": "panda"}`` for a shipped arm,
+        ``{"urdf": path, "base": ..., "tip": ..., "locked": {...}, "gravity": [...]}`` for
+        :meth:`from_urdf`, ``None`` for an arm built from a description or a copy with other
+        parameters (a scenario file then carries the whole description)."""
+        return None if self._source is None else dict(self._source)
 
     @classmethod
     def _wrap(cls, chain, notes) -> "Arm":
@@ -160,7 +169,11 @@ class Arm:
         base_link frame. Defaults the URDF left open (missing effort or velocity limits:
         +inf; continuous joints: no position limits) are listed in :attr:`notes`.
         """
-        return cls(load_urdf(path, base_link, tip_link, locked_joints, gravity))
+        arm = cls(load_urdf(path, base_link, tip_link, locked_joints, gravity))
+        arm._source = {"urdf": str(path), "base": str(base_link), "tip": str(tip_link),
+                       "locked": {str(k): float(v) for k, v in dict(locked_joints or {}).items()},
+                       "gravity": [float(g) for g in gravity]}
+        return arm
 
     @classmethod
     def panda(cls, fingers: float = 0.0) -> "Arm":
@@ -168,14 +181,18 @@ class Arm:
         base ``panda_link0``, tip ``panda_link8`` (the flange); the hand and both fingers,
         locked at opening `fingers` [m] each (0 to 0.04), are merged into link 7.
         Gravity (0, 0, -9.81)."""
-        return cls.from_urdf(ROBOTS_DIR / "panda.urdf", "panda_link0", "panda_link8",
-                             {"panda_finger_joint1": fingers, "panda_finger_joint2": fingers})
+        arm = cls.from_urdf(ROBOTS_DIR / "panda.urdf", "panda_link0", "panda_link8",
+                            {"panda_finger_joint1": fingers, "panda_finger_joint2": fingers})
+        arm._source = {"robot": "panda", "fingers": float(fingers)}
+        return arm
 
     @classmethod
     def ur5(cls) -> "Arm":
         """Universal Robots UR5 (example-robot-data 6.0.0, inertia only): 6 joints, base
         ``base_link``, tip ``tool0``. Gravity (0, 0, -9.81)."""
-        return cls.from_urdf(ROBOTS_DIR / "ur5.urdf", "base_link", "tool0")
+        arm = cls.from_urdf(ROBOTS_DIR / "ur5.urdf", "base_link", "tool0")
+        arm._source = {"robot": "ur5"}
+        return arm
 
     @classmethod
     def two_link(cls) -> "Arm":
@@ -184,7 +201,9 @@ class Arm:
         with gravity 9.8 m/s^2 along -y, so that its M, C, g, FK and J equal rac's closed
         form (``rac.mass_matrix(rac.theta(rac.table1_arm()), q)``, ...). The tip is the
         second mass. No torque limits (the URDF gives none: +inf, see :attr:`notes`)."""
-        return cls.from_urdf(ROBOTS_DIR / "two_link.urdf", "base", "tip", gravity=TWO_LINK_GRAVITY)
+        arm = cls.from_urdf(ROBOTS_DIR / "two_link.urdf", "base", "tip", gravity=TWO_LINK_GRAVITY)
+        arm._source = {"robot": "two_link"}
+        return arm
 
     # --- description ----------------------------------------------------------------------
 

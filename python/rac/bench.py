@@ -164,7 +164,7 @@ def _have_psutil() -> bool:
 def bench_simulate(durations=(1.0, 10.0, 100.0, 1000.0), log_every_long: int = 100, repeat: int = 21,
                    scenario: str = "tuned", progress: Callable[[], None] | None = None) -> list[dict]:
     """Wall time and memory of rac.simulate() per duration, full log and decimated."""
-    from .results import simulate
+    from .run import simulate
 
     rows = []
     for every in (1, log_every_long):
@@ -269,7 +269,7 @@ def _mujoco_panda_rollout(steps: int, repeat: int) -> tuple[list[float], dict]:
 
 def bench_task(repeat: int = 21, duration: float = 10.0, progress: Callable[[], None] | None = None) -> list[dict]:
     """rac.simulate('panda_payload') against MuJoCo's rollout of the bare Panda, same process."""
-    from .results import simulate
+    from .run import simulate
     from .task_scenarios import TaskResult
 
     rows = []
@@ -367,7 +367,7 @@ def _timed(f) -> float:
 
 def bench_peers(bench_dir: pathlib.Path, quick: bool = False, progress: Callable[[], None] | None = None) -> list[dict]:
     """NumPy, MuJoCo and Pinocchio peers, with rac measured alongside in the same run."""
-    from .results import simulate
+    from .run import simulate
 
     rows = []
     rep = 1 if quick else 3

@@ -73,6 +73,10 @@ def _load_scenario(args, prog: str):
     except ValueError as exc:
         raise _UsageError(str(exc)) from None
     if getattr(args, "log_every", None) is not None:
+        from .arm_scenario import ArmScenario
+
+        if isinstance(sc, ArmScenario) and args.log_every != 1:
+            raise _UsageError("--log-every: a run on an N-joint arm logs every period; shorten --duration instead")
         if args.log_every > steps:
             raise _UsageError(f"--log-every {args.log_every} exceeds the run's {steps} controller steps")
         sc.log_every = args.log_every
@@ -84,8 +88,19 @@ def _load_scenario(args, prog: str):
 
 def _write_run(result, out: Path, figures: str) -> dict:
     from . import plots
+    from .task_scenarios import TaskResult
 
     out.mkdir(parents=True, exist_ok=True)
+    if isinstance(result, TaskResult):  # a run on an N-joint arm: its metrics and task figures
+        from . import plots_task
+
+        m = result.metrics()
+        result.save(out / f"{result.name}.npz")
+        (out / f"{result.name}_summary.json").write_text(json.dumps(m, indent=2, default=float))
+        md = ["| figure | value |", "|---|---|"] + [f"| {k} | {v} |" for k, v in m.items()]
+        (out / f"{result.name}_summary.md").write_text("\n".join(md) + "\n")
+        paths = plots_task.save_task_figures(result, out / "figures") if figures != "none" else []
+        return {"summary": _TaskSummary("\n".join(md) + "\n"), "figures": paths}
     s = result.summary()
     result.save(out / f"{result.name}.npz")
     (out / f"{result.name}_summary.md").write_text(s.to_markdown())
@@ -93,6 +108,16 @@ def _write_run(result, out: Path, figures: str) -> dict:
     paths = plots.save_paper_figures(result, out / "figures", prefix=f"{result.name}_", which=figures) \
         if figures != "none" else []
     return {"summary": s, "figures": paths}
+
+
+class _TaskSummary:
+    """What cmd_simulate prints of a run on an N-joint arm."""
+
+    def __init__(self, md: str):
+        self._md = md
+
+    def to_markdown(self) -> str:
+        return self._md
 
 
 def _figures_choice(args) -> str:
@@ -171,32 +196,37 @@ def _task_scenarios():
     """(is_task_scenario, report_task_scenarios, names) of the N-joint task scenarios
     (rac.task_scenarios), or None where that module is absent."""
     try:
-        from .task_scenarios import TASK_SCENARIOS, is_task_scenario, report_task_scenarios
+        from .run import report_task_scenarios
+        from .task_scenarios import TASK_SCENARIOS, is_task_scenario
     except ImportError:
         return None
     return is_task_scenario, report_task_scenarios, list(TASK_SCENARIOS)
 
 
 def cmd_report(args) -> int:
-    from .scenarios import scenario, scenario_names
+    from .scenarios import is_arm_scenario_name, scenario, scenario_names
 
     task = _task_scenarios()
     # names separated by spaces or commas: --scenarios panda_payload,ur5_pose
     asked = [n for a in (args.scenarios or []) for n in a.split(",") if n]
-    task_names = [n for n in asked if task and task[0](n)]
-    names = [n for n in asked if n not in task_names] if asked else scenario_names()
-    unknown = [n for n in names if n not in scenario_names()]
+    unknown = [n for n in asked if n not in scenario_names()]
     if unknown:
-        known = scenario_names() + (task[2] if task else [])
-        return _fail("rac report", f"unknown scenario '{unknown[0]}'; choose from {', '.join(known)}")
-    for n in names:  # every run is checked before the first one starts
+        return _fail("rac report", f"unknown scenario '{unknown[0]}'; choose from {', '.join(scenario_names())}")
+    every = asked or scenario_names()
+    task_names = [n for n in every if is_arm_scenario_name(n)]
+    names = [n for n in every if n not in task_names]
+    for n in every:  # every run is checked before the first one starts
         sc = scenario(n)
         sc.duration = args.duration
         problem = A.check_run_size(sc)
         if problem:
             return _fail("rac report", problem)
-    if task_names:  # N-joint task scenarios (rac.task_scenarios): their own files and figures
-        task[1](task_names, Path(args.out), args.duration)
+        try:
+            sc.validate()
+        except ValueError as exc:
+            return _fail("rac report", f"--duration: {exc}")
+    if task_names:  # N-joint arms (rac.task_scenarios): their own files and figures
+        task[1](task_names, Path(args.out), args.duration, figures=_figures_choice(args) != "none")
         if not names:
             return 0
 

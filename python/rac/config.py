@@ -228,6 +228,8 @@ def _toml_value(v) -> str:
         return '"' + v.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):  # an inline table (inside an array: an arm description's joints)
+        return "{" + ", ".join(f"{_toml_key(k)} = {_toml_value(x)}" for k, x in v.items()) + "}"
     raise TypeError(f"cannot write {type(v).__name__} to TOML")
 
 
@@ -260,8 +262,10 @@ def scenario_to_dict(sc: "_core.Scenario", name: str = "") -> dict:
     return d
 
 
-def scenario_from_dict(d: dict, source: str = "scenario") -> tuple["_core.Scenario", str]:
-    """Inverse of `scenario_to_dict`: (validated Scenario, name). ValueError names a bad key."""
+def scenario_from_dict(d: dict, source: str = "scenario", base_dir=None) -> tuple[Any, str]:
+    """Inverse of `scenario_to_dict`: (validated Scenario, name). ValueError names a bad key.
+    A ``[scenario]`` table with ``kind = "arm"`` is a scenario on an N-joint arm
+    (:class:`rac.arm_scenario.ArmScenario`; a URDF path in it is relative to `base_dir`)."""
     if not isinstance(d, dict) or "scenario" not in d or not isinstance(d["scenario"], dict):
         raise ValueError(f"{source}: no [scenario] table (write one with `rac scenarios --toml NAME`)")
     extra = set(d) - {"format", "rac_version", "name", "scenario"}
@@ -273,6 +277,14 @@ def scenario_from_dict(d: dict, source: str = "scenario") -> tuple["_core.Scenar
     name = d.get("name", "")
     if not isinstance(name, str):
         raise ValueError(f"{source}: 'name' must be a string, got {name!r}")
+    if d["scenario"].get("kind") == "arm":
+        from .arm_scenario import ArmScenario
+
+        try:
+            sc = ArmScenario.from_dict({k: v for k, v in d["scenario"].items()}, name, base_dir).validate()
+        except (ValueError, TypeError) as exc:
+            raise ValueError(f"{source}: {exc}") from None
+        return sc, name
     sc = from_dict(_core.Scenario, d["scenario"], "scenario")
     try:
         sc.validate()
@@ -281,13 +293,51 @@ def scenario_from_dict(d: dict, source: str = "scenario") -> tuple["_core.Scenar
     return sc, name
 
 
-def save_scenario(sc: "_core.Scenario", path, name: str = "") -> _FsPath:
-    """Write ``sc`` as a TOML file that `load_scenario` (and ``rac simulate --config``) reads back."""
+def save_scenario(sc, path, name: str = "") -> _FsPath:
+    """Write ``sc`` (a ``rac.Scenario`` of either arm) as a TOML file that `load_scenario`
+    (and ``rac simulate --config``) reads back bit for bit; a URDF path is written relative
+    to the file's folder. TypeError for anything that is not a scenario (a name: use
+    ``rac.save_scenario(rac.scenario(name), path)``)."""
+    from .arm_scenario import ArmScenario
+
     p = _FsPath(path)
+    if isinstance(sc, ArmScenario):
+        from ._version import __version__
+
+        sc.validate()
+        d = {"format": FORMAT_VERSION, "rac_version": __version__}
+        if name or sc.name:
+            d["name"] = name or sc.name
+        d["scenario"] = sc.to_dict(base_dir=p.parent)
+        head = (f"# rac scenario on an N-joint arm. Run it with `rac simulate --config {p.name}`;\n"
+                "# units: SI (m, kg, s, rad, N m). Unknown keys are an error.\n")
+        _write_atomic(p, head + dumps_toml(d))
+        return p
+    if not isinstance(sc, _core.Scenario):
+        hint = f" (a name: rac.save_scenario(rac.scenario({sc!r}), path))" if isinstance(sc, str) else ""
+        raise TypeError(f"save_scenario takes a rac.Scenario, got {type(sc).__name__}{hint}")
     head = ("# rac scenario: every field of rac.Scenario. Run it with `rac simulate --config "
             f"{p.name}`;\n# units: SI (m, kg, s, rad, N m). Unknown keys are an error.\n")
-    p.write_text(head + dumps_toml(scenario_to_dict(sc, name)))
+    _write_atomic(p, head + dumps_toml(scenario_to_dict(sc, name)))
     return p
+
+
+def _write_atomic(p: _FsPath, text: str) -> None:
+    """Write to a temporary name beside `p`, then rename: an interrupted write leaves the old file."""
+    import os
+    import tempfile
+
+    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=str(p.parent) if str(p.parent) else ".")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, p)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
 
 
 def load_scenario(path) -> "_core.Scenario":
@@ -306,4 +356,4 @@ def load_scenario_named(path) -> tuple["_core.Scenario", str]:
         d = loads_toml(text)
     except Exception as exc:  # tomllib.TOMLDecodeError
         raise ValueError(f"{p}: not valid TOML ({exc})") from None
-    return scenario_from_dict(d, str(p))
+    return scenario_from_dict(d, str(p), base_dir=p.parent)

@@ -560,12 +560,18 @@ class MujocoChainPlant(_MujocoArm):
         step's starting velocity (the former adapter; kept to measure the difference).
     """
 
-    def __init__(self, loop, friction_in_stages: bool = True):
+    def __init__(self, loop, friction_in_stages: bool = True, urdf=None):
         mj = _mujoco()
         self._mj = mj
         self.loop = loop
-        fname, locked, tip = _ROBOT_URDF[loop.name]
-        path = resources.files("rac").joinpath(f"data/robots/{fname}")
+        if urdf is None:
+            if loop.name not in _ROBOT_URDF:
+                raise ValueError(f"MujocoChainPlant: give urdf=(path, locked joints, tip link) for '{loop.name}'")
+            fname, locked, tip = _ROBOT_URDF[loop.name]
+            path = resources.files("rac").joinpath(f"data/robots/{fname}")
+        else:
+            path, locked, tip = urdf
+            fname = str(path)
         self.model = mj.MjModel.from_xml_string(urdf_inertia_only(path, locked))
         m = self.model
         m.opt.timestep = loop.dt / loop.substeps
@@ -697,7 +703,22 @@ def _identifies(name: str, loop) -> bool:
     return bool(getattr(loop, "identify", False))
 
 
-def simulate_task_mujoco(name: str = "panda_payload", duration: float | None = None,
+def _urdf_of(arm):
+    """(URDF path, locked joint names, tip link) of a rac.Arm loaded from a file."""
+    src = arm.source
+    if src is None:
+        raise ValueError("the MuJoCo plant is built from the arm's URDF: this arm was not loaded from one "
+                         "(rac.Arm.from_urdf, .panda(), .ur5())")
+    if "robot" in src:
+        names = {"panda": "panda_payload", "ur5": "ur5_pose"}
+        if src["robot"] not in names:
+            raise ValueError(f"no MuJoCo model for the shipped arm '{src['robot']}' of an N-joint scenario")
+        fname, locked, tip = _ROBOT_URDF[names[src["robot"]]]
+        return resources.files("rac").joinpath(f"data/robots/{fname}"), locked, tip
+    return src["urdf"], tuple(src.get("locked", {})), src["tip"]
+
+
+def simulate_task_mujoco(name="panda_payload", duration: float | None = None,
                          payload_time: float | None = None, friction_in_stages: bool = True):
     """Run a task scenario with rac's controller (stepped from Python) on MuJoCo's
     plant; returns a :class:`rac.task_scenarios.TaskResult` with the same arrays as
@@ -707,8 +728,9 @@ def simulate_task_mujoco(name: str = "panda_payload", duration: float | None = N
 
     Parameters
     ----------
-    name : str
-        ``panda_payload`` or ``ur5_pose``.
+    name : str or rac.Scenario
+        A shipped scenario on an N-joint arm (``panda_payload``, ``ur5_pose``) or a
+        ``rac.Scenario`` of an arm loaded from a URDF.
     duration : float, optional
         Overrides the scenario's duration [s].
     payload_time : float, optional
@@ -716,10 +738,16 @@ def simulate_task_mujoco(name: str = "panda_payload", duration: float | None = N
     friction_in_stages : bool
         See :class:`MujocoChainPlant`.
     """
+    from .arm_scenario import ArmScenario
+    from .scenarios import scenario as by_name
     from .task_scenarios import TaskResult
 
-    loop = _core.task_loop(name)
-    plant = MujocoChainPlant(loop, friction_in_stages=friction_in_stages)
+    sc = by_name(name) if isinstance(name, str) else name
+    if not isinstance(sc, ArmScenario):
+        raise TypeError(f"simulate_task_mujoco takes a scenario on an N-joint arm (got {type(sc).__name__})")
+    name = sc.name
+    loop = _core.task_loop(sc.to_spec())
+    plant = MujocoChainPlant(loop, friction_in_stages=friction_in_stages, urdf=_urdf_of(sc.arm))
     n, dt = plant.n, float(loop.dt)
     T = float(loop.duration if duration is None else duration)
     if not (math.isfinite(T) and T > 0.0):

@@ -9,7 +9,7 @@ from typing import List
 
 import numpy as np
 
-__all__ = ["save_task_figures"]
+__all__ = ["save_task_figures", "error_figure"]
 
 
 def _plt():
@@ -40,22 +40,7 @@ def save_task_figures(r, outdir) -> List[Path]:
     fig.savefig(files[-1], dpi=110, bbox_inches="tight")
     plt.close(fig)
 
-    fig, axs = plt.subplots(2 if np.any(r.e_o) else 1, 1, figsize=(7, 5), sharex=True, squeeze=False)
-    e = 1e3 * np.linalg.norm(r.e_p, axis=1)
-    axs[0, 0].semilogy(t, np.maximum(e, 1e-6), "C0")
-    axs[0, 0].axhline(1.0, color="r", ls=":", lw=1, label="1 mm")
-    if r.payload_time >= 0:
-        axs[0, 0].axvline(r.payload_time, color="k", ls="--", lw=0.8, label="payload attached")
-    axs[0, 0].set_ylabel("|e_p| [mm]")
-    axs[0, 0].legend(loc="upper right")
-    if axs.shape[0] > 1:
-        eo = np.degrees(np.linalg.norm(r.e_o, axis=1))
-        axs[1, 0].semilogy(t, np.maximum(eo, 1e-6), "C1")
-        axs[1, 0].axhline(0.1, color="r", ls=":", lw=1, label="0.1 deg")
-        axs[1, 0].set_ylabel("|e_o| [deg]")
-        axs[1, 0].legend(loc="upper right")
-    axs[-1, 0].set_xlabel("t [s]")
-    axs[0, 0].set_title(f"{r.name}: task errors")
+    fig = error_figure(r)
     files.append(out / f"{r.name}_errors.png")
     fig.savefig(files[-1], dpi=110, bbox_inches="tight")
     plt.close(fig)
@@ -98,3 +83,27 @@ def save_task_figures(r, outdir) -> List[Path]:
     fig.savefig(files[-1], dpi=110, bbox_inches="tight")
     plt.close(fig)
     return files
+
+
+def error_figure(r):
+    """|e_p| [mm] (and |e_o| [deg] for a pose task) on a log scale, the bounds of the claim
+    and the payload event; returns the matplotlib figure."""
+    plt = _plt()
+    t = r.t
+    fig, axs = plt.subplots(2 if np.any(r.e_o) else 1, 1, figsize=(7, 5), sharex=True, squeeze=False)
+    e = 1e3 * np.linalg.norm(r.e_p, axis=1)
+    axs[0, 0].semilogy(t, np.maximum(e, 1e-6), "C0")
+    axs[0, 0].axhline(1.0, color="r", ls=":", lw=1, label="1 mm")
+    if r.payload_time >= 0:
+        axs[0, 0].axvline(r.payload_time, color="k", ls="--", lw=0.8, label="payload attached")
+    axs[0, 0].set_ylabel("|e_p| [mm]")
+    axs[0, 0].legend(loc="upper right")
+    if axs.shape[0] > 1:
+        eo = np.degrees(np.linalg.norm(r.e_o, axis=1))
+        axs[1, 0].semilogy(t, np.maximum(eo, 1e-6), "C1")
+        axs[1, 0].axhline(0.1, color="r", ls=":", lw=1, label="0.1 deg")
+        axs[1, 0].set_ylabel("|e_o| [deg]")
+        axs[1, 0].legend(loc="upper right")
+    axs[-1, 0].set_xlabel("t [s]")
+    axs[0, 0].set_title(f"{r.name}: task errors")
+    return fig

@@ -1,4 +1,4 @@
-"""Named scenarios and the parts to build new ones.
+"""Named scenarios (one registry for every arm) and the parts to build new ones.
 
 Every scenario uses the path and initial state of docs/errata.md, C10, unless it says
 otherwise: circle centre (1, 1) m, radius 0.2 m, 1 rad/s; the arm at rest with
@@ -58,8 +58,25 @@ def _tuned_lissajous():
     return with_path(_core.tuned_scenario(), lissajous_path())
 
 
+def _panda_payload():
+    """The C++ factory's scenario (rac/task/scenarios.hpp) as data, on rac.Arm.panda()."""
+    from .arm import Arm
+    from .arm_scenario import ArmScenario, Payload
+
+    return ArmScenario.from_spec(_core.chain_scenario("panda_payload"), Arm.panda(),
+                                 Payload(mass=2.0, com=(0.0, 0.0, 0.05), time=4.0, size=(0.08, 0.08, 0.08)))
+
+
+def _ur5_pose():
+    from .arm import Arm
+    from .arm_scenario import ArmScenario, Payload
+
+    return ArmScenario.from_spec(_core.chain_scenario("ur5_pose"), Arm.ur5(),
+                                 Payload(mass=1.5, com=(0.0, 0.0, 0.04), time=0.0, size=(0.06, 0.06, 0.08)))
+
+
 #: name -> (factory, one-line description)
-SCENARIOS: dict[str, tuple[Callable[[], _core.Scenario], str]] = {
+SCENARIOS: dict[str, tuple[Callable[[], object], str]] = {
     "paper": (_core.paper_scenario,
               "Tables 1-2 as printed (alpha 0.4, K 100, rho 30, Gamma I, discontinuous u_r), corrected equations, Slotine-Li regressor"),
     "paper_literal": (_core.paper_literal_scenario,
@@ -70,7 +87,15 @@ SCENARIOS: dict[str, tuple[Callable[[], _core.Scenario], str]] = {
     "tuned_lissajous": (_tuned_lissajous, "tuned on the figure-eight x = 1 + 0.2 sin t, y = 1 + 0.1 sin 2t"),
     "tuned_noise": (_core.tuned_noise_scenario, "tuned, 0.05 mm X noise, complementary X filter on"),
     "identify": (_core.identify_scenario, "tuned on the exciting path (circle + multi-sine), viscous friction estimated too"),
+    "panda_payload": (_panda_payload,
+                      "Panda, 3-D circle r 0.15 m in a tilted plane, 20 % nominal error, friction, 2 kg payload "
+                      "(CoM 5 cm) attached unannounced at 4 s; payload adapted, load identifier"),
+    "ur5_pose": (_ur5_pose, "UR5, 6-D pose: 0.1 m circle plus +-15 deg oscillation, unknown 1.5 kg tool; payload adapted"),
 }
+
+#: The scenarios on the paper's two-link arm (the rest run on N-joint arms, rac.arm_scenario).
+TWO_LINK_SCENARIOS = ("paper", "paper_literal", "tuned", "tuned_payload", "tuned_delay", "tuned_lissajous",
+                      "tuned_noise", "identify")
 
 
 #: name -> words for legends and tables
@@ -83,6 +108,8 @@ SCENARIO_LABELS: dict[str, str] = {
     "tuned_noise": "tuned, 0.05 mm X noise, filtered",
     "identify": "tuned, exciting path",
     "tuned_lissajous": "tuned, figure-eight path",
+    "panda_payload": "Panda, 2 kg payload at 4 s",
+    "ur5_pose": "UR5, pose task, 1.5 kg tool",
 }
 
 
@@ -91,8 +118,16 @@ def scenario_names() -> list[str]:
     return list(SCENARIOS)
 
 
-def scenario(name: str) -> _core.Scenario:
-    """A fresh copy of the named scenario (edit it freely)."""
+def is_arm_scenario_name(name) -> bool:
+    """True for a shipped scenario on an N-joint arm (panda_payload, ur5_pose)."""
+    return isinstance(name, str) and name in SCENARIOS and name not in TWO_LINK_SCENARIOS
+
+
+def scenario(name: str):
+    """A fresh copy of the named scenario (edit it freely): a ``rac.Scenario`` (the paper's
+    two-link arm, or an N-joint arm for panda_payload and ur5_pose)."""
+    if not isinstance(name, str):
+        raise TypeError(f"scenario name must be a str (got {type(name).__name__}); see rac.scenario_names()")
     try:
         factory, _ = SCENARIOS[name]
     except KeyError:

@@ -27,22 +27,25 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Dict, Optional
 
 import numpy as np
 
 from . import _core
+from .results import SimulationResult
 
 __all__ = ["TASK_SCENARIOS", "TaskResult", "simulate_task", "is_task_scenario", "task_metrics"]
 
-#: Names of the task-space scenarios and one line on each.
-TASK_SCENARIOS: Dict[str, str] = {
-    "panda_payload": "Panda, 3-D circle r 0.15 m in a tilted plane, 20 % nominal error, friction, "
-                     "2 kg payload (CoM 5 cm) attached unannounced at 4 s; payload adapted",
-    "ur5_pose": "UR5, 6-D pose: 0.1 m circle plus +-15 deg oscillation, unknown 1.5 kg tool; payload adapted",
-}
+def _task_scenarios() -> Dict[str, str]:
+    from .scenarios import SCENARIOS, TWO_LINK_SCENARIOS
+
+    return {n: doc for n, (_, doc) in SCENARIOS.items() if n not in TWO_LINK_SCENARIOS}
+
+
+#: Names of the shipped scenarios on N-joint arms and one line on each (from the one
+#: registry, rac.scenarios.SCENARIOS).
+TASK_SCENARIOS: Dict[str, str] = _task_scenarios()
 
 _ARRAYS = ("t", "q", "qd", "tau", "p", "p_d", "e_p", "e_o", "P_hat", "status", "effort", "payload_true",
            "payload_id", "load_events")
@@ -104,13 +107,33 @@ def task_metrics(r: "TaskResult", t_from: float = 1.0, recovery_window: float = 
     return out
 
 
-@dataclass
-class TaskResult:
-    """A task scenario's closed-loop run (arrays in the module docstring)."""
+class TaskResult(SimulationResult):
+    """The :class:`rac.SimulationResult` of a run on an N-joint arm (arrays in the module
+    docstring). Besides the arrays every result has (``t``, ``q``, ``qd``, ``tau``,
+    ``P_hat``, ``status``, ``diverged``; ``X``/``Xd`` the tip position and its reference;
+    ``e`` = (K, 3) position error [m], or (K, 6) with the orientation error log(R_d R^T)
+    [rad] after it for a pose task), the chain's own: ``e_p``, ``e_o``, ``effort``,
+    ``payload_true``, ``payload_id``, ``load_events``. ``V`` (eq. 28) is not computed on
+    chains: NaN."""
 
-    name: str
-    arrays: Dict[str, np.ndarray]
-    meta: dict = field(default_factory=dict)
+    def __init__(self, name: str, arrays: Dict[str, np.ndarray], meta: Optional[dict] = None):
+        from ._version import __version__
+
+        meta = dict(meta or {})
+        self.__dict__["arrays"] = arrays
+        self.__dict__["meta"] = meta
+        t = arrays["t"]
+        pose = meta.get("task") == "pose"
+        e = np.hstack([arrays["e_p"], arrays["e_o"]]) if pose else arrays["e_p"]
+        SimulationResult.__init__(
+            self, t=t, q=arrays["q"], qd=arrays["qd"], X=arrays["p"], Xd=arrays["p_d"], e=e, tau=arrays["tau"],
+            P_hat=arrays["P_hat"], V=np.full(len(t), np.nan), status=arrays["status"],
+            diverged=bool(meta.get("diverged", False)),
+            divergence_time=float(meta.get("divergence_time", math.nan)
+                                  if meta.get("divergence_time") is not None else math.nan),
+            divergence_reason="diverged" if meta.get("diverged") else "", status_union=int(meta.get("status_union", 0)),
+            dt=float(meta.get("dt", 1e-3)), name=name, P_true=arrays["payload_true"], config=None,
+            rac_version=str(meta.get("rac_version", __version__)))
 
     def __getattr__(self, key):
         arrays = self.__dict__.get("arrays", {})
@@ -121,11 +144,23 @@ class TaskResult:
             return meta[key]
         raise AttributeError(key)
 
+    def __repr__(self) -> str:
+        return "Task" + SimulationResult.__repr__(self)
+
     @classmethod
     def from_core(cls, d: dict, name: Optional[str] = None) -> "TaskResult":
         arrays = {k: np.asarray(d[k]) if k in d else np.zeros(_OPTIONAL[k]) for k in _ARRAYS}
         meta = {k: (v if not isinstance(v, np.ndarray) else v.tolist()) for k, v in d.items() if k not in _ARRAYS}
         return cls(name=name or d["name"], arrays=arrays, meta=meta)
+
+    def plot(self, kind: str = "errors"):
+        """A matplotlib figure of the run: ``"errors"`` (|e_p| and |e_o| on a log scale);
+        :func:`rac.plots_task.save_task_figures` writes the path, torque and payload figures too."""
+        from . import plots_task
+
+        if kind != "errors":
+            raise ValueError(f"kind must be 'errors' for a run on an N-joint arm (got {kind!r})")
+        return plots_task.error_figure(self)
 
     @property
     def payload_mass(self) -> np.ndarray:
@@ -162,17 +197,79 @@ class TaskResult:
         return task_metrics(self, **kw)
 
     def save(self, path) -> Path:
-        """Write every array and the metadata (JSON) to ``path`` (.npz)."""
+        """Write every array and the metadata (JSON) to ``path`` (.npz), through a temporary
+        file renamed into place (an interrupted save leaves the previous file)."""
+        import os
+        import tempfile
+
         path = Path(path)
-        np.savez_compressed(path, __meta__=np.array(json.dumps({"name": self.name, **self.meta})), **self.arrays)
-        return path if path.suffix == ".npz" else path.with_suffix(path.suffix + ".npz")
+        if path.suffix != ".npz":
+            path = path.with_suffix(path.suffix + ".npz")
+        meta = {**self.meta, "name": self.name}
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".npz", dir=str(path.parent))
+        os.close(fd)
+        try:
+            np.savez_compressed(tmp, __meta__=np.array(json.dumps(meta, default=float)), **self.arrays)
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+        return path
 
     @classmethod
     def load(cls, path) -> "TaskResult":
-        """Read a file written by :meth:`save`."""
-        with np.load(path, allow_pickle=False) as z:
-            meta = json.loads(str(z["__meta__"]))
-            arrays = {k: z[k] if k in z else np.zeros(_OPTIONAL[k]) for k in _ARRAYS}
+        """Read a file written by :meth:`save`, checking it (ValueError naming the file and what
+        is wrong: a missing array, rows that do not match ``t``, a time that is not finite and
+        increasing, effort limits that are not positive)."""
+        from .results import ResultFileError
+
+        p = Path(path)
+        if not p.is_file():
+            raise FileNotFoundError(f"no such result file: '{p}'")
+
+        def bad(why):
+            return ResultFileError(f"'{p}' is not a readable rac task result: {why}")
+
+        try:
+            with np.load(p, allow_pickle=False) as z:
+                if "__meta__" not in z.files:
+                    raise bad("no __meta__ (not written by TaskResult.save)")
+                meta = json.loads(str(z["__meta__"]))
+                missing = [k for k in _ARRAYS if k not in _OPTIONAL and k not in z.files]
+                if missing:
+                    raise bad(f"missing {', '.join(missing)}")
+                arrays = {k: z[k] if k in z.files else np.zeros(_OPTIONAL[k]) for k in _ARRAYS}
+        except ResultFileError:
+            raise
+        except Exception as exc:  # zip, npy header, JSON
+            raise bad(f"corrupt or truncated ({type(exc).__name__}: {exc})") from None
+        if not isinstance(meta, dict) or not isinstance(meta.get("name"), str):
+            raise bad("metadata is not an object with a name")
+        t = arrays["t"]
+        n = len(t)
+        if t.ndim != 1 or t.dtype.kind != "f" or not (np.isfinite(t).all() and (np.diff(t) > 0).all()):
+            raise bad("time 't' is not a finite, increasing float array")
+        N = arrays["q"].shape[1] if arrays["q"].ndim == 2 else -1
+        rows = {"q": N, "qd": N, "tau": N, "p": 3, "p_d": 3, "e_p": 3, "e_o": 3}
+        for k, w in rows.items():
+            a = arrays[k]
+            if a.ndim != 2 or a.shape != (n, w) or a.dtype.kind != "f":
+                raise bad(f"array '{k}' has shape {a.shape} (expected ({n}, {w}) floating point)")
+        if arrays["P_hat"].ndim != 2 or arrays["P_hat"].shape[0] != n:
+            raise bad(f"array 'P_hat' has shape {arrays['P_hat'].shape} ({n} rows expected)")
+        if arrays["status"].shape != (n,) or arrays["status"].dtype.kind not in "iu":
+            raise bad(f"array 'status' has shape {arrays['status'].shape}, dtype {arrays['status'].dtype}")
+        eff = arrays["effort"]
+        if eff.shape != (N,) or not (np.isfinite(eff).all() and (eff > 0).all()):
+            raise bad(f"array 'effort' must be {N} finite limits > 0")
+        if arrays["payload_true"].shape != (10,):
+            raise bad("array 'payload_true' must have 10 entries")
+        pid = arrays["payload_id"]
+        identified = bool(meta.get("identified", False))
+        if pid.shape != ((n, 10) if identified else (0, 10)) and not (pid.shape == (n, 10) and not identified):
+            raise bad(f"array 'payload_id' has shape {pid.shape} but the run "
+                      f"{'ran' if identified else 'did not run'} the load identifier")
         name = meta.pop("name")
         return cls(name=name, arrays=arrays, meta=meta)
 
@@ -204,36 +301,3 @@ def simulate_task(name: str = "panda_payload", duration: Optional[float] = None,
     d = _core.simulate_task(name, duration=duration, law=law, nominal_scale=nominal_scale,
                             payload_time=payload_time, payload_mass=payload_mass, identify=identify)
     return TaskResult.from_core(d, name=label or name)
-
-
-def report_task_scenarios(names, out, duration: Optional[float] = None, mujoco: bool = False) -> dict:
-    """Run the task scenarios ``names``; write ``<name>.npz``, ``task_summary.md``/``.json``
-    and the figures of :mod:`rac.plots_task` under ``out`` (``rac report --scenarios
-    panda_payload,ur5_pose`` calls this). With ``mujoco``, also on MuJoCo's plant."""
-    from . import plots_task
-
-    out = Path(out)
-    (out / "figures").mkdir(parents=True, exist_ok=True)
-    rows = {}
-    for n in names:
-        runs = [simulate_task(n, duration=duration)]
-        if mujoco:
-            from .mujoco import simulate_task_mujoco
-
-            runs.append(simulate_task_mujoco(n, duration=duration))
-        for r in runs:
-            r.save(out / f"{r.name}.npz")
-            plots_task.save_task_figures(r, out / "figures")
-            rows[r.name] = r.metrics()
-    keys = ["max_e_mm", "max_e_deg", "max_e_after_event_mm", "recovery_s", "torque_ratio", "chattering", "rms_e_mm",
-            "payload_mass_9s", "payload_mass_true", "payload_com_error_9s_mm", "load_event_s"]
-    md = ["# rac report: task-space scenarios on N-joint arms", "",
-          "Errors from 1 s to the end, outside the 0.5 s after a payload event; torque ratio = max |tau_i| / URDF "
-          "effort limit; chattering = max over joints of mean |dtau| per sample [N m].", "",
-          "| run | " + " | ".join(keys) + " |", "|---" * (len(keys) + 1) + "|"]
-    for name, m in rows.items():
-        md.append(f"| {name} | " + " | ".join(f"{m.get(k, math.nan):.4g}" for k in keys) + " |")
-    (out / "task_summary.md").write_text("\n".join(md) + "\n")
-    (out / "task_summary.json").write_text(json.dumps(rows, indent=2, default=float))
-    print("\n".join(md))
-    return rows

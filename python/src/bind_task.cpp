@@ -1,15 +1,22 @@
-// Python bindings of the task-space scenarios on chains (rac/task/): the closed loop
-// of `panda_payload` and `ur5_pose` in C++ with the GIL released, returned as numpy
-// arrays (python/rac/task_scenarios.py wraps them in TaskResult).
+// Python bindings of the task-space controller on serial chains (rac/task/): a scenario
+// given as data (python/src/chain_spec.hpp: the dict rac.Scenario writes) run in C++
+// with the GIL released (simulate_chain), the shipped scenarios as data
+// (chain_scenario), and the controller stepped from Python (TaskLoop, behind
+// rac.TaskController and rac.mujoco). The joint count and the task are read from the
+// scenario at run time (dispatch below).
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <atomic>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "chain_spec.hpp"
+#include "convert.hpp"
 #include "rac/task/scenarios.hpp"
+#include "support.hpp"
 #include "task_log.hpp"
 
 namespace py = pybind11;
@@ -18,6 +25,7 @@ using namespace rac;
 namespace {
 
 using racpy::out;
+using racpy::out_mat;
 
 Law law_of(const std::string& s) {
   if (s == "proposed") return Law::proposed;
@@ -27,6 +35,67 @@ Law law_of(const std::string& s) {
   if (s == "pd_gravity") return Law::pd_gravity;
   throw py::value_error("law must be one of proposed, computed_torque, adaptive, robust, pd_gravity (got '" + s + "')");
 }
+
+/// The joint counts and tasks compiled into the module; dispatch() picks one from a
+/// scenario dict and calls Op<N, Task>::run(spec).
+constexpr int kLoopJointCounts[] = {6, 7};
+
+template <template <int, template <class> class> class Op, template <class> class TaskT>
+py::object dispatch_n(int n, const py::dict& spec) {
+  switch (n) {
+    case 6: return Op<6, TaskT>::run(spec);
+    case 7: return Op<7, TaskT>::run(spec);
+    default: break;
+  }
+  std::string counts;
+  for (int c : kLoopJointCounts) counts += (counts.empty() ? "" : ", ") + std::to_string(c);
+  throw py::value_error("scenario.arm has " + std::to_string(n) + " moving joints; this build runs the task loop on " +
+                        counts + " joints");
+}
+
+template <template <int, template <class> class> class Op>
+py::object dispatch(const py::dict& spec) {
+  if (!spec.contains("arm") || !py::isinstance<py::dict>(spec["arm"])) throw py::value_error("scenario.arm is missing");
+  const py::dict arm = spec["arm"].cast<py::dict>();
+  if (!arm.contains("joints")) throw py::value_error("scenario.arm.joints is missing");
+  const int n = static_cast<int>(py::len(arm["joints"]));
+  const std::string task = spec.contains("task") ? std::string(py::str(spec["task"])) : std::string("position");
+  if (task == "position") return dispatch_n<Op, Position3>(n, spec);
+  if (task == "pose") {
+    if (n < 6) throw py::value_error("scenario.task 'pose' needs at least 6 moving joints (the arm has " +
+                                     std::to_string(n) + "); use task 'position'");
+    return dispatch_n<Op, Pose6>(n, spec);
+  }
+  throw py::value_error("scenario.task must be 'position' or 'pose' (got '" + task + "')");
+}
+
+/// The closed loop of a scenario dict (GIL released; Ctrl-C stops it within about 20 ms).
+template <int N, template <class> class TaskT>
+struct SimulateOp {
+  static py::object run(const py::dict& spec) {
+    const ChainTaskScenario<N, TaskT> sc = racpy::scenario_from_dict<N, TaskT>(spec);
+    std::optional<ChainTaskSimulation<N, TaskT>> sim;
+    try {
+      sim.emplace(sc);
+    } catch (const std::invalid_argument& e) {
+      throw py::value_error(e.what());
+    } catch (const std::bad_alloc&) {
+      racpy::raise(PyExc_MemoryError, "simulate: the log of " + std::to_string(sc.steps() + 1) +
+                                          " rows cannot be allocated (shorten the duration)");
+    }
+    racpy::watch([&](std::atomic<bool>& stop, std::atomic<std::size_t>&) { sim->run(&stop); }, 1, py::none(),
+                 "simulate");
+    return racpy::task_log_dict(sim->log(), racpy::task_log_info(sim->scenario(), sim->truth()));
+  }
+};
+
+/// A scenario dict made valid and complete (every field present, as the C++ run sees it).
+template <int N, template <class> class TaskT>
+struct NormaliseOp {
+  static py::object run(const py::dict& spec) {
+    return racpy::scenario_to_dict(racpy::scenario_from_dict<N, TaskT>(spec));
+  }
+};
 
 template <int N, template <class> class TaskT>
 py::dict simulate_scenario(ChainTaskScenario<N, TaskT> sc, std::optional<double> duration,
@@ -51,82 +120,120 @@ py::dict simulate_scenario(ChainTaskScenario<N, TaskT> sc, std::optional<double>
   } catch (const std::invalid_argument& e) {
     throw py::value_error(e.what());
   }
-  {
-    py::gil_scoped_release release;
-    sim->run();
-  }
+  racpy::watch([&](std::atomic<bool>& stop, std::atomic<std::size_t>&) { sim->run(&stop); }, 1, py::none(),
+               "simulate_task");
   return racpy::task_log_dict(sim->log(), racpy::task_log_info(sc, sim->truth()));
 }
 
-// One scenario's controller and reference, stepped from Python (the MuJoCo plant of
-// python/rac/mujoco.py drives it): step(q, qd, t) -> tau.
+/// A scenario's controller (with its load identifier, when the scenario runs one) and
+/// reference, stepped from Python: rac.TaskController and the MuJoCo plant of
+/// python/rac/mujoco.py drive it. The true arm's terms (tip_pose, mass_matrix, bias) are
+/// for the simulated plants, never read by the controller.
 template <int N, template <class> class TaskT>
 class TaskLoop {
  public:
   using Sc = ChainTaskScenario<N, TaskT>;
   using Ctrl = typename Sc::Controller;
+  static constexpr int M = Ctrl::M;
+  using VecN = JointVec<N>;
+
   explicit TaskLoop(const Sc& sc)
       : sc_((sc.validate(), sc)), truth_(sc.arm), ctrl_(ChainModel<N>(sc.nominal_model(), sc.unknown), sc.controller) {
     if (sc_.identify) id_.emplace(sc_.nominal_model(), sc_.identifier);
   }
-  py::array_t<double> step(py::array_t<double, py::array::c_style | py::array::forcecast> q,
-                           py::array_t<double, py::array::c_style | py::array::forcecast> qd, double t) {
-    if (q.size() != N || qd.size() != N) throw py::value_error("q and qd must have " + std::to_string(N) + " entries");
+
+  /// tau at (q, qd) for the reference `r`; the identifier (if any) sees (q, qd) and the
+  /// torque of the previous call, as in ChainTaskSimulation.
+  const typename Ctrl::Output& step_ref(py::handle q, py::handle qd, const TaskReference& r, py::handle x, double t) {
     typename Ctrl::Measurement m;
-    for (int i = 0; i < N; ++i) m.q[i] = q.data()[i], m.qd[i] = qd.data()[i];
-    const auto& o = ctrl_.step(m, sc_.path(t));
+    m.q = racpy::read_vec<N>(q, "q", false);
+    m.qd = racpy::read_vec<N>(qd, "qd", false);
+    if (!x.is_none()) {
+      m.has_position = true;
+      m.position = racpy::read_vec<3>(x, "x", false);
+    }
+    const auto& o = ctrl_.step(m, r);  // non-finite q or qd: a status, never a NaN torque
     if (id_) {
       if (id_->update(m.q, m.qd, tau_prev_)) events_.push_back(t);
       tau_prev_ = o.tau;
     }
-    return out(o.tau);
+    return o;
+  }
+  py::array_t<double> step(py::handle q, py::handle qd, double t, py::handle x) {
+    if (!std::isfinite(t)) throw py::value_error("t must be finite");
+    return out(step_ref(q, qd, sc_.path(t), x, t).tau);
+  }
+  TaskReference reference_of(py::handle p, py::handle p_dot, py::handle p_ddot, py::handle R, py::handle omega,
+                              py::handle omega_dot) const {
+    TaskReference r;
+    r.p = racpy::read_vec<3>(p, "p_d");
+    r.p_dot = racpy::read_vec<3>(p_dot, "p_d_dot");
+    r.p_ddot = racpy::read_vec<3>(p_ddot, "p_d_ddot");
+    if (M == 6) {
+      if (R.is_none()) throw py::value_error("R_d is required by the pose task");
+      r.R = racpy::read_matrix<Eigen::Matrix3d>(R, "R_d", 3, 3);
+      if (!omega.is_none()) r.omega = racpy::read_vec<3>(omega, "omega_d");
+      if (!omega_dot.is_none()) r.omega_dot = racpy::read_vec<3>(omega_dot, "omega_d_dot");
+    }
+    return r;
+  }
+  py::dict reference(double t) const {
+    const TaskReference r = sc_.path(t);
+    py::dict d;
+    d["p"] = out(r.p);
+    d["p_dot"] = out(r.p_dot);
+    d["p_ddot"] = out(r.p_ddot);
+    d["R"] = out_mat(r.R);
+    d["omega"] = out(r.omega);
+    d["omega_dot"] = out(r.omega_dot);
+    return d;
+  }
+  py::dict output() const {
+    const auto& o = ctrl_.output();
+    py::dict d;
+    d["tau"] = out(o.tau);
+    d["status"] = o.status;
+    d["e"] = out(o.e);
+    d["e_dot"] = out(o.e_dot);
+    d["Z_x"] = out(o.Z_x);
+    d["Z_q"] = out(o.Z_q);
+    d["q_dot_p"] = out(o.q_dot_p);
+    d["q_ddot_p"] = out(o.q_ddot_p);
+    d["u_a"] = out(o.u_a);
+    d["u_r"] = out(o.u_r);
+    d["rho"] = o.rho;
+    d["manipulability"] = o.manipulability;
+    d["saturated"] = o.saturated;
+    d["projected"] = o.projected;
+    return d;
+  }
+  void reset() {
+    ctrl_.reset();
+    if (id_) id_->reset();
+    tau_prev_.setZero();
+    events_.clear();
   }
   /// The load identifier's payload (10, tip frame), zeros without an identifier.
   py::array_t<double> payload_identified() const {
     return out(id_ ? id_->payload() : Params10(Params10::Zero()));
   }
   const std::vector<double>& load_events() const { return events_; }
-  py::dict reference(double t) const {
-    const TaskReference r = sc_.path(t);
-    py::dict d;
-    d["p"] = out(r.p);
-    py::array_t<double> R({3, 3});
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) R.mutable_data()[3 * i + j] = r.R(i, j);
-    d["R"] = R;
-    return d;
+  py::array_t<double> tip_pose(py::handle q) {
+    forward_kinematics(truth_, data_, racpy::read_vec<N>(q, "q"));
+    return racpy::transform_array(data_.oMtip);
   }
-  py::array_t<double> tip_pose(py::array_t<double, py::array::c_style | py::array::forcecast> q) {
-    JointVec<N> qq;
-    for (int i = 0; i < N; ++i) qq[i] = q.data()[i];
-    forward_kinematics(truth_, data_, qq);
-    py::array_t<double> T({4, 4});
-    Eigen::Matrix4d M = Eigen::Matrix4d::Identity();
-    M.topLeftCorner<3, 3>() = data_.oMtip.R;
-    M.topRightCorner<3, 1>() = data_.oMtip.p;
-    for (int i = 0; i < 4; ++i)
-      for (int j = 0; j < 4; ++j) T.mutable_data()[4 * i + j] = M(i, j);
-    return T;
-  }
-  py::array_t<double> mass_matrix(py::array_t<double, py::array::c_style | py::array::forcecast> q) {
-    JointVec<N> qq;
-    for (int i = 0; i < N; ++i) qq[i] = q.data()[i];
-    JointMat<N> M;
-    crba(truth_, data_, qq, M);
-    py::array_t<double> A({N, N});
-    for (int i = 0; i < N; ++i)
-      for (int j = 0; j < N; ++j) A.mutable_data()[N * i + j] = M(i, j);
-    return A;
+  py::array_t<double> mass_matrix(py::handle q) {
+    JointMat<N> Mq;
+    crba(truth_, data_, racpy::read_vec<N>(q, "q"), Mq);
+    return out_mat(Mq);
   }
   /// C(q, qd) qd + g(q) of the true arm (no friction).
-  py::array_t<double> bias(py::array_t<double, py::array::c_style | py::array::forcecast> q,
-                           py::array_t<double, py::array::c_style | py::array::forcecast> qd) {
-    JointVec<N> qq, vv;
-    for (int i = 0; i < N; ++i) qq[i] = q.data()[i], vv[i] = qd.data()[i];
-    return out(rnea(truth_, data_, qq, vv, JointVec<N>(JointVec<N>::Zero())));
+  py::array_t<double> bias(py::handle q, py::handle qd) {
+    return out(rnea(truth_, data_, racpy::read_vec<N>(q, "q"), racpy::read_vec<N>(qd, "qd"), VecN(VecN::Zero())));
   }
   const Sc& scenario() const { return sc_; }
   Ctrl& controller() { return ctrl_; }
+  const Ctrl& controller() const { return ctrl_; }
   const SerialChain<N>& truth() const { return truth_; }
 
  private:
@@ -135,23 +242,68 @@ class TaskLoop {
   ChainData<N> data_;
   Ctrl ctrl_;
   std::optional<adaptation::LoadIdentifier<N>> id_;
-  JointVec<N> tau_prev_ = JointVec<N>::Zero();
+  VecN tau_prev_ = VecN::Zero();
   std::vector<double> events_;
 };
 
 template <int N, template <class> class TaskT>
-void bind_loop(py::module_& m, const char* cls) {
+struct LoopOp {
+  static py::object run(const py::dict& spec) {
+    const ChainTaskScenario<N, TaskT> sc = racpy::scenario_from_dict<N, TaskT>(spec);
+    try {
+      return py::cast(TaskLoop<N, TaskT>(sc));
+    } catch (const std::invalid_argument& e) {
+      throw py::value_error(e.what());
+    }
+  }
+};
+
+template <int N, template <class> class TaskT>
+void bind_loop(py::module_& m) {
   using L = TaskLoop<N, TaskT>;
-  py::class_<L>(m, cls, "A task scenario's controller and reference stepped from Python (rac.mujoco drives it).")
-      .def("step", &L::step, py::arg("q"), py::arg("qd"), py::arg("t"), "tau of the controller at (q, qd), time t")
-      .def("reference", &L::reference, py::arg("t"))
+  const std::string cls = std::string("TaskLoop") + std::to_string(N) + "_" + TaskT<ChainModel<N>>::name;
+  py::class_<L>(m, cls.c_str(),
+                "A scenario's controller, load identifier and reference, stepped from Python (rac.TaskController, "
+                "rac.mujoco).")
+      .def("step", &L::step, py::arg("q"), py::arg("qd"), py::arg("t"), py::arg("x") = py::none(),
+           "tau of the controller at (q, qd) for the scenario's reference at time t [s]; x: a measured tip position")
+      .def("step_reference",
+           [](L& l, py::handle q, py::handle qd, py::handle p, py::handle p_dot, py::handle p_ddot, py::handle R,
+              py::handle omega, py::handle omega_dot, py::handle x, double t) {
+             const TaskReference r = l.reference_of(p, p_dot, p_ddot, R, omega, omega_dot);
+             return out(l.step_ref(q, qd, r, x, t).tau);
+           },
+           py::arg("q"), py::arg("qd"), py::arg("p_d"), py::arg("p_d_dot"), py::arg("p_d_ddot"),
+           py::arg("R_d") = py::none(), py::arg("omega_d") = py::none(), py::arg("omega_d_dot") = py::none(),
+           py::arg("x") = py::none(), py::arg("t") = 0.0, "tau for an explicit reference")
+      .def("step_into",
+           [](L& l, py::array_t<double> tau_out, py::handle q, py::handle qd, double t, py::handle x) {
+             if (tau_out.ndim() != 1 || tau_out.shape(0) != N || !tau_out.writeable())
+               throw py::value_error("tau_out must be a writable float64 array of shape (" + std::to_string(N) + ",)");
+             if (!std::isfinite(t)) throw py::value_error("t must be finite");
+             const auto& o = l.step_ref(q, qd, l.scenario().path(t), x, t);
+             auto w = tau_out.mutable_unchecked<1>();
+             for (int i = 0; i < N; ++i) w(i) = o.tau[i];
+             return o.status;
+           },
+           py::arg("tau_out"), py::arg("q"), py::arg("qd"), py::arg("t"), py::arg("x") = py::none(),
+           "step() writing tau into tau_out; returns the status word")
+      .def("reset", &L::reset, "Back to the initial estimate (and an empty identifier).")
+      .def("reference", &L::reference, py::arg("t"), "The scenario's reference at t: p, p_dot, p_ddot, R, omega, omega_dot")
+      .def("output", &L::output, "Diagnostics of the last step (rac/task/task_types.hpp TaskControlOutput)")
       .def("tip_pose", &L::tip_pose, py::arg("q"), "4 x 4 pose of the tip of the true arm")
       .def("mass_matrix", &L::mass_matrix, py::arg("q"), "M(q) of the true arm (no payload)")
       .def("bias", &L::bias, py::arg("q"), py::arg("qd"), "C(q, qd) qd + g(q) of the true arm (no payload)")
+      .def("scenario", [](const L& l) { return racpy::scenario_to_dict(l.scenario()); }, "The scenario as a dict")
+      .def_property_readonly("dof", [](const L&) { return N; })
+      .def_property_readonly("task", [](const L&) { return std::string(TaskT<ChainModel<N>>::name); })
       .def_property_readonly("q0", [](const L& l) { return out(l.scenario().q0); })
       .def_property_readonly("dt", [](const L& l) { return l.scenario().controller.dt; })
       .def_property_readonly("duration", [](const L& l) { return l.scenario().duration; })
-      .def_property_readonly("substeps", [](const L& l) { return l.scenario().substeps; })
+      .def_property_readonly("substeps", [](const L& l) {
+        return stable_substeps(l.scenario().substeps, l.scenario().controller.dt,
+                               friction_stiffness(l.truth(), l.scenario().friction, l.scenario().q0));
+      })
       .def_property_readonly("payload_time", [](const L& l) { return l.scenario().payload_enabled ? l.scenario().payload_time : -1.0; })
       .def_property_readonly("payload_true", [](const L& l) { return out(l.scenario().payload_enabled ? l.scenario().payload : Params10(Params10::Zero())); })
       .def_property_readonly("last_link_with_payload", [](const L& l) {
@@ -163,8 +315,8 @@ void bind_loop(py::module_& m, const char* cls) {
       .def_property_readonly("friction_eps", [](const L& l) { return l.scenario().friction.eps; })
       .def_property_readonly("urdf_damping", [](const L& l) { return out(l.truth().damping()); })
       .def_property_readonly("effort", [](const L& l) { return out(effort_or_default(l.truth())); })
-      .def_property_readonly("P_hat", [](L& l) { return out(l.controller().P_hat()); })
-      .def_property_readonly("status", [](L& l) { return l.controller().output().status; })
+      .def_property_readonly("P_hat", [](const L& l) { return out(l.controller().P_hat()); })
+      .def_property_readonly("status", [](const L& l) { return l.controller().output().status; })
       .def_property_readonly("payload_identified", &L::payload_identified,
                              "the load identifier's payload estimate (10, tip frame; zeros before a load event)")
       .def_property_readonly("load_events", &L::load_events, "times [s] of the load events the identifier declared")
@@ -174,11 +326,61 @@ void bind_loop(py::module_& m, const char* cls) {
       .def_property_readonly("name", [](const L& l) { return l.scenario().name; });
 }
 
+template <template <class> class TaskT>
+void bind_loops(py::module_& m) {
+  bind_loop<6, TaskT>(m);
+  bind_loop<7, TaskT>(m);
+}
+
+py::dict shipped_scenario(const std::string& name) {
+  if (name == "panda_payload") return racpy::scenario_to_dict(panda_payload_scenario());
+  if (name == "ur5_pose") return racpy::scenario_to_dict(ur5_pose_scenario());
+  throw py::value_error("chain scenario must be one of panda_payload, ur5_pose (got '" + name + "')");
+}
+
+/// IK start and path walk for a description of any compiled joint count (configuration time).
+template <int N, template <class> class TaskT>
+struct StartOp {
+  static py::object run(const py::dict& spec) {
+    const ChainDescription arm = racpy::description_from_dict(spec["arm"].cast<py::dict>());
+    const TaskPath path = racpy::path_from_dict(racpy::spec_detail::get_dict(spec, "path", "scenario"), "scenario.path");
+    const Eigen::Vector3d e0 = racpy::read_vec<3>(spec["e0"], "e0");
+    const JointVec<N> seed = racpy::read_vec<N>(spec["seed"], "seed");
+    try {
+      const SerialChain<N> chain(arm);
+      return out(initial_configuration(chain, path, e0, seed, TaskT<ChainModel<N>>::M == 6,
+                                       spec.contains("name") ? std::string(py::str(spec["name"])) : "scenario"));
+    } catch (const std::invalid_argument& e) {
+      throw py::value_error(e.what());
+    }
+  }
+};
+
 }  // namespace
 
 void bind_task(py::module_& m) {
   m.def("task_scenario_names", []() { return std::vector<std::string>{"panda_payload", "ur5_pose"}; },
-        "Names of the task-space scenarios on chains (rac/task/scenarios.hpp).");
+        "Names of the shipped task-space scenarios on chains (rac/task/scenarios.hpp).");
+  m.def("chain_scenario", &shipped_scenario, py::arg("name"),
+        "A shipped chain scenario (rac/task/scenarios.hpp) as the dict rac.Scenario reads.");
+  m.def("simulate_chain", [](const py::dict& spec) { return dispatch<SimulateOp>(spec); }, py::arg("scenario"),
+        "Run the closed loop of a chain scenario dict in C++ (GIL released; Ctrl-C stops it); returns a dict of "
+        "numpy arrays.");
+  m.def("normalise_chain_scenario", [](const py::dict& spec) { return dispatch<NormaliseOp>(spec); },
+        py::arg("scenario"), "The scenario dict validated and completed with every field the C++ run uses.");
+  m.def("chain_initial_configuration", [](const py::dict& spec) { return dispatch<StartOp>(spec); },
+        py::arg("spec"),
+        "q0 by IK so that the tip starts at p_d(0) - e0 (and R_d(0) for a pose task), then the whole path walked "
+        "by IK; ValueError naming the point that fails. spec: arm, task, path, e0, seed.");
+  m.def("box_payload", [](double mass, py::handle com, py::handle sides) {
+        if (!(std::isfinite(mass) && mass > 0.0)) throw py::value_error("mass must be finite and > 0 kg");
+        const Eigen::Vector3d c = racpy::read_vec<3>(com, "com"), s = racpy::read_vec<3>(sides, "size");
+        if (!(s.array() >= 0.0).all()) throw py::value_error("size must be >= 0 m per side");
+        return out(box_payload(mass, c, s));
+      }, py::arg("mass"), py::arg("com"), py::arg("size"),
+      "10 parameters (tip frame, about its origin) of a solid box of the given mass [kg], centre of mass [m] and "
+      "sides [m].");
+  m.attr("TASK_LOOP_JOINT_COUNTS") = std::vector<int>(std::begin(kLoopJointCounts), std::end(kLoopJointCounts));
   m.def(
       "simulate_task",
       [](const std::string& name, std::optional<double> duration, std::optional<std::string> law,
@@ -195,12 +397,14 @@ void bind_task(py::module_& m) {
       py::arg("name"), py::arg("duration") = py::none(), py::arg("law") = py::none(),
       py::arg("nominal_scale") = py::none(), py::arg("payload_time") = py::none(),
       py::arg("payload_mass") = py::none(), py::arg("identify") = py::none(),
-      "Run a task scenario's closed loop in C++ (GIL released); returns a dict of numpy arrays.");
-  bind_loop<7, Position3>(m, "PandaPayloadLoop");
-  bind_loop<6, Pose6>(m, "Ur5PoseLoop");
-  m.def("task_loop", [](const std::string& name) -> py::object {
-        if (name == "panda_payload") return py::cast(TaskLoop<7, Position3>(panda_payload_scenario()));
-        if (name == "ur5_pose") return py::cast(TaskLoop<6, Pose6>(ur5_pose_scenario()));
-        throw py::value_error("scenario must be one of panda_payload, ur5_pose (got '" + name + "')");
-      }, py::arg("name"), "The controller and reference of a task scenario, stepped from Python.");
+      "Run a shipped task scenario's closed loop in C++ (GIL released); returns a dict of numpy arrays.");
+  bind_loops<Position3>(m);
+  bind_loops<Pose6>(m);
+  m.def("task_loop", [](py::handle scenario) -> py::object {
+        if (PyUnicode_Check(scenario.ptr())) return dispatch<LoopOp>(shipped_scenario(scenario.cast<std::string>()));
+        if (!py::isinstance<py::dict>(scenario))
+          throw py::type_error("task_loop takes a shipped scenario's name or a scenario dict");
+        return dispatch<LoopOp>(scenario.cast<py::dict>());
+      }, py::arg("scenario"),
+      "The controller, load identifier and reference of a chain scenario (a name or a dict), stepped from Python.");
 }

@@ -272,14 +272,14 @@ def test_site_builds_strict_and_every_link_resolves(tmp_path):
         assert (site / rel.with_suffix(".html")).is_file(), f"{rel} is missing from the site"
     # the API pages carry the documented objects
     py = (site / "api" / "python.html").read_text()
-    for name in ("rac.results.simulate", "rac.results.SimulationResult.load", "rac.config.load_scenario",
+    for name in ("rac.run.simulate", "rac.results.SimulationResult.load", "rac.config.load_scenario",
                  "rac._core.ControllerConfig", "rac._core.Controller.step", "rac.plots.task_space_path"):
         assert f'id="{name}"' in py, name
     cpp = (site / "api" / "cpp.html").read_text()
     for header in sorted((ROOT / "cpp" / "include").rglob("*.hpp")):
         assert header.relative_to(ROOT / "cpp" / "include").as_posix() in cpp, header
     assert "forward_kinematics" in cpp and "ControllerConfig" in cpp
-    for tut in ("first_run", "control_loop", "provenance"):
+    for tut in ("first_run", "control_loop", "provenance", "your_own_arm"):
         page = (site / "tutorials" / f"{tut}.html").read_text()
         assert "Output (run when the site was built" in page and "data:image/png;base64," in page, tut
     # internal links and anchors resolve

@@ -25,7 +25,7 @@ def compare(laws: Sequence[str] = LAWS, conditions: Sequence[str | Condition] = 
     ``after_s`` are the bound on |e_p| and the time errors count from.
     """
     import pandas as pd
-    from ..results import simulate_many
+    from ..run import simulate_many
 
     specs = make_specs(laws, conditions, runs=1, seed=seed, base=base, duration=duration)
     if is_task_base(base):

@@ -188,7 +188,7 @@ def compare_estimators(estimators: Sequence[str] = tuple(ESTIMATORS), conditions
     of |P_hat - P| / |P| at the end), gram_condition (excitation metric, P block).
     Returns a pandas DataFrame (or a list of dicts without pandas).
     """
-    from ..results import simulate
+    from ..run import simulate
 
     rows = []
     for cname in conditions:
