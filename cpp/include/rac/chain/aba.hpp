@@ -118,9 +118,12 @@ template <int N>
 inline JointVec<N> aba_from_transforms(const SerialChain<N>& model, ChainData<N>& data, const ChainParamsIn<N>& theta,
                                        const JointVecIn<N>& qd, const JointVecIn<N>& tau) noexcept {
   using namespace spatial;
-  std::array<ArticulatedInertia, N> IA;
-  std::array<Force, N> pA;
-  for (int i = 0; i < N; ++i) {
+  const int n = model.dof();
+  data.D.resize(n);
+  data.u.resize(n);
+  std::array<ArticulatedInertia, max_joints_v<N>> IA;
+  std::array<Force, max_joints_v<N>> pA;
+  for (int i = 0; i < n; ++i) {
     const Motion vJ = joint_motion(model, i, qd[i]);
     if (i == 0) {
       data.v[0] = vJ;
@@ -136,7 +139,7 @@ inline JointVec<N> aba_from_transforms(const SerialChain<N>& model, ChainData<N>
     Ai.D = I.m * Eigen::Matrix3d::Identity();
     pA[i] = cross_force(data.v[i], apply(I, data.v[i]));
   }
-  for (int i = N - 1; i >= 0; --i) {
+  for (int i = n - 1; i >= 0; --i) {
     const Eigen::Vector3d& ax = model.axis(i);
     const ArticulatedInertia& Ai = IA[i];
     const Force& pAi = pA[i];
@@ -207,9 +210,9 @@ inline JointVec<N> aba_from_transforms(const SerialChain<N>& model, ChainData<N>
       add_articulated_to_parent<false>(data.Xup[i], Ia, IA[i - 1]);
     pA[i - 1] = pA[i - 1] + force_to_parent(data.Xup[i], pa);
   }
-  JointVec<N> qdd;
+  JointVec<N> qdd = uninitialised<JointVec<N>>(n);
   Motion a{Eigen::Vector3d::Zero(), -model.gravity()};
-  for (int i = 0; i < N; ++i) {
+  for (int i = 0; i < n; ++i) {
     a = motion_to_child(data.Xup[i], a) + data.c[i];
     const double Ua = data.U[i].template head<3>().dot(a.w) + data.U[i].template tail<3>().dot(a.v);
     qdd[i] = (data.u[i] - Ua) / data.D[i];
@@ -242,7 +245,7 @@ inline JointVec<N> forward_dynamics_crba(const SerialChain<N>& model, ChainData<
                                          const JointVecIn<N>& q, const JointVecIn<N>& qd,
                                          const JointVecIn<N>& tau) noexcept {
   crba(model, data, theta, q, data.M);
-  data.tmp = tau - rnea(model, data, theta, q, qd, JointVec<N>(JointVec<N>::Zero()));
+  data.tmp = tau - rnea(model, data, theta, q, qd, JointVec<N>(JointVec<N>::Zero(model.dof())));
   data.llt.compute(data.M);
   return data.llt.solve(data.tmp);
 }

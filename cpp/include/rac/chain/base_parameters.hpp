@@ -30,10 +30,11 @@ namespace rac {
 template <int N>
 class BaseParameters {
  public:
-  static constexpr int kFull = 10 * N;
-  using BaseVec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kFull, 1>;
-  using BaseRegressor = Eigen::Matrix<double, N, Eigen::Dynamic, 0, N, kFull>;
-  using DepMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kFull, kFull>;
+  static constexpr int kFull = per_joint_v<N, 10>;          ///< 10 N (kDynamicJoints: see full())
+  static constexpr int kMaxFull = max_per_joint_v<N, 10>;   ///< its storage bound
+  using BaseVec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxFull, 1>;
+  using BaseRegressor = Eigen::Matrix<double, N, Eigen::Dynamic, 0, max_joints_v<N>, kMaxFull>;
+  using DepMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxFull, kMaxFull>;
 
   /// Throws std::invalid_argument unless samples >= 10 and 0 < tol < 1.
   explicit BaseParameters(const SerialChain<N>& model, int samples = 50, unsigned seed = 1, double tol = 1e-9) {
@@ -41,12 +42,15 @@ class BaseParameters {
     if (!(tol > 0.0 && tol < 1.0)) throw std::invalid_argument("BaseParameters: tol must be in (0, 1)");
     std::mt19937 g(seed);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
-    Eigen::MatrixXd W(samples * N, kFull);
-    ChainData<N> data;
+    const int N_ = model.dof(), kFull_ = 10 * N_;
+    n_ = N_;
+    full_ = kFull_;
+    Eigen::MatrixXd W(samples * N_, kFull_);
+    ChainData<N> data(model);
     ChainRegressor<N> Y;
     for (int k = 0; k < samples; ++k) {
-      JointVec<N> q, qd, v, a;
-      for (int i = 0; i < N; ++i) {
+      JointVec<N> q(N_), qd(N_), v(N_), a(N_);
+      for (int i = 0; i < N_; ++i) {
         if (model.is_revolute(i)) {
           q[i] = 3.14159265358979323846 * u(g);
         } else {
@@ -58,31 +62,31 @@ class BaseParameters {
         a[i] = u(g);
       }
       regressor_slotine_li(model, data, q, qd, v, a, Y);
-      W.middleRows(k * N, N) = Y;
+      W.middleRows(k * N_, N_) = Y;
     }
     Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(W);
     qr.setThreshold(tol);
     rank_ = static_cast<int>(qr.rank());
-    std::vector<int> piv(qr.colsPermutation().indices().data(), qr.colsPermutation().indices().data() + kFull);
+    std::vector<int> piv(qr.colsPermutation().indices().data(), qr.colsPermutation().indices().data() + kFull_);
     independent_.assign(piv.begin(), piv.begin() + rank_);
     dependent_.assign(piv.begin() + rank_, piv.end());
     std::sort(independent_.begin(), independent_.end());
     std::sort(dependent_.begin(), dependent_.end());
-    Eigen::MatrixXd Wi(W.rows(), rank_), Wd(W.rows(), kFull - rank_);
+    Eigen::MatrixXd Wi(W.rows(), rank_), Wd(W.rows(), kFull_ - rank_);
     for (int c = 0; c < rank_; ++c) Wi.col(c) = W.col(independent_[c]);
-    for (int c = 0; c < kFull - rank_; ++c) Wd.col(c) = W.col(dependent_[c]);
+    for (int c = 0; c < kFull_ - rank_; ++c) Wd.col(c) = W.col(dependent_[c]);
     Eigen::MatrixXd K = Wi.colPivHouseholderQr().solve(Wd);
     const double kmax = K.size() ? K.cwiseAbs().maxCoeff() : 0.0;
     for (Eigen::Index i = 0; i < K.size(); ++i)
       if (std::abs(K.data()[i]) < 1e-12 * kmax) K.data()[i] = 0.0;
     Kd_ = K;
     residual_ = (Wd.size() ? (Wi * K - Wd).norm() / std::max(1.0, Wd.norm()) : 0.0);
-    for (int c = 0; c < kFull; ++c) idx_[c] = c < rank_ ? independent_[c] : 0;
-    for (int c = 0; c < kFull - rank_; ++c) dep_idx_[c] = dependent_[c];
+    for (int c = 0; c < kFull_; ++c) idx_[c] = c < rank_ ? independent_[c] : 0;
+    for (int c = 0; c < kFull_ - rank_; ++c) dep_idx_[c] = dependent_[c];
   }
 
   int rank() const noexcept { return rank_; }
-  int full() const noexcept { return kFull; }
+  int full() const noexcept { return full_; }
   const std::vector<int>& independent() const noexcept { return independent_; }
   const std::vector<int>& dependent() const noexcept { return dependent_; }
   const DepMatrix& K_d() const noexcept { return Kd_; }
@@ -91,9 +95,9 @@ class BaseParameters {
 
   /// The r x 10N matrix P with theta_b = P theta (configuration time).
   Eigen::MatrixXd map() const {
-    Eigen::MatrixXd P = Eigen::MatrixXd::Zero(rank_, kFull);
+    Eigen::MatrixXd P = Eigen::MatrixXd::Zero(rank_, full_);
     for (int c = 0; c < rank_; ++c) P(c, independent_[c]) = 1.0;
-    for (int c = 0; c < kFull - rank_; ++c) P.col(dependent_[c]) = Kd_.col(c);
+    for (int c = 0; c < full_ - rank_; ++c) P.col(dependent_[c]) = Kd_.col(c);
     return P;
   }
 
@@ -101,7 +105,7 @@ class BaseParameters {
   void to_base(const ChainParams<N>& theta, BaseVec& tb) const noexcept {
     tb.resize(rank_);
     for (int c = 0; c < rank_; ++c) tb[c] = theta[idx_[c]];
-    const int nd = kFull - rank_;
+    const int nd = full_ - rank_;
     for (int c = 0; c < nd; ++c) {
       const double td = theta[dep_idx_[c]];
       if (td != 0.0) tb += td * Kd_.col(c);
@@ -110,14 +114,14 @@ class BaseParameters {
 
   /// Y_b = Y(:, independent): Y_b theta_b == Y theta.
   void regressor(const ChainRegressor<N>& Y, BaseRegressor& Yb) const noexcept {
-    Yb.resize(N, rank_);
+    Yb.resize(n_, rank_);
     for (int c = 0; c < rank_; ++c) Yb.col(c) = Y.col(idx_[c]);
   }
 
  private:
-  int rank_ = 0;
+  int rank_ = 0, n_ = 0, full_ = 0;
   std::vector<int> independent_, dependent_;
-  std::array<int, kFull> idx_{}, dep_idx_{};
+  std::array<int, kMaxFull> idx_{}, dep_idx_{};
   DepMatrix Kd_;
   double residual_ = 0.0;
 };

@@ -1,12 +1,18 @@
 // rac/chain/chain.hpp: the N-joint serial-chain core (umbrella header).
 //
+// N is a compile-time joint count >= 1, or N = kDynamicJoints (rac/joint_count.hpp): the
+// count is then the description's, 1 .. kMaxJoints = 12, chosen at run time, with storage
+// for kMaxJoints inline in every type (Eigen's MaxRows/MaxCols): no heap allocation in any
+// algorithm either way, and one instantiation serves every arm. For a fixed N the types
+// are the plain fixed-size Eigen ones (the results bit for bit those of before).
 // Model (model.hpp; description in description.hpp, spatial algebra in spatial.hpp):
 //   SerialChain<N>(const ChainDescription&)      validated, immutable; throws std::invalid_argument
 //     .dof() .joint_name(i) .joint_names() .joint_type(i) .axis(i) .placement(i)
 //     .lower() .upper() .velocity_limit() .effort_limit() .damping() .friction()
 //     .parameters() (10N) .gravity() .tip() .description()
 //     .with_parameters(theta) .scaled(s) .with_payload(p10) .parameters_with_payload(p10)
-//   ChainData<N>                                 preallocated workspace
+//   ChainData<N> data(model) (or ChainData<N>)   preallocated workspace (kDynamicJoints: a
+//                                                default-constructed one is sized by the algorithms)
 //   Types: JointVec<N>, JointMat<N>, ChainParams<N> (10N), ChainRegressor<N> (N x 10N),
 //          ChainJacobian<N> (6 x N, [linear; angular]), Vec6, Params10, Transform.
 // Algorithms, all noexcept and allocation-free, all (const SerialChain<N>& model,

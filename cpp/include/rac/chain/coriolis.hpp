@@ -21,18 +21,21 @@ template <int N>
 inline void coriolis_matrix(const SerialChain<N>& model, ChainData<N>& data, const ChainParamsIn<N>& theta,
                             const JointVecIn<N>& q, const JointVecIn<N>& qd, JointMat<N>& C) noexcept {
   using namespace spatial;
+  const int n = model.dof();
+  C.resize(n, n);
   chain_detail::joint_transforms(model, data, q);
-  std::array<Inertia, N> I;
-  std::array<Force, N> Iv;
-  std::array<Motion, N> vJ;
-  for (int i = 0; i < N; ++i) {
+  constexpr int kMax = max_joints_v<N>;
+  std::array<Inertia, kMax> I;
+  std::array<Force, kMax> Iv;
+  std::array<Motion, kMax> vJ;
+  for (int i = 0; i < n; ++i) {
     vJ[i] = chain_detail::joint_motion(model, i, qd[i]);
     data.v[i] = (i == 0) ? vJ[0] : motion_to_child(data.Xup[i], data.v[i - 1]) + vJ[i];
     I[i] = from_parameters(theta.template segment<10>(10 * i));
     Iv[i] = apply(I[i], data.v[i]);
   }
-  for (int k = 0; k < N; ++k) {
-    for (int i = k; i < N; ++i) {
+  for (int k = 0; k < n; ++k) {
+    for (int i = k; i < n; ++i) {
       if (i == k) {
         data.w[i] = chain_detail::joint_motion(model, i, 1.0);
         data.a[i] = 0.5 * (cross(data.v[i], data.w[i]) + cross(data.w[i], vJ[i]));
@@ -43,7 +46,7 @@ inline void coriolis_matrix(const SerialChain<N>& model, ChainData<N>& data, con
       data.f[i] = apply(I[i], data.a[i]) +
                   0.5 * (cross_force(data.v[i], apply(I[i], data.w[i])) + cross_force(data.w[i], Iv[i]));
     }
-    for (int i = N - 1; i >= 0; --i) {
+    for (int i = n - 1; i >= 0; --i) {
       C(i, k) = chain_detail::joint_project(model, i, data.f[i]);
       if (i > 0) {
         const Force up = force_to_parent(data.Xup[i], data.f[i]);

@@ -17,9 +17,11 @@ template <int N>
 inline void crba(const SerialChain<N>& model, ChainData<N>& data, const ChainParamsIn<N>& theta,
                  const JointVecIn<N>& q, JointMat<N>& M) noexcept {
   using namespace spatial;
+  const int n = model.dof();
+  M.resize(n, n);
   chain_detail::joint_transforms(model, data, q);
-  for (int i = 0; i < N; ++i) data.Ic[i] = from_parameters(theta.template segment<10>(10 * i));
-  for (int i = N - 1; i >= 0; --i) {
+  for (int i = 0; i < n; ++i) data.Ic[i] = from_parameters(theta.template segment<10>(10 * i));
+  for (int i = n - 1; i >= 0; --i) {
     const Inertia& Ic = data.Ic[i];
     const Eigen::Vector3d& ax = model.axis(i);
     Force F;  // Ic S_i: S = [a; 0] (revolute) or [0; a] (prismatic)

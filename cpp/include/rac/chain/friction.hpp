@@ -19,8 +19,9 @@ inline double smooth_sign(double x, double eps) noexcept {
 /// The friction torque at qd (a torque acting on the joints: add it to the drive torque).
 template <int N>
 inline JointVec<N> friction_torque(const SerialChain<N>& model, const JointVecIn<N>& qd, double eps = 0.0) noexcept {
-  JointVec<N> t;
-  for (int i = 0; i < N; ++i) t[i] = -model.damping()[i] * qd[i] - model.friction()[i] * smooth_sign(qd[i], eps);
+  const int n = model.dof();
+  JointVec<N> t = uninitialised<JointVec<N>>(n);
+  for (int i = 0; i < n; ++i) t[i] = -model.damping()[i] * qd[i] - model.friction()[i] * smooth_sign(qd[i], eps);
   return t;
 }
 

@@ -14,15 +14,16 @@ template <int N>
 inline JointVec<N> gravity_torque(const SerialChain<N>& model, ChainData<N>& data, const ChainParamsIn<N>& theta,
                                   const JointVecIn<N>& q) noexcept {
   using namespace spatial;
+  const int n = model.dof();
   chain_detail::joint_transforms(model, data, q);
   Motion a{Eigen::Vector3d::Zero(), -model.gravity()};
-  for (int i = 0; i < N; ++i) {
+  for (int i = 0; i < n; ++i) {
     a = motion_to_child(data.Xup[i], a);
     data.a[i] = a;
     data.f[i] = apply(from_parameters(theta.template segment<10>(10 * i)), a);
   }
-  JointVec<N> tau;
-  for (int i = N - 1; i >= 0; --i) {
+  JointVec<N> tau = uninitialised<JointVec<N>>(n);
+  for (int i = n - 1; i >= 0; --i) {
     tau[i] = chain_detail::joint_project(model, i, data.f[i]);
     if (i > 0) data.f[i - 1] = data.f[i - 1] + force_to_parent(data.Xup[i], data.f[i]);
   }

@@ -26,9 +26,11 @@ namespace rac {
 template <int N>
 inline void frame_jacobian(const SerialChain<N>& model, ChainData<N>& data, const JointVecIn<N>& q, int link,
                            const Transform& T, ChainJacobian<N>& J) noexcept {
+  const int n = model.dof();
+  J.resize(6, n);
   forward_kinematics(model, data, q);
   const Eigen::Vector3d pt = data.oMi[link].R * T.p + data.oMi[link].p;
-  for (int j = 0; j < N; ++j) {
+  for (int j = 0; j < n; ++j) {
     if (j > link) {
       J.col(j).setZero();
       continue;
@@ -48,7 +50,7 @@ inline void frame_jacobian(const SerialChain<N>& model, ChainData<N>& data, cons
 template <int N>
 inline void tip_jacobian(const SerialChain<N>& model, ChainData<N>& data, const JointVecIn<N>& q,
                          ChainJacobian<N>& J) noexcept {
-  frame_jacobian(model, data, q, N - 1, model.tip(), J);
+  frame_jacobian(model, data, q, model.dof() - 1, model.tip(), J);
 }
 
 /// Jdot qd of the frame T fixed to link `link` (0-based) at (q, qd), [linear; angular]
@@ -82,7 +84,7 @@ inline Vec6 frame_bias_acceleration(const SerialChain<N>& model, ChainData<N>& d
 template <int N>
 inline Vec6 tip_bias_acceleration(const SerialChain<N>& model, ChainData<N>& data, const JointVecIn<N>& q,
                                   const JointVecIn<N>& qd) noexcept {
-  return frame_bias_acceleration(model, data, q, qd, N - 1, model.tip());
+  return frame_bias_acceleration(model, data, q, qd, model.dof() - 1, model.tip());
 }
 
 }  // namespace rac

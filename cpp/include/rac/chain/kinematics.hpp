@@ -19,7 +19,8 @@ namespace chain_detail {
 /// data.Xup from q (the only place joint angles enter: one sin/cos per revolute joint).
 template <int N>
 inline void joint_transforms(const SerialChain<N>& model, ChainData<N>& data, const JointVecIn<N>& q) noexcept {
-  for (int i = 0; i < N; ++i) {
+  const int n = model.dof();
+  for (int i = 0; i < n; ++i) {
     const Transform& P = model.placement(i);
     Transform& X = data.Xup[i];
     if (model.is_revolute(i)) {
@@ -53,9 +54,10 @@ inline double joint_project(const SerialChain<N>& model, int i, const spatial::F
 /// data.oMi and data.oMtip from data.Xup.
 template <int N>
 inline void world_poses(const SerialChain<N>& model, ChainData<N>& data) noexcept {
+  const int n = model.dof();
   data.oMi[0] = data.Xup[0];
-  for (int i = 1; i < N; ++i) data.oMi[i] = spatial::compose(data.oMi[i - 1], data.Xup[i]);
-  data.oMtip = spatial::compose(data.oMi[N - 1], model.tip());
+  for (int i = 1; i < n; ++i) data.oMi[i] = spatial::compose(data.oMi[i - 1], data.Xup[i]);
+  data.oMtip = spatial::compose(data.oMi[n - 1], model.tip());
 }
 
 }  // namespace chain_detail

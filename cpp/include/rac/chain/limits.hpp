@@ -23,7 +23,8 @@ constexpr std::uint32_t kEffortLimit = 1u << 18;    ///< some |tau_i| above effo
 template <int N>
 inline std::uint32_t check_state(const SerialChain<N>& model, const JointVecIn<N>& q, const JointVecIn<N>& qd) noexcept {
   std::uint32_t s = status::kOk;
-  for (int i = 0; i < N; ++i) {
+  const int n = model.dof();
+  for (int i = 0; i < n; ++i) {
     if (!std::isfinite(q[i]) || !std::isfinite(qd[i])) {
       s |= status::kFaultNonFinite;
       continue;
@@ -38,7 +39,8 @@ inline std::uint32_t check_state(const SerialChain<N>& model, const JointVecIn<N
 template <int N>
 inline std::uint32_t check_effort(const SerialChain<N>& model, const JointVecIn<N>& tau) noexcept {
   std::uint32_t s = status::kOk;
-  for (int i = 0; i < N; ++i) {
+  const int n = model.dof();
+  for (int i = 0; i < n; ++i) {
     if (!std::isfinite(tau[i]))
       s |= status::kFaultNonFinite;
     else if (std::abs(tau[i]) > model.effort_limit()[i])

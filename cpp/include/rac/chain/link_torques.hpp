@@ -56,14 +56,17 @@ inline void regressor_row(const spatial::Motion& s, const spatial::Motion& a, co
 template <int N>
 inline JointVec<N> link_torques_pass(const SerialChain<N>& model, ChainData<N>& data, const ChainParamsIn<N>& theta,
                                      const JointVecIn<N>& q, const JointVecIn<N>& qd, const JointVecIn<N>& qdd,
-                                     JointMat<N>& C, Eigen::Matrix<double, N, 10>& Y_last,
+                                     JointMat<N>& C, JointRowsMat<N, 10>& Y_last,
                                      const Transform* last) noexcept {
   using namespace spatial;
+  const int n = model.dof();
+  C.resize(n, n);
+  Y_last.resize(n, 10);
   joint_transforms(model, data, q);
   world_poses(model, data);
   rnea_forward(model, data, theta, qd, qdd);  // data.v, data.a, data.f (rnea.hpp)
-  Force f0[N];  // f_i in the base frame
-  for (int i = 0; i < N; ++i) {
+  Force f0[max_joints_v<N>];  // f_i in the base frame
+  for (int i = 0; i < n; ++i) {
     f0[i] = force_to_parent(data.oMi[i], data.f[i]);
     Motion& s = data.sj[i];  // S_i in the base frame: oX_i S_i
     if (model.is_revolute(i)) {
@@ -74,20 +77,20 @@ inline JointVec<N> link_torques_pass(const SerialChain<N>& model, ChainData<N>& 
       s.v.noalias() = data.oMi[i].R * model.axis(i);
     }
   }
-  JointVec<N> tau = JointVec<N>::Zero();
-  for (int i = 0; i < N; ++i) {
+  JointVec<N> tau = JointVec<N>::Zero(n);
+  for (int i = 0; i < n; ++i) {
     for (int j = 0; j <= i; ++j) C(j, i) = dot(data.sj[j], f0[i]);
-    for (int j = i + 1; j < N; ++j) C(j, i) = 0.0;
+    for (int j = i + 1; j < n; ++j) C(j, i) = 0.0;
     tau += C.col(i);
   }
   // the last block: s_jN, a_N, v_N in F_N (or in the frame `last` on link N)
-  const Transform oMl = last ? compose(data.oMi[N - 1], *last) : data.oMi[N - 1];
-  const Motion aN = last ? motion_to_child(*last, data.a[N - 1]) : data.a[N - 1];
-  const Motion vN = last ? motion_to_child(*last, data.v[N - 1]) : data.v[N - 1];
-  for (int j = 0; j < N; ++j) {
+  const Transform oMl = last ? compose(data.oMi[n - 1], *last) : data.oMi[n - 1];
+  const Motion aN = last ? motion_to_child(*last, data.a[n - 1]) : data.a[n - 1];
+  const Motion vN = last ? motion_to_child(*last, data.v[n - 1]) : data.v[n - 1];
+  for (int j = 0; j < n; ++j) {
     const Motion s = motion_to_child(oMl, data.sj[j]);
     const Motion t{-vN.w.cross(s.w), -(vN.w.cross(s.v) + vN.v.cross(s.w))};
-    regressor_row(s, aN, t, vN, &Y_last(j, 0), N);
+    regressor_row(s, aN, t, vN, &Y_last(j, 0), n);
   }
   return tau;
 }
@@ -100,7 +103,7 @@ inline JointVec<N> link_torques_pass(const SerialChain<N>& model, ChainData<N>& 
 template <int N>
 inline JointVec<N> link_torques(const SerialChain<N>& model, ChainData<N>& data, const ChainParamsIn<N>& theta,
                                 const JointVecIn<N>& q, const JointVecIn<N>& qd, const JointVecIn<N>& qdd,
-                                JointMat<N>& C, Eigen::Matrix<double, N, 10>& Y_last) noexcept {
+                                JointMat<N>& C, JointRowsMat<N, 10>& Y_last) noexcept {
   return chain_detail::link_torques_pass(model, data, theta, q, qd, qdd, C, Y_last, nullptr);
 }
 
@@ -109,7 +112,7 @@ inline JointVec<N> link_torques(const SerialChain<N>& model, ChainData<N>& data,
 template <int N>
 inline JointVec<N> link_torques(const SerialChain<N>& model, ChainData<N>& data, const ChainParamsIn<N>& theta,
                                 const JointVecIn<N>& q, const JointVecIn<N>& qd, const JointVecIn<N>& qdd,
-                                const Transform& T, JointMat<N>& C, Eigen::Matrix<double, N, 10>& Y_last) noexcept {
+                                const Transform& T, JointMat<N>& C, JointRowsMat<N, 10>& Y_last) noexcept {
   return chain_detail::link_torques_pass(model, data, theta, q, qd, qdd, C, Y_last, &T);
 }
 

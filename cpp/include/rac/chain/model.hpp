@@ -11,7 +11,7 @@
 // Motion subspace in F_i: S_i = [a; 0] (revolute) or [0; a] (prismatic).
 //
 // Validation (std::invalid_argument naming the joint/link and the rule):
-//   joint count == N; placements and tip: finite, R orthonormal with det +1 (1e-9);
+//   joint count == N (N = kDynamicJoints: 1 .. kMaxJoints); placements and tip: finite, R orthonormal with det +1 (1e-9);
 //   axis finite with | |a| - 1 | <= 1e-6 (then normalised exactly); mass finite > 0;
 //   the rotational inertia about the CoM, I_c = I_o - m S(c)^T S(c), positive
 //   semidefinite, and the pseudo-inertia positive semidefinite (the triangle
@@ -82,6 +82,22 @@ inline void check_inertia(const Params10& pi, const std::string& where) {
 
 }  // namespace chain_detail
 
+/// The joint count of a SerialChain<N> built from `d`: N, or for N = kDynamicJoints the
+/// description's count, which must lie in 1 .. kMaxJoints. Throws std::invalid_argument.
+template <int N>
+inline int chain_joint_count(const ChainDescription& d) {
+  const std::size_t n = d.joints.size();
+  if constexpr (N == kDynamicJoints) {
+    if (n < 1 || n > static_cast<std::size_t>(kMaxJoints))
+      throw std::invalid_argument("ChainDescription '" + d.name + "' has " + std::to_string(n) +
+                                  " moving joints; a SerialChain<kDynamicJoints> takes 1 to kMaxJoints = " +
+                                  std::to_string(kMaxJoints));
+    return static_cast<int>(n);
+  } else {
+    return N;
+  }
+}
+
 /// Validate a description for an N-joint chain; returns a copy with the axes
 /// normalised. Throws std::invalid_argument naming the element and the rule.
 inline ChainDescription validated(const ChainDescription& d, int n_expected) {
@@ -115,14 +131,16 @@ inline ChainDescription validated(const ChainDescription& d, int n_expected) {
   return out;
 }
 
-/// The immutable model of an N-joint serial chain (N >= 1, a compile-time constant).
+/// The immutable model of an N-joint serial chain (N >= 1, a compile-time constant, or
+/// N = kDynamicJoints: the description's count, 1 .. kMaxJoints, rac/joint_count.hpp).
 template <int N>
 class SerialChain {
-  static_assert(N >= 1, "a chain has at least one joint");
+  static_assert(N >= 1 || N == kDynamicJoints, "a chain has at least one joint");
 
  public:
-  static constexpr int kDof = N;
-  static constexpr int kParams = 10 * N;
+  static constexpr int kDof = N;                      ///< N (kDynamicJoints: see dof())
+  static constexpr int kMaxDof = max_joints_v<N>;     ///< storage bound of the joint count
+  static constexpr int kParams = per_joint_v<N, 10>;  ///< 10 N (kDynamicJoints: Eigen::Dynamic)
   using Vec = JointVec<N>;
   using Mat = JointMat<N>;
   using Params = ChainParams<N>;
@@ -130,8 +148,11 @@ class SerialChain {
   using Jacobian = ChainJacobian<N>;
 
   /// Validates `d` (see the header comment); throws std::invalid_argument.
-  explicit SerialChain(const ChainDescription& d) : desc_(validated(d, N)) {
-    for (int i = 0; i < N; ++i) {
+  explicit SerialChain(const ChainDescription& d) : n_(chain_joint_count<N>(d)), desc_(validated(d, n_)) {
+    const int n = n_;
+    theta_.setZero(10 * n);
+    for (Vec* v : {&lower_, &upper_, &velocity_, &effort_, &damping_, &friction_}) v->resize(n);
+    for (int i = 0; i < n; ++i) {
       const JointDescription& j = desc_.joints[static_cast<std::size_t>(i)];
       type_[i] = j.type;
       axis_[i] = j.axis;
@@ -150,7 +171,13 @@ class SerialChain {
     }
   }
 
-  int dof() const noexcept { return N; }
+  /// The joint count: N (a constant, so loops over it unroll), or the run-time count.
+  int dof() const noexcept {
+    if constexpr (N == kDynamicJoints)
+      return n_;
+    else
+      return N;
+  }
   const ChainDescription& description() const noexcept { return desc_; }
   const std::string& name() const noexcept { return desc_.name; }
   const std::string& joint_name(int i) const { return desc_.joints.at(static_cast<std::size_t>(i)).name; }
@@ -178,7 +205,7 @@ class SerialChain {
   /// A copy with other inertial parameters (validated; throws std::invalid_argument).
   SerialChain with_parameters(const Params& theta) const {
     ChainDescription d = desc_;
-    for (int i = 0; i < N; ++i) d.joints[static_cast<std::size_t>(i)].inertia = theta.template segment<10>(10 * i);
+    for (int i = 0; i < dof(); ++i) d.joints[static_cast<std::size_t>(i)].inertia = theta.template segment<10>(10 * i);
     return SerialChain(d);
   }
   /// A copy with every mass and inertia scaled by s > 0 (centres of mass kept).
@@ -192,7 +219,7 @@ class SerialChain {
   Params parameters_with_payload(const Params10& payload) const {
     if (!payload.allFinite()) throw std::invalid_argument("payload: parameters must be finite");
     Params th = theta_;
-    th.template segment<10>(10 * (N - 1)) += payload_in_last_frame(payload);
+    th.template segment<10>(10 * (dof() - 1)) += payload_in_last_frame(payload);
     return th;
   }
   /// A copy with a payload attached at the tip (see parameters_with_payload).
@@ -208,41 +235,57 @@ class SerialChain {
   const Eigen::Vector3d& R0a(int i) const noexcept { return R0a_[i]; }
 
  private:
+  int n_;  // joint count (declared first: desc_ is validated against it)
   ChainDescription desc_;
-  std::array<JointType, N> type_{};
-  std::array<Eigen::Vector3d, N> axis_{};
-  std::array<Transform, N> placement_{};
-  std::array<Eigen::Matrix3d, N> R0Sa_{}, R0Sa2_{};
-  std::array<Eigen::Vector3d, N> R0a_{};
-  Params theta_ = Params::Zero();
+  std::array<JointType, kMaxDof> type_{};
+  std::array<Eigen::Vector3d, kMaxDof> axis_{};
+  std::array<Transform, kMaxDof> placement_{};
+  std::array<Eigen::Matrix3d, kMaxDof> R0Sa_{}, R0Sa2_{};
+  std::array<Eigen::Vector3d, kMaxDof> R0a_{};
+  Params theta_;
   Vec lower_, upper_, velocity_, effort_, damping_, friction_;
 };
 
 /// The workspace of the algorithms for SerialChain<N>: every quantity an algorithm
-/// computes lands here (no allocation after construction). Fields are documented
+/// computes lands here (no allocation after construction). ChainData<N> data(model)
+/// sizes it to the model (Pinocchio's pattern); the default constructor does too for a
+/// fixed N, and for N = kDynamicJoints leaves its vectors empty: every algorithm sizes
+/// what it writes (an allocation-free resize of bounded storage). Fields are documented
 /// by the algorithm that writes them; the ones read by users:
 ///   Xup[i]   pose of F_i in F_{i-1} at the last q      (forward_kinematics)
 ///   oMi[i]   pose of F_i in the base frame             (forward_kinematics)
 ///   oMtip    pose of the tip frame in the base frame   (forward_kinematics)
 template <int N>
 struct ChainData {
+  static constexpr int kMaxDof = max_joints_v<N>;
   using Matrix6 = Eigen::Matrix<double, 6, 6>;
-  std::array<Transform, N> Xup{};
-  std::array<Transform, N> oMi{};
+  ChainData() = default;
+  /// Sized to `model` (fixed N: the same as the default constructor).
+  explicit ChainData(const SerialChain<N>& model) { resize(model.dof()); }
+  /// Size the joint vectors and matrices to n joints, zeroed (no allocation: bounded
+  /// storage; fixed N: n must be N).
+  void resize(int n) {
+    D.setZero(n);
+    u.setZero(n);
+    M.setZero(n, n);
+    tmp.setZero(n);
+  }
+  std::array<Transform, kMaxDof> Xup{};
+  std::array<Transform, kMaxDof> oMi{};
   Transform oMtip;
-  std::array<spatial::Motion, N> v{}, w{}, a{};  ///< link velocity (qd), second velocity (v), acceleration
-  std::array<spatial::Force, N> f{};             ///< link forces (backward pass)
-  std::array<spatial::Motion, N> sj{};           ///< joint axes S_j expressed in the current link frame (regressor)
-  std::array<spatial::Inertia, N> Ic{};          ///< composite inertias in link frames (crba)
+  std::array<spatial::Motion, kMaxDof> v{}, w{}, a{};  ///< link velocity (qd), second velocity (v), acceleration
+  std::array<spatial::Force, kMaxDof> f{};             ///< link forces (backward pass)
+  std::array<spatial::Motion, kMaxDof> sj{};           ///< joint axes S_j expressed in the current link frame (regressor)
+  std::array<spatial::Inertia, kMaxDof> Ic{};          ///< composite inertias in link frames (crba)
   // ABA
-  std::array<Matrix6, N> IA{};
-  std::array<Vec6, N> pA{}, U{};
-  std::array<spatial::Motion, N> c{};
-  JointVec<N> D = JointVec<N>::Zero(), u = JointVec<N>::Zero();
+  std::array<Matrix6, kMaxDof> IA{};
+  std::array<Vec6, kMaxDof> pA{}, U{};
+  std::array<spatial::Motion, kMaxDof> c{};
+  JointVec<N> D = zero_or_empty<JointVec<N>>(), u = zero_or_empty<JointVec<N>>();
   // CRBA + Cholesky
-  JointMat<N> M = JointMat<N>::Zero();
-  Eigen::LLT<JointMat<N>> llt{N};
-  JointVec<N> tmp = JointVec<N>::Zero();
+  JointMat<N> M = zero_or_empty<JointMat<N>>();
+  Eigen::LLT<JointMat<N>> llt{kMaxDof};
+  JointVec<N> tmp = zero_or_empty<JointVec<N>>();
 };
 
 }  // namespace rac

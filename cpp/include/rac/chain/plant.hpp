@@ -49,10 +49,19 @@ class ChainPlant {
   using Vec = JointVec<N>;
 
   ChainPlant(const SerialChain<N>& model, const ChainPlantConfig& cfg = {})
-      : model_(model), cfg_((cfg.validate(), cfg)), theta_(model.parameters()), theta_payload_(theta_) {}
+      : model_(model), cfg_((cfg.validate(), cfg)), data_(model), theta_(model.parameters()), theta_payload_(theta_) {
+    const int n = model_.dof();
+    q_.setZero(n);
+    qd_.setZero(n);
+    qdd_.setZero(n);
+  }
 
-  /// Sets the state; throws std::invalid_argument unless finite.
+  /// Sets the state; throws std::invalid_argument unless finite (and of the model's size).
   void reset(const Vec& q, const Vec& qd, double t = 0.0) {
+    if (q.size() != model_.dof() || qd.size() != model_.dof())
+      throw std::invalid_argument("ChainPlant::reset: q and qd must have " + std::to_string(model_.dof()) +
+                                  " entries (got " + std::to_string(q.size()) + ", " + std::to_string(qd.size()) +
+                                  ")");
     if (!all_finite(q) || !all_finite(qd) || !std::isfinite(t))
       throw std::invalid_argument("ChainPlant::reset: q, qd and t must be finite");
     q_ = q;
@@ -72,11 +81,14 @@ class ChainPlant {
 
   /// One step of dt with the drive torque tau and an external joint torque tau_ext.
   std::uint32_t step(const Vec& tau, const Vec& tau_ext) noexcept {
+    if constexpr (N == kDynamicJoints) {
+      if (tau.size() != q_.size() || tau_ext.size() != q_.size()) return status::kFaultRange;
+    }
     if (!all_finite(tau) || !all_finite(tau_ext)) return status::kFaultNonFinite;
     const ChainParams<N>& th = payload_attached() ? theta_payload_ : theta_;
     const Vec u = tau + tau_ext;
     const double h = cfg_.dt / cfg_.substeps;
-    Vec q = q_, qd = qd_, a1 = Vec::Zero();
+    Vec q = q_, qd = qd_, a1 = Vec::Zero(model_.dof());
     for (int k = 0; k < cfg_.substeps; ++k) {
       a1 = accel(th, q, qd, u);
       const Vec q2 = q + 0.5 * h * qd, v2 = qd + 0.5 * h * a1;
@@ -95,7 +107,7 @@ class ChainPlant {
     t_ += cfg_.dt;
     return check_state(model_, q_, qd_) | check_effort(model_, tau);
   }
-  std::uint32_t step(const Vec& tau) noexcept { return step(tau, Vec::Zero()); }
+  std::uint32_t step(const Vec& tau) noexcept { return step(tau, Vec::Zero(model_.dof())); }
 
   /// qdd at (q, qd) under the joint torque u (friction added), current parameter set.
   Vec acceleration(const Vec& q, const Vec& qd, const Vec& u) noexcept {
@@ -126,7 +138,7 @@ class ChainPlant {
   ChainData<N> data_;
   ChainParams<N> theta_, theta_payload_;
   double t_attach_ = std::numeric_limits<double>::infinity();
-  Vec q_ = Vec::Zero(), qd_ = Vec::Zero(), qdd_ = Vec::Zero();
+  Vec q_, qd_, qdd_;  // sized by the constructor
   double t_ = 0.0;
 };
 

@@ -30,8 +30,10 @@ inline void regressor_slotine_li(const SerialChain<N>& model, ChainData<N>& data
                                  ChainRegressor<N>& Y) noexcept {
   using namespace spatial;
   chain_detail::joint_transforms(model, data, q);
+  const int n = model.dof();
+  Y.resize(n, 10 * n);
   chain_detail::slotine_li_forward(model, data, qd, v, a, true);
-  for (int i = 0; i < N; ++i) {
+  for (int i = 0; i < n; ++i) {
     for (int j = 0; j < i; ++j) data.sj[j] = motion_to_child(data.Xup[i], data.sj[j]);
     data.sj[i] = chain_detail::joint_motion(model, i, 1.0);
     const Motion& vi = data.v[i];
@@ -50,19 +52,19 @@ inline void regressor_slotine_li(const SerialChain<N>& model, ChainData<N>& data
       const Eigen::Vector3d& xa = ai.w;
       const Eigen::Vector3d& xw = wi.w;
       const Eigen::Vector3d& xv = vi.w;
-      double* y = &Y(j, 10 * i);  // column-major: the next column is N doubles on
+      double* y = &Y(j, 10 * i);  // column-major: the next column is n doubles on
       y[0] = s.v.dot(ai.v) + tv.dot(wi.v) + uv.dot(vi.v);
-      y[N] = hh[0];
-      y[2 * N] = hh[1];
-      y[3 * N] = hh[2];
-      y[4 * N] = sw[0] * xa[0] + tw[0] * xw[0] + uw[0] * xv[0];
-      y[5 * N] = sw[0] * xa[1] + sw[1] * xa[0] + tw[0] * xw[1] + tw[1] * xw[0] + uw[0] * xv[1] + uw[1] * xv[0];
-      y[6 * N] = sw[1] * xa[1] + tw[1] * xw[1] + uw[1] * xv[1];
-      y[7 * N] = sw[0] * xa[2] + sw[2] * xa[0] + tw[0] * xw[2] + tw[2] * xw[0] + uw[0] * xv[2] + uw[2] * xv[0];
-      y[8 * N] = sw[1] * xa[2] + sw[2] * xa[1] + tw[1] * xw[2] + tw[2] * xw[1] + uw[1] * xv[2] + uw[2] * xv[1];
-      y[9 * N] = sw[2] * xa[2] + tw[2] * xw[2] + uw[2] * xv[2];
+      y[n] = hh[0];
+      y[2 * n] = hh[1];
+      y[3 * n] = hh[2];
+      y[4 * n] = sw[0] * xa[0] + tw[0] * xw[0] + uw[0] * xv[0];
+      y[5 * n] = sw[0] * xa[1] + sw[1] * xa[0] + tw[0] * xw[1] + tw[1] * xw[0] + uw[0] * xv[1] + uw[1] * xv[0];
+      y[6 * n] = sw[1] * xa[1] + tw[1] * xw[1] + uw[1] * xv[1];
+      y[7 * n] = sw[0] * xa[2] + sw[2] * xa[0] + tw[0] * xw[2] + tw[2] * xw[0] + uw[0] * xv[2] + uw[2] * xv[0];
+      y[8 * n] = sw[1] * xa[2] + sw[2] * xa[1] + tw[1] * xw[2] + tw[2] * xw[1] + uw[1] * xv[2] + uw[2] * xv[1];
+      y[9 * n] = sw[2] * xa[2] + tw[2] * xw[2] + uw[2] * xv[2];
     }
-    for (int j = i + 1; j < N; ++j) Y.template block<1, 10>(j, 10 * i).setZero();
+    for (int j = i + 1; j < n; ++j) Y.template block<1, 10>(j, 10 * i).setZero();
   }
 }
 

@@ -24,7 +24,8 @@ inline void rnea_forward(const SerialChain<N>& model, ChainData<N>& data, const 
                          const JointVecIn<N>& qd, const JointVecIn<N>& qdd) noexcept {
   using namespace spatial;
   const Motion a0{Eigen::Vector3d::Zero(), -model.gravity()};
-  for (int i = 0; i < N; ++i) {
+  const int n = model.dof();
+  for (int i = 0; i < n; ++i) {
     const Motion vJ = joint_motion(model, i, qd[i]);
     const Motion aJ = joint_motion(model, i, qdd[i]);
     if (i == 0) {
@@ -48,8 +49,9 @@ inline JointVec<N> rnea(const SerialChain<N>& model, ChainData<N>& data, const C
   using namespace spatial;
   chain_detail::joint_transforms(model, data, q);
   chain_detail::rnea_forward(model, data, theta, qd, qdd);
-  JointVec<N> tau;
-  for (int i = N - 1; i >= 0; --i) {
+  const int n = model.dof();
+  JointVec<N> tau = uninitialised<JointVec<N>>(n);
+  for (int i = n - 1; i >= 0; --i) {
     tau[i] = chain_detail::joint_project(model, i, data.f[i]);
     if (i > 0) data.f[i - 1] = data.f[i - 1] + force_to_parent(data.Xup[i], data.f[i]);
   }

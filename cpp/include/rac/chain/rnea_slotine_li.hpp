@@ -34,7 +34,8 @@ inline void slotine_li_forward(const SerialChain<N>& model, ChainData<N>& data, 
                                const JointVecIn<N>& v, const JointVecIn<N>& a, bool with_gravity) noexcept {
   using namespace spatial;
   const Motion a0{Eigen::Vector3d::Zero(), with_gravity ? Eigen::Vector3d(-model.gravity()) : Eigen::Vector3d::Zero()};
-  for (int i = 0; i < N; ++i) {
+  const int n = model.dof();
+  for (int i = 0; i < n; ++i) {
     const Motion vJ = joint_motion(model, i, qd[i]);
     const Motion wJ = joint_motion(model, i, v[i]);
     const Motion aJ = joint_motion(model, i, a[i]);
@@ -56,13 +57,14 @@ template <int N>
 inline JointVec<N> slotine_li_backward(const SerialChain<N>& model, ChainData<N>& data,
                                        const ChainParamsIn<N>& theta) noexcept {
   using namespace spatial;
-  for (int i = 0; i < N; ++i) {
+  const int n = model.dof();
+  for (int i = 0; i < n; ++i) {
     const Inertia I = from_parameters(theta.template segment<10>(10 * i));
     data.f[i] = apply(I, data.a[i]) +
                 0.5 * (cross_force(data.v[i], apply(I, data.w[i])) + cross_force(data.w[i], apply(I, data.v[i])));
   }
-  JointVec<N> tau;
-  for (int i = N - 1; i >= 0; --i) {
+  JointVec<N> tau = uninitialised<JointVec<N>>(n);
+  for (int i = n - 1; i >= 0; --i) {
     tau[i] = joint_project(model, i, data.f[i]);
     if (i > 0) data.f[i - 1] = data.f[i - 1] + force_to_parent(data.Xup[i], data.f[i]);
   }

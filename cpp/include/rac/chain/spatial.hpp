@@ -29,19 +29,23 @@
 #include <Eigen/Core>
 
 #include "rac/chain/description.hpp"
+#include "rac/joint_count.hpp"
 
 namespace rac {
 
+/// Joint-sized types: N fixed, or N = kDynamicJoints (rac/joint_count.hpp) with the
+/// run-time count's storage bounded by kMaxJoints (inline, no heap). For a fixed N each
+/// is the plain fixed-size Eigen type.
 template <int N>
-using JointVec = Eigen::Matrix<double, N, 1>;  ///< one value per joint
+using JointVec = BoundedMatrix<N, 1, max_joints_v<N>, 1>;  ///< one value per joint
 template <int N>
-using JointMat = Eigen::Matrix<double, N, N>;  ///< N x N (M, C)
+using JointMat = BoundedMatrix<N, N, max_joints_v<N>, max_joints_v<N>>;  ///< N x N (M, C)
 template <int N>
-using ChainParams = Eigen::Matrix<double, 10 * N, 1>;  ///< 10 parameters per link, link 1 first
+using ChainParams = BoundedMatrix<per_joint_v<N, 10>, 1, max_per_joint_v<N, 10>, 1>;  ///< 10 parameters per link, link 1 first
 template <int N>
-using ChainRegressor = Eigen::Matrix<double, N, 10 * N>;  ///< Y: N x 10N
+using ChainRegressor = BoundedMatrix<N, per_joint_v<N, 10>, max_joints_v<N>, max_per_joint_v<N, 10>>;  ///< Y: N x 10N
 template <int N>
-using ChainJacobian = Eigen::Matrix<double, 6, N>;  ///< rows [linear; angular] (Pinocchio order)
+using ChainJacobian = JointColsMat<6, N>;  ///< rows [linear; angular] (Pinocchio order)
 using Vec6 = Eigen::Matrix<double, 6, 1>;
 
 namespace chain_detail {
