@@ -447,8 +447,13 @@ class Arm:
     # --- helpers --------------------------------------------------------------------------
 
     def _vector(self, x, name: str) -> np.ndarray:
+        raw = x if isinstance(x, np.ndarray) else np.asarray(x) if not isinstance(x, (str, bytes)) else None
+        if raw is None or raw.dtype.kind not in "fiu" or isinstance(x, np.ma.MaskedArray):
+            what = type(x).__name__ if raw is None else f"dtype {raw.dtype}"
+            raise TypeError(f"{name} must be an array of shape ({self.dof},) of real numbers (float or int); "
+                            f"got {what}")
         try:
-            a = np.asarray(x, dtype=float)
+            a = np.asarray(raw, dtype=float)
         except (TypeError, ValueError):
             raise ValueError(f"{name} must be a float array of shape ({self.dof},)") from None
         if a.shape != (self.dof,):

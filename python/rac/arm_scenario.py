@@ -367,6 +367,13 @@ class ArmScenario:
         """The controller's configuration as the C++ loop will use it (every field, defaults filled)."""
         return dict(_core.normalise_chain_scenario(self.to_spec())["controller"])
 
+    def plant(self):
+        """The true arm as the plant the closed loop integrates (``rac._core.ChainPlant``,
+        rac/chain/plant.hpp): the URDF's friction and this scenario's unmodelled friction,
+        the payload from its time to its release, the RK4 substeps of the run, at q0, qd0.
+        ``step(tau)`` advances it by one period; ``q``, ``qd``, ``t``."""
+        return _core.scenario_plant(self.to_spec())
+
     def copy(self) -> "ArmScenario":
         return copy.deepcopy(self)
 

@@ -83,7 +83,7 @@ import numpy as np
 __all__ = ["JointDescription", "ChainDescription", "load_urdf", "MAX_DOF", "MIN_DOF"]
 
 MIN_DOF = 1
-MAX_DOF = 7  # the joint counts python/src/bind_chain.cpp instantiates
+MAX_DOF = 12  # rac::kMaxJoints (cpp/include/rac/joint_count.hpp): one binding for 1 to 12 joints
 
 _MOVABLE = ("revolute", "continuous", "prismatic")
 _KNOWN = _MOVABLE + ("fixed", "floating", "planar")

@@ -1,6 +1,7 @@
-// Python bindings of the N-joint serial chain (rac/chain/*.hpp): SerialChain1 ...
-// SerialChain7 (one class per compiled joint count) and serial_chain(description),
-// which picks the class from the description's joint count. Thin: every equation lives
+// Python bindings of the N-joint serial chain (rac/chain/*.hpp): SerialChain, the
+// chain of 1 to kMaxJoints (12) joints with the count read from the description at run
+// time (SerialChain<kDynamicJoints>: storage for the maximum inline, no heap), built by
+// serial_chain(description). Thin: every equation lives
 // in cpp/include/rac/chain/; here only conversion and validation messages. rac.Arm
 // (python/rac/arm.py) is the documented Python interface on top.
 //
@@ -39,7 +40,7 @@ struct PyChain {
 
   ChainParams<N> theta_or_model(py::handle theta) const {
     if (theta.is_none()) return model.parameters();
-    return read_vec<10 * N>(theta, "theta");
+    return read_vector<ChainParams<N>>(theta, "theta", 10 * model.dof());
   }
 };
 
@@ -47,23 +48,22 @@ template <int N>
 void bind_n(py::module_& m) {
   using C = PyChain<N>;
   using V = JointVec<N>;
-  const std::string cls = "SerialChain" + std::to_string(N);
-  const std::string doc = "The " + std::to_string(N) +
-                          "-joint serial chain (rac/chain/model.hpp) and its workspace. Built by "
+  const std::string cls = "SerialChain";
+  const std::string doc = std::string("The ") +
+                          "serial chain of 1 to 12 joints, their count chosen at run time (rac/chain/model.hpp) and its workspace. Built by "
                           "serial_chain(description); rac.Arm is the documented interface.";
-  auto q_ = [](py::handle o) { return read_vec<N>(o, "q"); };
   py::class_<C>(m, cls.c_str(), doc.c_str())
-      .def_property_readonly("dof", [](const C&) { return N; })
+      .def_property_readonly("dof", [](const C& c) { return c.model.dof(); })
       .def_property_readonly("name", [](const C& c) { return c.model.name(); })
       .def_property_readonly("joint_names", [](const C& c) { return c.model.joint_names(); })
       .def_property_readonly("link_names", [](const C& c) {
         std::vector<std::string> r;
-        for (int i = 0; i < N; ++i) r.push_back(c.model.link_name(i));
+        for (int i = 0; i < c.model.dof(); ++i) r.push_back(c.model.link_name(i));
         return r;
       })
       .def_property_readonly("joint_types", [](const C& c) {
         std::vector<std::string> r;
-        for (int i = 0; i < N; ++i) r.push_back(c.model.is_revolute(i) ? "revolute" : "prismatic");
+        for (int i = 0; i < c.model.dof(); ++i) r.push_back(c.model.is_revolute(i) ? "revolute" : "prismatic");
         return r;
       })
       .def_property_readonly("lower", [](const C& c) { return out(c.model.lower()); })
@@ -77,68 +77,69 @@ void bind_n(py::module_& m) {
       .def("parameters", [](const C& c) { return out(c.model.parameters()); }, "The 10N inertial parameters.")
       .def("description", [](const C& c) { return description_to_dict(c.model.description()); },
            "The (validated) description as a dict.")
-      .def("forward_kinematics", [q_](C& c, py::handle q) {
-             forward_kinematics(c.model, c.data, q_(q));
+      .def("forward_kinematics", [](C& c, py::handle q) {
+             forward_kinematics(c.model, c.data, read_vector<V>(q, "q", c.model.dof()));
              return transform_array(tip_pose(c.model, c.data));
            }, py::arg("q"), "Tip pose in the base frame (4, 4).")
-      .def("link_poses", [q_](C& c, py::handle q) {
-             forward_kinematics(c.model, c.data, q_(q));
-             py::array_t<double> a({N, 4, 4});
-             for (int i = 0; i < N; ++i) {
+      .def("link_poses", [](C& c, py::handle q) {
+             forward_kinematics(c.model, c.data, read_vector<V>(q, "q", c.model.dof()));
+             const int n = c.model.dof();
+             py::array_t<double> a({n, 4, 4});
+             for (int i = 0; i < n; ++i) {
                py::array_t<double> T = transform_array(c.data.oMi[static_cast<std::size_t>(i)]);
                std::copy(T.data(), T.data() + 16, a.mutable_data() + 16 * i);
              }
              return a;
            }, py::arg("q"), "Poses of the joint frames F_1..F_N in the base frame (N, 4, 4).")
-      .def("jacobian", [q_](C& c, py::handle q) {
+      .def("jacobian", [](C& c, py::handle q) {
              ChainJacobian<N> J;
-             tip_jacobian(c.model, c.data, q_(q), J);
+             tip_jacobian(c.model, c.data, read_vector<V>(q, "q", c.model.dof()), J);
              return out_mat(J);
            }, py::arg("q"), "Tip Jacobian (6, N), rows [linear; angular], base-frame axes.")
-      .def("bias_acceleration", [q_](C& c, py::handle q, py::handle qd) {
-             return out(tip_bias_acceleration(c.model, c.data, q_(q), read_vec<N>(qd, "qd")));
+      .def("bias_acceleration", [](C& c, py::handle q, py::handle qd) {
+             return out(tip_bias_acceleration(c.model, c.data, read_vector<V>(q, "q", c.model.dof()), read_vector<V>(qd, "qd", c.model.dof())));
            }, py::arg("q"), py::arg("qd"), "Jdot qd of the tip (6,), [linear; angular].")
-      .def("rnea", [q_](C& c, py::handle q, py::handle qd, py::handle qdd, py::handle theta) {
-             return out(rnea(c.model, c.data, c.theta_or_model(theta), q_(q), read_vec<N>(qd, "qd"),
-                             read_vec<N>(qdd, "qdd")));
+      .def("rnea", [](C& c, py::handle q, py::handle qd, py::handle qdd, py::handle theta) {
+             return out(rnea(c.model, c.data, c.theta_or_model(theta), read_vector<V>(q, "q", c.model.dof()), read_vector<V>(qd, "qd", c.model.dof()),
+                             read_vector<V>(qdd, "qdd", c.model.dof())));
            }, py::arg("q"), py::arg("qd"), py::arg("qdd"), py::arg("theta") = py::none())
-      .def("rnea_slotine_li", [q_](C& c, py::handle q, py::handle qd, py::handle v, py::handle a, py::handle theta) {
-             return out(rnea_slotine_li(c.model, c.data, c.theta_or_model(theta), q_(q), read_vec<N>(qd, "qd"),
-                                        read_vec<N>(v, "v"), read_vec<N>(a, "a")));
+      .def("rnea_slotine_li", [](C& c, py::handle q, py::handle qd, py::handle v, py::handle a, py::handle theta) {
+             return out(rnea_slotine_li(c.model, c.data, c.theta_or_model(theta), read_vector<V>(q, "q", c.model.dof()), read_vector<V>(qd, "qd", c.model.dof()),
+                                        read_vector<V>(v, "v", c.model.dof()), read_vector<V>(a, "a", c.model.dof())));
            }, py::arg("q"), py::arg("qd"), py::arg("v"), py::arg("a"), py::arg("theta") = py::none())
-      .def("regressor_slotine_li", [q_](C& c, py::handle q, py::handle qd, py::handle v, py::handle a) {
+      .def("regressor_slotine_li", [](C& c, py::handle q, py::handle qd, py::handle v, py::handle a) {
              ChainRegressor<N> Y;
-             regressor_slotine_li(c.model, c.data, q_(q), read_vec<N>(qd, "qd"), read_vec<N>(v, "v"),
-                                  read_vec<N>(a, "a"), Y);
+             regressor_slotine_li(c.model, c.data, read_vector<V>(q, "q", c.model.dof()), read_vector<V>(qd, "qd", c.model.dof()), read_vector<V>(v, "v", c.model.dof()),
+                                  read_vector<V>(a, "a", c.model.dof()), Y);
              return out_mat(Y);
            }, py::arg("q"), py::arg("qd"), py::arg("v"), py::arg("a"))
-      .def("mass_matrix", [q_](C& c, py::handle q, py::handle theta) {
+      .def("mass_matrix", [](C& c, py::handle q, py::handle theta) {
              JointMat<N> M;
-             crba(c.model, c.data, c.theta_or_model(theta), q_(q), M);
+             crba(c.model, c.data, c.theta_or_model(theta), read_vector<V>(q, "q", c.model.dof()), M);
              return out_mat(M);
            }, py::arg("q"), py::arg("theta") = py::none())
-      .def("coriolis_matrix", [q_](C& c, py::handle q, py::handle qd, py::handle theta) {
+      .def("coriolis_matrix", [](C& c, py::handle q, py::handle qd, py::handle theta) {
              JointMat<N> Cm;
-             coriolis_matrix(c.model, c.data, c.theta_or_model(theta), q_(q), read_vec<N>(qd, "qd"), Cm);
+             coriolis_matrix(c.model, c.data, c.theta_or_model(theta), read_vector<V>(q, "q", c.model.dof()), read_vector<V>(qd, "qd", c.model.dof()), Cm);
              return out_mat(Cm);
            }, py::arg("q"), py::arg("qd"), py::arg("theta") = py::none())
-      .def("gravity_torque", [q_](C& c, py::handle q, py::handle theta) {
-             return out(gravity_torque(c.model, c.data, c.theta_or_model(theta), q_(q)));
+      .def("gravity_torque", [](C& c, py::handle q, py::handle theta) {
+             return out(gravity_torque(c.model, c.data, c.theta_or_model(theta), read_vector<V>(q, "q", c.model.dof())));
            }, py::arg("q"), py::arg("theta") = py::none())
-      .def("aba", [q_](C& c, py::handle q, py::handle qd, py::handle tau, py::handle theta) {
-             return out(aba(c.model, c.data, c.theta_or_model(theta), q_(q), read_vec<N>(qd, "qd"),
-                            read_vec<N>(tau, "tau")));
+      .def("aba", [](C& c, py::handle q, py::handle qd, py::handle tau, py::handle theta) {
+             return out(aba(c.model, c.data, c.theta_or_model(theta), read_vector<V>(q, "q", c.model.dof()), read_vector<V>(qd, "qd", c.model.dof()),
+                            read_vector<V>(tau, "tau", c.model.dof())));
            }, py::arg("q"), py::arg("qd"), py::arg("tau"), py::arg("theta") = py::none())
-      .def("forward_dynamics_crba", [q_](C& c, py::handle q, py::handle qd, py::handle tau, py::handle theta) {
-             return out(forward_dynamics_crba(c.model, c.data, c.theta_or_model(theta), q_(q),
-                                              read_vec<N>(qd, "qd"), read_vec<N>(tau, "tau")));
+      .def("forward_dynamics_crba", [](C& c, py::handle q, py::handle qd, py::handle tau, py::handle theta) {
+             return out(forward_dynamics_crba(c.model, c.data, c.theta_or_model(theta), read_vector<V>(q, "q", c.model.dof()),
+                                              read_vector<V>(qd, "qd", c.model.dof()), read_vector<V>(tau, "tau", c.model.dof())));
            }, py::arg("q"), py::arg("qd"), py::arg("tau"), py::arg("theta") = py::none())
       .def("friction_torque", [](C& c, py::handle qd, double eps) {
              if (!(eps >= 0.0) || !std::isfinite(eps)) throw py::value_error("eps must be finite and >= 0");
-             return out(friction_torque(c.model, read_vec<N>(qd, "qd"), eps));
+             return out(friction_torque(c.model, read_vector<V>(qd, "qd", c.model.dof()), eps));
            }, py::arg("qd"), py::arg("eps") = 0.0)
       .def("with_parameters", [](const C& c, py::handle theta) {
-             return std::make_unique<C>(c.model.with_parameters(read_vec<10 * N>(theta, "theta")));
+             return std::make_unique<C>(c.model.with_parameters(read_vector<ChainParams<N>>(theta, "theta", 10 * c.model.dof())));
            }, py::arg("theta"))
       .def("with_payload", [](const C& c, py::handle p) {
              return std::make_unique<C>(c.model.with_payload(read_vec<10>(p, "payload")));
@@ -148,11 +149,11 @@ void bind_n(py::module_& m) {
            }, py::arg("payload"))
       .def("scaled", [](const C& c, double s) { return std::make_unique<C>(c.model.scaled(s)); }, py::arg("s"))
       .def("check_state", [](const C& c, py::handle q, py::handle qd) {
-             return check_state(c.model, read_vec<N>(q, "q", false), read_vec<N>(qd, "qd", false));
+             return check_state(c.model, read_vector<V>(q, "q", c.model.dof(), false), read_vector<V>(qd, "qd", c.model.dof(), false));
            }, py::arg("q"), py::arg("qd"),
            "Status word of (q, qd) (rac/chain/limits.hpp): non-finite fault, position/velocity limit bits.")
       .def("check_effort", [](const C& c, py::handle tau) {
-             return check_effort(c.model, read_vec<N>(tau, "tau", false));
+             return check_effort(c.model, read_vector<V>(tau, "tau", c.model.dof(), false));
            }, py::arg("tau"), "Status word of tau: non-finite fault, effort limit bit.")
       .def("base_parameters", [](const C& c, int samples, unsigned seed, double tol) {
              const BaseParameters<N> bp(c.model, samples, seed, tol);
@@ -185,26 +186,39 @@ void bind_n(py::module_& m) {
            py::arg("method") = "aba", "A ChainPlantN simulating this arm (rac/chain/plant.hpp).");
 
   using P = ChainPlant<N>;
-  const std::string pcls = "ChainPlant" + std::to_string(N);
+  const std::string pcls = "ChainPlant";
   py::class_<P>(m, pcls.c_str(),
                 "The simulated arm (rac/chain/plant.hpp): RK4 with substeps, joint friction, a payload switched "
                 "in at a given time, limits reported in the status word (never clamped). Made by Arm.plant().")
       .def("reset", [](P& p, py::handle q, py::handle qd, double t) {
-             p.reset(read_vec<N>(q, "q"), read_vec<N>(qd, "qd"), t);
+             p.reset(read_vector<V>(q, "q", p.model().dof()), read_vector<V>(qd, "qd", p.model().dof()), t);
            }, py::arg("q"), py::arg("qd"), py::arg("t") = 0.0, "Set the state q [rad or m], qd, time t [s].")
       .def("step", [](P& p, py::handle tau, py::handle tau_ext) {
-             const V u = read_vec<N>(tau, "tau", false);
-             return tau_ext.is_none() ? p.step(u) : p.step(u, read_vec<N>(tau_ext, "tau_ext", false));
+             const V u = read_vector<V>(tau, "tau", p.model().dof(), false);
+             return tau_ext.is_none() ? p.step(u) : p.step(u, read_vector<V>(tau_ext, "tau_ext", p.model().dof(), false));
            }, py::arg("tau"), py::arg("tau_ext") = py::none(),
            "One step of dt under the drive torque tau (+ an external joint torque); returns the status word "
            "(a non-finite torque: kFaultNonFinite, state untouched).")
       .def("acceleration", [](P& p, py::handle q, py::handle qd, py::handle u) {
-             return out(p.acceleration(read_vec<N>(q, "q"), read_vec<N>(qd, "qd"), read_vec<N>(u, "tau")));
+             return out(p.acceleration(read_vector<V>(q, "q", p.model().dof()), read_vector<V>(qd, "qd", p.model().dof()), read_vector<V>(u, "tau", p.model().dof())));
            }, py::arg("q"), py::arg("qd"), py::arg("tau"), "qdd under tau with friction, current parameter set.")
-      .def("attach_payload", [](P& p, py::handle payload, double t_attach) {
-             p.attach_payload(read_vec<10>(payload, "payload"), t_attach);
-           }, py::arg("payload"), py::arg("t_attach") = 0.0,
-           "Attach 10 payload parameters (tip frame, about its origin) from time t_attach [s] on.")
+      .def("attach_payload", [](P& p, py::handle payload, double t_attach, double t_release) {
+             try {
+               p.attach_payload(read_vec<10>(payload, "payload"), t_attach, t_release);
+             } catch (const std::invalid_argument& e) {
+               throw py::value_error(e.what());
+             }
+           }, py::arg("payload"), py::arg("t_attach") = 0.0, py::arg("t_release") = INFINITY,
+           "Attach 10 payload parameters (tip frame, about its origin) for t_attach <= t < t_release [s].")
+      .def("set_unmodelled_friction", [](P& p, py::handle viscous, py::handle coulomb, double eps) {
+             try {
+               p.set_unmodelled_friction(read_vector<V>(viscous, "viscous", p.model().dof()),
+                                         read_vector<V>(coulomb, "coulomb", p.model().dof()), eps);
+             } catch (const std::invalid_argument& e) {
+               throw py::value_error(e.what());
+             }
+           }, py::arg("viscous"), py::arg("coulomb"), py::arg("eps"),
+           "Joint friction the URDF does not state: tau_f -= viscous qd + coulomb tanh(qd / eps).")
       .def("detach_payload", &P::detach_payload)
       .def_property_readonly("q", [](const P& p) { return out(p.q()); })
       .def_property_readonly("qd", [](const P& p) { return out(p.qd()); })
@@ -222,31 +236,22 @@ py::object make(const ChainDescription& d) {
 
 py::object serial_chain(const py::dict& d) {
   const ChainDescription c = description_from_dict(d);
-  switch (c.joints.size()) {
-    case 1: return make<1>(c);
-    case 2: return make<2>(c);
-    case 3: return make<3>(c);
-    case 4: return make<4>(c);
-    case 5: return make<5>(c);
-    case 6: return make<6>(c);
-    case 7: return make<7>(c);
-    default:
-      throw py::value_error("description has " + std::to_string(c.joints.size()) +
-                            " moving joints; the bindings are compiled for 1 to 7");
+  const int n = static_cast<int>(c.joints.size());
+  if (n < 1 || n > kMaxJoints)
+    throw py::value_error("description has " + std::to_string(n) + " moving joints; rac supports 1 to " +
+                          std::to_string(kMaxJoints));
+  try {
+    return make<kDynamicJoints>(c);
+  } catch (const std::invalid_argument& e) {
+    throw py::value_error(e.what());
   }
 }
 
 }  // namespace
 
 void bind_chain(py::module_& m) {
-  bind_n<1>(m);
-  bind_n<2>(m);
-  bind_n<3>(m);
-  bind_n<4>(m);
-  bind_n<5>(m);
-  bind_n<6>(m);
-  bind_n<7>(m);
-  m.attr("CHAIN_MAX_DOF") = 7;
+  bind_n<kDynamicJoints>(m);  // one class for every joint count (bounded storage, no heap)
+  m.attr("CHAIN_MAX_DOF") = kMaxJoints;
   m.attr("CHAIN_POSITION_LIMIT") = chain_status::kPositionLimit;
   m.attr("CHAIN_VELOCITY_LIMIT") = chain_status::kVelocityLimit;
   m.attr("CHAIN_EFFORT_LIMIT") = chain_status::kEffortLimit;

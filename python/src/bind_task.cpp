@@ -356,9 +356,38 @@ struct StartOp {
   }
 };
 
+/// The true arm of a scenario as the plant its closed loop integrates (rac/chain/plant.hpp):
+/// the URDF's friction (Coulomb as sign), the scenario's unmodelled friction, the payload
+/// from its time to its release, the RK4 substeps the loop uses, the initial state.
+template <int N, template <class> class TaskT>
+struct PlantOp {
+  static py::object run(const py::dict& spec) {
+    const ChainTaskScenario<N, TaskT> sc = racpy::scenario_from_dict<N, TaskT>(spec);
+    using D = JointVec<kDynamicJoints>;
+    try {
+      const SerialChain<kDynamicJoints> truth(sc.arm);
+      ChainPlantConfig cfg;
+      cfg.dt = sc.controller.dt;
+      cfg.substeps = stable_substeps(sc.substeps, sc.controller.dt, friction_stiffness(SerialChain<N>(sc.arm), sc.friction, sc.q0));
+      cfg.coulomb_eps = 0.0;
+      cfg.friction = true;
+      auto plant = std::make_unique<ChainPlant<kDynamicJoints>>(truth, cfg);
+      plant->set_unmodelled_friction(D(sc.friction.viscous), D(sc.friction.coulomb), sc.friction.eps);
+      if (sc.payload_enabled) plant->attach_payload(sc.payload, sc.payload_time, sc.payload_release_time);
+      plant->reset(D(sc.q0), D(sc.qd0), 0.0);
+      return py::cast(std::move(plant));
+    } catch (const std::invalid_argument& e) {
+      throw py::value_error(e.what());
+    }
+  }
+};
+
 }  // namespace
 
 void bind_task(py::module_& m) {
+  m.def("scenario_plant", [](const py::dict& spec) { return dispatch<PlantOp>(spec); }, py::arg("scenario"),
+        "The true arm of a chain scenario as a ChainPlant (friction, payload events, substeps, initial state: "
+        "what its closed loop integrates).");
   m.def("task_scenario_names", []() { return std::vector<std::string>{"panda_payload", "ur5_pose"}; },
         "Names of the shipped task-space scenarios on chains (rac/task/scenarios.hpp).");
   m.def("chain_scenario", &shipped_scenario, py::arg("name"),

@@ -152,8 +152,11 @@ def test_non_finite_and_bad_shapes_raise_naming_the_argument(panda, call, arg):
             call(panda, x)
     with pytest.raises(ValueError, match=rf"{arg} must have shape \(7,\)"):
         call(panda, np.zeros(6))
-    with pytest.raises(ValueError, match=f"{arg} must"):
-        call(panda, "zero")
+    # not real numbers: a TypeError naming the argument (python/src/values.hpp, the two-link rules)
+    for x in ("zero", np.zeros(7, dtype=complex), np.zeros(7, dtype=bool), np.array(["0"] * 7),
+              np.zeros(7, dtype="datetime64[s]")):
+        with pytest.raises(TypeError, match=f"{arg} must be"):
+            call(panda, x)
 
 
 def test_bad_description_names_the_field(panda):

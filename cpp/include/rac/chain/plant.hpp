@@ -2,11 +2,16 @@
 //
 //   qdd = FD(q, qd, tau + tau_ext + tau_f(qd))        FD: aba (default) or CRBA + Cholesky
 //   tau_f = -damping qd - friction tanh(qd / coulomb_eps)   (friction.hpp; eps = 0: sign, sign(0) = 0)
+//           - F_v qd - F_c tanh(qd / eps_u)                 (set_unmodelled_friction: what the
+//                                                             URDF does not state, per joint)
 // integrated by classical RK4 with `substeps` equal substeps per step of dt, the
 // torques held constant over the step (zero-order hold). A payload (10 parameters
-// in the tip frame, spatial.hpp order) attached with attach_payload(p, t_attach)
-// joins link N from the first step that starts at t >= t_attach (the parameter set
-// is switched; nothing else changes). Joint limits are reported in the status word
+// in the tip frame, spatial.hpp order) attached with attach_payload(p, t_attach, t_release)
+// joins link N for the steps that start at t_attach <= t < t_release (the parameter set
+// is switched; nothing else changes). Time is t0 + k dt after k steps from reset(q, qd,
+// t0) (a product, not a running sum: the event falls on the same step as k dt >= t_attach
+// in a loop that counts periods). This is the one plant of the chain closed loop
+// (rac/task/chain_simulation.hpp) and of the Python loops (rac.TaskController's tests). Joint limits are reported in the status word
 // (limits.hpp bits), never clamped. step() is noexcept and allocation-free: a
 // non-finite torque returns status::kFaultNonFinite with the state untouched; a
 // non-finite result returns status::kFaultNumerical with the state untouched.
@@ -66,16 +71,39 @@ class ChainPlant {
       throw std::invalid_argument("ChainPlant::reset: q, qd and t must be finite");
     q_ = q;
     qd_ = qd;
+    t0_ = t;
     t_ = t;
+    k_ = 0;
     qdd_.setZero();
   }
 
-  /// Attach `payload` (10 parameters in the tip frame) at time t_attach (configuration time: throws).
-  void attach_payload(const Params10& payload, double t_attach) {
+  /// Joint friction of the true arm that its description does not state (configuration
+  /// time: throws std::invalid_argument): tau_f -= viscous qd + coulomb tanh(qd / eps).
+  void set_unmodelled_friction(const Vec& viscous, const Vec& coulomb, double eps) {
+    const int n = model_.dof();
+    if (viscous.size() != n || coulomb.size() != n)
+      throw std::invalid_argument("ChainPlant::set_unmodelled_friction: viscous and coulomb must have " +
+                                  std::to_string(n) + " entries");
+    if (!all_finite(viscous) || !all_finite(coulomb) || (viscous.array() < 0.0).any() || (coulomb.array() < 0.0).any())
+      throw std::invalid_argument("ChainPlant::set_unmodelled_friction: viscous and coulomb must be finite and >= 0");
+    if (!(std::isfinite(eps) && eps > 0.0))
+      throw std::invalid_argument("ChainPlant::set_unmodelled_friction: eps must be finite and > 0");
+    viscous_ = viscous;
+    coulomb_ = coulomb;
+    eps_u_ = eps;
+    unmodelled_ = (viscous.array() != 0.0).any() || (coulomb.array() != 0.0).any();
+  }
+
+  /// Attach `payload` (10 parameters in the tip frame) from t_attach until t_release
+  /// (configuration time: throws).
+  void attach_payload(const Params10& payload, double t_attach,
+                      double t_release = std::numeric_limits<double>::infinity()) {
     if (std::isnan(t_attach)) throw std::invalid_argument("ChainPlant::attach_payload: t_attach must not be NaN");
+    if (!(t_release > t_attach)) throw std::invalid_argument("ChainPlant::attach_payload: t_release must be after t_attach");
     theta_payload_ = model_.parameters_with_payload(payload);
     model_.with_parameters(theta_payload_);  // validates the loaded link (throws naming it)
     t_attach_ = t_attach;
+    t_release_ = t_release;
   }
   void detach_payload() noexcept { t_attach_ = std::numeric_limits<double>::infinity(); }
 
@@ -104,7 +132,7 @@ class ChainPlant {
     q_ = q;
     qd_ = qd;
     qdd_ = a1;
-    t_ += cfg_.dt;
+    t_ = t0_ + static_cast<double>(++k_) * cfg_.dt;
     return check_state(model_, q_, qd_) | check_effort(model_, tau);
   }
   std::uint32_t step(const Vec& tau) noexcept { return step(tau, Vec::Zero(model_.dof())); }
@@ -119,7 +147,7 @@ class ChainPlant {
   /// qdd at the start of the last step.
   const Vec& qdd() const noexcept { return qdd_; }
   double t() const noexcept { return t_; }
-  bool payload_attached() const noexcept { return t_ >= t_attach_; }
+  bool payload_attached() const noexcept { return t_ >= t_attach_ && t_ < t_release_; }
   const SerialChain<N>& model() const noexcept { return model_; }
   const ChainPlantConfig& config() const noexcept { return cfg_; }
   /// The parameters in use now (10N).
@@ -129,6 +157,8 @@ class ChainPlant {
   Vec accel(const ChainParams<N>& th, const Vec& q, const Vec& qd, const Vec& u) noexcept {
     Vec t = u;
     if (cfg_.friction) t += friction_torque(model_, qd, cfg_.coulomb_eps);
+    if (unmodelled_)
+      for (int i = 0; i < model_.dof(); ++i) t[i] -= viscous_[i] * qd[i] + coulomb_[i] * std::tanh(qd[i] / eps_u_);
     return cfg_.method == ForwardDynamicsMethod::aba ? aba(model_, data_, th, q, qd, t)
                                                      : forward_dynamics_crba(model_, data_, th, q, qd, t);
   }
@@ -138,6 +168,12 @@ class ChainPlant {
   ChainData<N> data_;
   ChainParams<N> theta_, theta_payload_;
   double t_attach_ = std::numeric_limits<double>::infinity();
+  double t_release_ = std::numeric_limits<double>::infinity();
+  Vec viscous_ = zero_or_empty<Vec>(), coulomb_ = zero_or_empty<Vec>();
+  double eps_u_ = 0.02;
+  bool unmodelled_ = false;
+  double t0_ = 0.0;
+  long long k_ = 0;
   Vec q_, qd_, qdd_;  // sized by the constructor
   double t_ = 0.0;
 };
