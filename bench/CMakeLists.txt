@@ -7,6 +7,12 @@
 #   rac_bench_task            the task controller step (Panda, UR5; Panda also from Pinocchio calls)
 #   rac_bench_task_two_link   the two-link step alone (and _ref against RAC_BENCH_REF_INCLUDE)
 #   target rac_bench_run      runs them and writes bench/results/cpp_*.json
+#
+# Provenance: every results JSON records the commit the binary was built from and
+# whether the tree was dirty (rac_bench_provenance, regenerated at every build from
+# `git rev-parse HEAD` / `git status`, bench/provenance.cmake), the rac version
+# (RAC_BENCH_RAC_VERSION), the compiler (RAC_BENCH_COMPILER: CMAKE_CXX_COMPILER_ID and
+# _VERSION) and the flags (RAC_BENCH_FLAGS: those of the build type plus the target's).
 include(CheckCXXCompilerFlag)
 
 option(RAC_BENCH_NATIVE "Also build the benchmarks with -march=native" ON)
@@ -17,9 +23,19 @@ set(_rac_bench_flags "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_rac_bt}} -std=c++1
 string(STRIP "${_rac_bench_flags}" _rac_bench_flags)
 set(_rac_results ${CMAKE_CURRENT_SOURCE_DIR}/results)
 
+set(_rac_prov_cpp ${CMAKE_CURRENT_BINARY_DIR}/bench_provenance.cpp)
+set(_rac_prov_cmd ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${_rac_prov_cpp}
+                  -P ${CMAKE_CURRENT_SOURCE_DIR}/provenance.cmake)
+execute_process(COMMAND ${_rac_prov_cmd})  # so that the file exists at configure time
+add_custom_target(rac_bench_provenance_gen COMMAND ${_rac_prov_cmd} BYPRODUCTS ${_rac_prov_cpp}
+                  COMMENT "rac bench: git commit of the tree" VERBATIM)
+add_library(rac_bench_provenance STATIC ${_rac_prov_cpp})
+add_dependencies(rac_bench_provenance rac_bench_provenance_gen)
+set(_rac_bench_compiler "${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}")
+
 function(rac_bench_target name source variant extra_flags)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE rac::rac)
+  target_link_libraries(${name} PRIVATE rac::rac rac_bench_provenance)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/cpp)  # alloc_count.hpp
   target_compile_features(${name} PRIVATE cxx_std_17)
   set(_f "${_rac_bench_flags}")
@@ -28,7 +44,9 @@ function(rac_bench_target name source variant extra_flags)
     string(REPLACE ";" " " _e "${extra_flags}")
     set(_f "${_f} ${_e}")
   endif()
-  target_compile_definitions(${name} PRIVATE RAC_BENCH_FLAGS="${_f}" RAC_BENCH_VARIANT="${variant}")
+  target_compile_definitions(${name} PRIVATE RAC_BENCH_FLAGS="${_f}" RAC_BENCH_VARIANT="${variant}"
+                             RAC_BENCH_COMPILER="${_rac_bench_compiler}" RAC_BENCH_RAC_VERSION="${PROJECT_VERSION}"
+                             RAC_BENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
   if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
     # tests/cpp/alloc_count.hpp defines malloc and friends: they must not be treated as builtins.
     target_compile_options(${name} PRIVATE -fno-builtin-malloc -fno-builtin-calloc -fno-builtin-realloc
@@ -136,10 +154,12 @@ if(RAC_BENCH_REF_INCLUDE)
   add_executable(rac_bench_task_two_link_ref bench_task.cpp)
   target_include_directories(rac_bench_task_two_link_ref BEFORE PRIVATE ${RAC_BENCH_REF_INCLUDE})
   target_include_directories(rac_bench_task_two_link_ref PRIVATE ${PROJECT_SOURCE_DIR}/tests/cpp)
-  target_link_libraries(rac_bench_task_two_link_ref PRIVATE Eigen3::Eigen)
+  target_link_libraries(rac_bench_task_two_link_ref PRIVATE Eigen3::Eigen rac_bench_provenance)
   target_compile_features(rac_bench_task_two_link_ref PRIVATE cxx_std_17)
   target_compile_definitions(rac_bench_task_two_link_ref PRIVATE RAC_BENCH_TWO_LINK_ONLY
-                             RAC_BENCH_FLAGS="${_rac_bench_flags}" RAC_BENCH_VARIANT="two-link, reference headers")
+                             RAC_BENCH_FLAGS="${_rac_bench_flags}" RAC_BENCH_VARIANT="two-link, reference headers"
+                             RAC_BENCH_COMPILER="${_rac_bench_compiler}" RAC_BENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
+                             RAC_BENCH_HEADERS="${RAC_BENCH_REF_INCLUDE}")
   if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
     target_compile_options(rac_bench_task_two_link_ref PRIVATE -fno-builtin-malloc -fno-builtin-calloc
                            -fno-builtin-realloc -fno-builtin-free)

@@ -9,7 +9,9 @@
 // not depend on Pinocchio). Before timing, the two are checked against each other on
 // random states: M, rnea, aba, FK, J, Jdot qd, and rac's Y_sl against the identity
 //   Y_sl(q, qd, v, a) = 1/4 [Y(q, qd + v, 0) - Y(q, qd - v, 0)] + Y(q, 0, a)
-// built from Pinocchio's one-velocity regressor. Pairs timed:
+// built from Pinocchio's one-velocity regressor. Pairs timed interleaved (rounds of
+// Pinocchio | rac (| rac), --rounds N, default 16; bench/report.py takes each ratio as
+// the median of the per-round ratios):
 //   Y_sl (one pass)          vs computeJointTorqueRegressor (one velocity, less work)
 //   rnea_slotine_li          vs rnea;   rnea vs rnea
 //   crba                     vs crba
@@ -103,7 +105,7 @@ struct Robot {
 
 template <int N>
 void run_robot(const std::string& name, const pinocchio::Model& pm, const std::string& tip_frame, Harness& h,
-               std::vector<Result>& rs, long calls, long warmup, std::string& notes) {
+               std::vector<Result>& rs, long calls, long warmup, int rounds, std::string& notes) {
   using namespace rac;
   const SerialChain<N> chain(chain_from_pinocchio(pm, tip_frame));
   ChainData<N> cd;
@@ -177,99 +179,136 @@ void run_robot(const std::string& name, const pinocchio::Model& pm, const std::s
     q = Q[i & 1023];
     q[0] += 0.0 * fb;
   };
-  auto bench = [&](const char* who, const std::string& what, auto&& body) {
-    i = 0;
-    auto f = [&] {
+  // A body (qd, v, a) -> void as a timed call: next input, body, advance.
+  auto call = [&](auto& body) {
+    return [&] {
       next();
       body(QD[i & 1023], V[i & 1023], A[i & 1023]);
       ++i;
     };
-    rs.push_back(h.run(name + "/" + who, what, f, calls, warmup));
+  };
+  // Each Pinocchio call and its rac peers timed interleaved: rounds of P | R1 (| R2).
+  auto pair = [&](const char* pw, auto&& pb, const char* rw, auto&& rb) {
+    auto fp = call(pb);
+    auto fr = call(rb);
+    const auto v = h.run_interleaved({{name + "/pinocchio", pw}, {name + "/rac", rw}}, rounds, calls, warmup, {}, fp, fr);
+    rs.insert(rs.end(), v.begin(), v.end());
+  };
+  auto triple = [&](const char* pw, auto&& pb, const char* rw, auto&& rb, const char* rw2, auto&& rb2) {
+    auto fp = call(pb);
+    auto fr = call(rb);
+    auto fr2 = call(rb2);
+    const auto v = h.run_interleaved({{name + "/pinocchio", pw}, {name + "/rac", rw}, {name + "/rac", rw2}}, rounds,
+                                     calls, warmup, {}, fp, fr, fr2);
+    rs.insert(rs.end(), v.begin(), v.end());
   };
   ChainRegressor<N> Y;
   JointMat<N> M, C;
   ChainJacobian<N> J;
   Eigen::Matrix<double, 6, N> Jp = Eigen::Matrix<double, 6, N>::Zero();
-  bench("pinocchio", "computeJointTorqueRegressor", [&](const auto& qd, const auto&, const auto& a) {
-    pinocchio::computeJointTorqueRegressor(pm, pd, q, qd, a);
-    fb = pd.jointTorqueRegressor(0, 0);
-    do_not_optimize(pd.jointTorqueRegressor);
-  });
-  bench("rac", "regressor_slotine_li", [&](const auto& qd, const auto& v, const auto& a) {
-    regressor_slotine_li(chain, cd, q, qd, v, a, Y);
-    fb = Y(0, 0);
-    do_not_optimize(Y);
-  });
-  bench("pinocchio", "rnea", [&](const auto& qd, const auto&, const auto& a) {
-    pinocchio::rnea(pm, pd, q, qd, a);
-    fb = pd.tau[0];
-    do_not_optimize(pd.tau);
-  });
-  bench("rac", "rnea_slotine_li", [&](const auto& qd, const auto& v, const auto& a) {
-    const JointVec<N> t = rnea_slotine_li(chain, cd, q, qd, v, a);
-    fb = t[0];
-    do_not_optimize(t);
-  });
-  bench("rac", "rnea", [&](const auto& qd, const auto&, const auto& a) {
-    const JointVec<N> t = rnea(chain, cd, q, qd, a);
-    fb = t[0];
-    do_not_optimize(t);
-  });
-  bench("pinocchio", "crba", [&](const auto&, const auto&, const auto&) {
-    pinocchio::crba(pm, pd, q);
-    fb = pd.M(0, 0);
-    do_not_optimize(pd.M);
-  });
-  bench("rac", "crba", [&](const auto&, const auto&, const auto&) {
-    crba(chain, cd, q, M);
-    fb = M(0, 0);
-    do_not_optimize(M);
-  });
-  bench("pinocchio", "aba", [&](const auto& qd, const auto&, const auto& a) {
-    pinocchio::aba(pm, pd, q, qd, a);
-    fb = pd.ddq[0];
-    do_not_optimize(pd.ddq);
-  });
-  bench("rac", "aba", [&](const auto& qd, const auto&, const auto& a) {
-    const JointVec<N> x = aba(chain, cd, q, qd, a);
-    fb = x[0];
-    do_not_optimize(x);
-  });
-  bench("rac", "forward_dynamics_crba", [&](const auto& qd, const auto&, const auto& a) {
-    const JointVec<N> x = forward_dynamics_crba(chain, cd, q, qd, a);
-    fb = x[0];
-    do_not_optimize(x);
-  });
-  bench("pinocchio", "computeCoriolisMatrix", [&](const auto& qd, const auto&, const auto&) {
-    pinocchio::computeCoriolisMatrix(pm, pd, q, qd);
-    fb = pd.C(0, 0);
-    do_not_optimize(pd.C);
-  });
-  bench("rac", "coriolis_matrix", [&](const auto& qd, const auto&, const auto&) {
-    coriolis_matrix(chain, cd, q, qd, C);
-    fb = C(0, 0);
-    do_not_optimize(C);
-  });
-  bench("pinocchio", "computeGeneralizedGravity", [&](const auto&, const auto&, const auto&) {
-    pinocchio::computeGeneralizedGravity(pm, pd, q);
-    fb = pd.g[0];
-    do_not_optimize(pd.g);
-  });
-  bench("rac", "gravity_torque", [&](const auto&, const auto&, const auto&) {
-    const JointVec<N> t = gravity_torque(chain, cd, q);
-    fb = t[0];
-    do_not_optimize(t);
-  });
-  bench("pinocchio", "computeFrameJacobian (LWA)", [&](const auto&, const auto&, const auto&) {
-    pinocchio::computeFrameJacobian(pm, pd, q, tip, pinocchio::LOCAL_WORLD_ALIGNED, Jp);
-    fb = Jp(0, 0);
-    do_not_optimize(Jp);
-  });
-  bench("rac", "tip_jacobian", [&](const auto&, const auto&, const auto&) {
-    tip_jacobian(chain, cd, q, J);
-    fb = J(0, 0);
-    do_not_optimize(J);
-  });
+  pair(
+      "computeJointTorqueRegressor",
+      [&](const auto& qd, const auto&, const auto& a) {
+        pinocchio::computeJointTorqueRegressor(pm, pd, q, qd, a);
+        fb = pd.jointTorqueRegressor(0, 0);
+        do_not_optimize(pd.jointTorqueRegressor);
+      },
+      "regressor_slotine_li",
+      [&](const auto& qd, const auto& v, const auto& a) {
+        regressor_slotine_li(chain, cd, q, qd, v, a, Y);
+        fb = Y(0, 0);
+        do_not_optimize(Y);
+      });
+  triple(
+      "rnea",
+      [&](const auto& qd, const auto&, const auto& a) {
+        pinocchio::rnea(pm, pd, q, qd, a);
+        fb = pd.tau[0];
+        do_not_optimize(pd.tau);
+      },
+      "rnea_slotine_li",
+      [&](const auto& qd, const auto& v, const auto& a) {
+        const JointVec<N> t = rnea_slotine_li(chain, cd, q, qd, v, a);
+        fb = t[0];
+        do_not_optimize(t);
+      },
+      "rnea",
+      [&](const auto& qd, const auto&, const auto& a) {
+        const JointVec<N> t = rnea(chain, cd, q, qd, a);
+        fb = t[0];
+        do_not_optimize(t);
+      });
+  pair(
+      "crba",
+      [&](const auto&, const auto&, const auto&) {
+        pinocchio::crba(pm, pd, q);
+        fb = pd.M(0, 0);
+        do_not_optimize(pd.M);
+      },
+      "crba",
+      [&](const auto&, const auto&, const auto&) {
+        crba(chain, cd, q, M);
+        fb = M(0, 0);
+        do_not_optimize(M);
+      });
+  triple(
+      "aba",
+      [&](const auto& qd, const auto&, const auto& a) {
+        pinocchio::aba(pm, pd, q, qd, a);
+        fb = pd.ddq[0];
+        do_not_optimize(pd.ddq);
+      },
+      "aba",
+      [&](const auto& qd, const auto&, const auto& a) {
+        const JointVec<N> x = aba(chain, cd, q, qd, a);
+        fb = x[0];
+        do_not_optimize(x);
+      },
+      "forward_dynamics_crba",
+      [&](const auto& qd, const auto&, const auto& a) {
+        const JointVec<N> x = forward_dynamics_crba(chain, cd, q, qd, a);
+        fb = x[0];
+        do_not_optimize(x);
+      });
+  pair(
+      "computeCoriolisMatrix",
+      [&](const auto& qd, const auto&, const auto&) {
+        pinocchio::computeCoriolisMatrix(pm, pd, q, qd);
+        fb = pd.C(0, 0);
+        do_not_optimize(pd.C);
+      },
+      "coriolis_matrix",
+      [&](const auto& qd, const auto&, const auto&) {
+        coriolis_matrix(chain, cd, q, qd, C);
+        fb = C(0, 0);
+        do_not_optimize(C);
+      });
+  pair(
+      "computeGeneralizedGravity",
+      [&](const auto&, const auto&, const auto&) {
+        pinocchio::computeGeneralizedGravity(pm, pd, q);
+        fb = pd.g[0];
+        do_not_optimize(pd.g);
+      },
+      "gravity_torque",
+      [&](const auto&, const auto&, const auto&) {
+        const JointVec<N> t = gravity_torque(chain, cd, q);
+        fb = t[0];
+        do_not_optimize(t);
+      });
+  pair(
+      "computeFrameJacobian (LWA)",
+      [&](const auto&, const auto&, const auto&) {
+        pinocchio::computeFrameJacobian(pm, pd, q, tip, pinocchio::LOCAL_WORLD_ALIGNED, Jp);
+        fb = Jp(0, 0);
+        do_not_optimize(Jp);
+      },
+      "tip_jacobian",
+      [&](const auto&, const auto&, const auto&) {
+        tip_jacobian(chain, cd, q, J);
+        fb = J(0, 0);
+        do_not_optimize(J);
+      });
 }
 
 }  // namespace
@@ -287,8 +326,8 @@ int main(int argc, char** argv) {
   Harness h;
   std::vector<Result> rs;
   std::string notes;
-  run_robot<7>("panda", panda, "panda_link8", h, rs, opt.calls, opt.warmup, notes);
-  run_robot<6>("ur5", ur5, "tool0", h, rs, opt.calls, opt.warmup, notes);
+  run_robot<7>("panda", panda, "panda_link8", h, rs, opt.calls, opt.warmup, opt.rounds, notes);
+  run_robot<6>("ur5", ur5, "tool0", h, rs, opt.calls, opt.warmup, opt.rounds, notes);
   if (!opt.out.empty()) {
     const std::string variant = std::string("chain vs pinocchio ") + PINOCCHIO_VERSION + "; " + notes;
     if (!rac_bench::write_json(opt.out, RAC_BENCH_FLAGS, variant, h, rs, opt.command)) return 1;

@@ -1,5 +1,7 @@
 // bench/bench_pinocchio.cpp: the same two-link arm in Pinocchio (C++), timed in the
-// same run as rac's closed-form model terms. Built only when pinocchio is found.
+// same run as rac's closed-form model terms. Built only when pinocchio is found. Each
+// Pinocchio call and its rac peer are timed interleaved (rounds of Pinocchio | rac,
+// --rounds N, default 16; bench/report.py takes the ratio per round).
 //
 //   rac_bench_pinocchio [--out FILE.json] [--calls N] [--quick]
 //
@@ -89,64 +91,84 @@ int main(int argc, char** argv) {
     q[0] += 0.0 * fb;
     return q;
   };
-  auto bench = [&](const char* group, const char* name, auto&& body) {
-    i = 0;
-    auto f = [&] {
-      body();
+  // Each Pinocchio call and its rac peer timed interleaved: rounds of Pinocchio | rac.
+  auto pair = [&](const char* pn, auto&& pb, const char* rn, auto&& rb) {
+    auto fp = [&] {
+      pb();
       ++i;
     };
-    rs.push_back(h.run(group, name, f, calls, warmup));
+    auto fr = [&] {
+      rb();
+      ++i;
+    };
+    const auto v = h.run_interleaved({{"pinocchio", pn}, {"rac", rn}}, opt.rounds, calls, warmup, {}, fp, fr);
+    rs.insert(rs.end(), v.begin(), v.end());
   };
-  bench("pinocchio", "crba (M)", [&] {
-    pinocchio::crba(model, data, q_next());
-    fb = data.M(0, 0);
-    do_not_optimize(data.M);
-  });
-  bench("rac", "mass_matrix", [&] {
-    const rac::Mat2 M = rac::mass_matrix(th, rac::trig(q_next()));
-    fb = M(0, 0);
-    do_not_optimize(M);
-  });
-  bench("pinocchio", "computeCoriolisMatrix (C)", [&] {
-    pinocchio::computeCoriolisMatrix(model, data, q_next(), vs[i & 1023]);
-    fb = data.C(0, 0);
-    do_not_optimize(data.C);
-  });
-  bench("rac", "coriolis_matrix", [&] {
-    const rac::Mat2 C = rac::coriolis_matrix(th, rac::trig(q_next()), vs[i & 1023]);
-    fb = C(0, 0);
-    do_not_optimize(C);
-  });
-  bench("pinocchio", "computeGeneralizedGravity (G)", [&] {
-    pinocchio::computeGeneralizedGravity(model, data, q_next());
-    fb = data.g[0];
-    do_not_optimize(data.g);
-  });
-  bench("rac", "gravity", [&] {
-    const rac::Vec2 G = rac::gravity(th, rac::trig(q_next()));
-    fb = G[0];
-    do_not_optimize(G);
-  });
-  bench("pinocchio", "rnea (M a + C v + G, v = qd)", [&] {
-    pinocchio::rnea(model, data, q_next(), vs[i & 1023], vs[(i + 1) & 1023]);
-    fb = data.tau[0];
-    do_not_optimize(data.tau);
-  });
-  bench("rac", "inverse_dynamics", [&] {
-    const rac::Vec2 tau = rac::inverse_dynamics(th, rac::trig(q_next()), vs[i & 1023], vs[i & 1023], vs[(i + 1) & 1023]);
-    fb = tau[0];
-    do_not_optimize(tau);
-  });
-  bench("pinocchio", "computeJointTorqueRegressor", [&] {
-    pinocchio::computeJointTorqueRegressor(model, data, q_next(), vs[i & 1023], vs[(i + 1) & 1023]);
-    fb = data.jointTorqueRegressor(0, 0);
-    do_not_optimize(data.jointTorqueRegressor);
-  });
-  bench("rac", "regressor (Table 3)", [&] {
-    const rac::Mat25 Y = rac::regressor(rac::trig(q_next()), vs[i & 1023], vs[(i + 1) & 1023]);
-    fb = Y(0, 0);
-    do_not_optimize(Y);
-  });
+  pair(
+      "crba (M)",
+      [&] {
+        pinocchio::crba(model, data, q_next());
+        fb = data.M(0, 0);
+        do_not_optimize(data.M);
+      },
+      "mass_matrix",
+      [&] {
+        const rac::Mat2 M = rac::mass_matrix(th, rac::trig(q_next()));
+        fb = M(0, 0);
+        do_not_optimize(M);
+      });
+  pair(
+      "computeCoriolisMatrix (C)",
+      [&] {
+        pinocchio::computeCoriolisMatrix(model, data, q_next(), vs[i & 1023]);
+        fb = data.C(0, 0);
+        do_not_optimize(data.C);
+      },
+      "coriolis_matrix",
+      [&] {
+        const rac::Mat2 C = rac::coriolis_matrix(th, rac::trig(q_next()), vs[i & 1023]);
+        fb = C(0, 0);
+        do_not_optimize(C);
+      });
+  pair(
+      "computeGeneralizedGravity (G)",
+      [&] {
+        pinocchio::computeGeneralizedGravity(model, data, q_next());
+        fb = data.g[0];
+        do_not_optimize(data.g);
+      },
+      "gravity",
+      [&] {
+        const rac::Vec2 G = rac::gravity(th, rac::trig(q_next()));
+        fb = G[0];
+        do_not_optimize(G);
+      });
+  pair(
+      "rnea (M a + C v + G, v = qd)",
+      [&] {
+        pinocchio::rnea(model, data, q_next(), vs[i & 1023], vs[(i + 1) & 1023]);
+        fb = data.tau[0];
+        do_not_optimize(data.tau);
+      },
+      "inverse_dynamics",
+      [&] {
+        const rac::Vec2 tau = rac::inverse_dynamics(th, rac::trig(q_next()), vs[i & 1023], vs[i & 1023], vs[(i + 1) & 1023]);
+        fb = tau[0];
+        do_not_optimize(tau);
+      });
+  pair(
+      "computeJointTorqueRegressor",
+      [&] {
+        pinocchio::computeJointTorqueRegressor(model, data, q_next(), vs[i & 1023], vs[(i + 1) & 1023]);
+        fb = data.jointTorqueRegressor(0, 0);
+        do_not_optimize(data.jointTorqueRegressor);
+      },
+      "regressor (Table 3)",
+      [&] {
+        const rac::Mat25 Y = rac::regressor(rac::trig(q_next()), vs[i & 1023], vs[(i + 1) & 1023]);
+        fb = Y(0, 0);
+        do_not_optimize(Y);
+      });
 
   if (!out.empty()) {
     char agree[160];

@@ -15,6 +15,12 @@
 //    time variation (LOCAL_WORLD_ALIGNED), plus the same small linear algebra (damped
 //    pseudo-inverse, null-space term, sliding variable, robust term, adaptation update,
 //    projection, torque clip). Checked against rac's step before timing.
+//    And the lean step a careful Pinocchio user writes (PinocchioPandaStep, lean):
+//    two rnea passes (polarisation: M qdd_p + C(q, qd) qd_p + g exactly) and the tip
+//    body's jointBodyRegressor of both passes (the Slotine-Li W's 10 columns), no M, no
+//    C, no 7 x 70 regressor. rac's step and the two peers are timed interleaved (rounds
+//    of rac | assembled | lean, --rounds N, default 16; report.py takes the ratios per
+//    round).
 //  - panda_payload/pieces: the parts of rac's step timed alone (where the time goes).
 //  - panda_payload/identifier: LoadIdentifier<7>::update on the 10 s run's own rows in
 //    sequence (payload block closed, then open at the load event), and with the block open.
@@ -390,7 +396,30 @@ void bench_panda_loop(const rac::PandaPayloadScenario& sc, const ChainInputs<7>&
 #if defined(RAC_BENCH_WITH_PINOCCHIO)
 
 /// The Panda step of TaskController<ChainModel<7>, Position3> (rac/task/controller.hpp),
-/// assembled from Pinocchio calls and the same small linear algebra.
+/// from Pinocchio calls and the same small linear algebra, two ways:
+///
+///  - assembled (lean = false): the terms one by one, as the step's equation reads:
+///    crba (M), computeCoriolisMatrix (C), computeGeneralizedGravity (g),
+///    computeJointTorqueRegressor(q, qd, qdd_p) (the full 7 x 70 regressor, of which the
+///    last joint's 10 columns are used; one velocity, so Y(q, qd, qdd_p), not the law's
+///    Slotine-Li W(q, qd, qd_p, qdd_p)), then tau = M qdd_p + C qd_p + g;
+///  - lean (lean = true): what a careful Pinocchio user writes for the quantities the
+///    step needs, tau_n = M qdd_p + C(q, qd) qd_p + g and the tip body's 10 columns of
+///    the Slotine-Li regressor W(q, qd, qd_p, qdd_p), with no M, no C and no 7 x 70
+///    regressor. C(q, qd) v is the symmetric (Christoffel) bilinear form B(qd, v) whose
+///    diagonal B(u, u) = C(q, u) u is what rnea adds, so (polarisation) with
+///    u+ = (qd + qd_p) / 2, u- = (qd - qd_p) / 2:
+///      rnea(q, u+, qdd_p) - rnea_{g = 0}(q, u-, 0)
+///        = M qdd_p + B(u+, u+) - B(u-, u-) + g = M qdd_p + C(q, qd) qd_p + g,
+///    two rnea passes, the second on a copy of the model with zero gravity (so g is not
+///    subtracted away). The same identity holds for the regressor, column by column: the
+///    tip body's block is J_7^T Y_b, J_7 the LOCAL Jacobian of the tip body's joint (a
+///    leaf: its inertial force reaches joint j only through S_j^T X^*, i.e. J_7^T), and
+///    Y_b = jointBodyRegressor after the first pass (body velocity and gravity-including
+///    acceleration of u+) minus jointBodyRegressor after the second (u-, no gravity).
+///    This is exact (checked below against rac's W and tau_n at v != qd to ~1e-15), so
+///    the lean step computes the same torque as rac's, where the assembled one differs
+///    by its one-velocity regressor.
 struct PinocchioPandaStep {
   using Vec7 = Eigen::Matrix<double, 7, 1>;
   using Mat7 = Eigen::Matrix<double, 7, 7>;
@@ -404,22 +433,42 @@ struct PinocchioPandaStep {
   pinocchio::FrameIndex tip;
   rac::PandaPayloadScenario::Config cfg;
   Mat10 T;
+  bool lean;
+  pinocchio::Model pm0;  ///< lean: the model with zero gravity (the second rnea pass)
+  pinocchio::Data pd0;
+  pinocchio::JointIndex jtip;  ///< the tip frame's joint (the payload's body)
   Vec10 P_hat, P_hat0, Gamma_diag;
-  Eigen::Matrix<double, 6, 7> J6, dJ6;
+  Eigen::Matrix<double, 6, 7> J6, dJ6, J7;
   Mat7 M;
   Eigen::Matrix<double, 7, 10> W;
+  Eigen::Matrix<double, 6, 10> Yb;
   Vec7 tau;
 
   PinocchioPandaStep(const pinocchio::Model& model, pinocchio::FrameIndex tip_frame,
-                     const rac::PandaPayloadScenario::Config& c, const Mat10& payload_map)
-      : pm(model), pd(model), tip(tip_frame), cfg(c), T(payload_map) {
+                     const rac::PandaPayloadScenario::Config& c, const Mat10& payload_map, bool lean_step = false)
+      : pm(model), pd(model), tip(tip_frame), cfg(c), T(payload_map), lean(lean_step), pm0(model),
+        pd0((pm0.gravity.setZero(), pm0)), jtip(model.frames[tip_frame].parentJoint) {
     P_hat0 = cfg.P_hat0;
     Gamma_diag = cfg.Gamma.diagonal();
     reset();
     J6.setZero();
     dJ6.setZero();
+    J7.setZero();
   }
   void reset() { P_hat = P_hat0; }
+
+  /// Lean: tau = M a + C(q, qd) v + g and W = the tip body's Slotine-Li columns x T, by
+  /// two rnea passes; needs the joint Jacobians of q (computeJointJacobians or
+  /// computeJointJacobiansTimeVariation) in pd.
+  void lean_dynamics(const Vec7& q, const Vec7& qd, const Vec7& v, const Vec7& a) {
+    pinocchio::getJointJacobian(pm, pd, jtip, pinocchio::LOCAL, J7);
+    tau = pinocchio::rnea(pm, pd, q, 0.5 * (qd + v), a);
+    Yb = pinocchio::jointBodyRegressor(pm, pd, jtip);
+    tau -= pinocchio::rnea(pm0, pd0, q, 0.5 * (qd - v), Vec7::Zero());
+    Yb -= pinocchio::jointBodyRegressor(pm0, pd0, jtip);
+    const Eigen::Matrix<double, 6, 10> YbT = Yb * T;
+    W.noalias() = J7.transpose() * YbT;
+  }
 
   const Vec7& step(const rac::ArmMeasurement<7>& m, const rac::TaskReference& r) {
     const Vec7& q = m.q;
@@ -462,16 +511,20 @@ struct PinocchioPandaStep {
     const Vec7 qdd_p = Jp * (X_ddot_p - Jd * qd_p) + (y - Jp * (J * y));
     const Vec7 Z_q = qd_p - qd;
     // Dynamics of the nominal model.
-    pinocchio::crba(pm, pd, q);
-    M = pd.M;
-    M.triangularView<Eigen::StrictlyLower>() = M.transpose().triangularView<Eigen::StrictlyLower>();
-    pinocchio::computeCoriolisMatrix(pm, pd, q, qd);
-    pinocchio::computeGeneralizedGravity(pm, pd, q);
-    pinocchio::computeJointTorqueRegressor(pm, pd, q, qd, qdd_p);
-    W.noalias() = pd.jointTorqueRegressor.rightCols<10>() * T;
-    tau.noalias() = M * qdd_p;
-    tau.noalias() += pd.C * qd_p;
-    tau += pd.g;
+    if (lean) {
+      lean_dynamics(q, qd, qd_p, qdd_p);
+    } else {
+      pinocchio::crba(pm, pd, q);
+      M = pd.M;
+      M.triangularView<Eigen::StrictlyLower>() = M.transpose().triangularView<Eigen::StrictlyLower>();
+      pinocchio::computeCoriolisMatrix(pm, pd, q, qd);
+      pinocchio::computeGeneralizedGravity(pm, pd, q);
+      pinocchio::computeJointTorqueRegressor(pm, pd, q, qd, qdd_p);
+      W.noalias() = pd.jointTorqueRegressor.rightCols<10>() * T;
+      tau.noalias() = M * qdd_p;
+      tau.noalias() += pd.C * qd_p;
+      tau += pd.g;
+    }
     if (cfg.K_full) tau.noalias() += cfg.K_matrix * Z_q;
     else tau += cfg.K.cwiseProduct(Z_q);
     tau.noalias() += J.transpose() * e;
@@ -500,8 +553,10 @@ pinocchio::Model pinocchio_panda(double s) {
   return m;
 }
 
+/// The Panda step of rac against the two Pinocchio steps (assembled, lean), checked
+/// against each other first, then timed interleaved (rounds of rac | assembled | lean).
 void bench_panda_pinocchio(const rac::PandaPayloadScenario& sc, const ChainInputs<7>& in, Harness& h,
-                           std::vector<Result>& rs, long calls, long warmup, std::string& notes) {
+                           std::vector<Result>& rs, long calls, long warmup, int rounds, std::string& notes) {
   using namespace rac;
   const pinocchio::Model pm = pinocchio_panda(sc.nominal_scale);
   const pinocchio::FrameIndex tip = pm.getFrameId("panda_link8");
@@ -510,16 +565,19 @@ void bench_panda_pinocchio(const rac::PandaPayloadScenario& sc, const ChainInput
   if (ctrl.num_parameters() != 10) {
     notes += "; pinocchio step skipped: the scenario's unknown part is not the 10 payload parameters";
     std::printf("pinocchio step skipped (num_parameters %d != 10)\n", ctrl.num_parameters());
+    bench_chain_step("panda_payload/rac", sc, in, h, rs, calls, warmup,
+                     "TaskController<ChainModel<7>, Position3> from rac::panda_payload_scenario()");
     return;
   }
   PinocchioPandaStep ps(pm, tip, sc.controller, ctrl.model().payload_map());
+  PinocchioPandaStep lean(pm, tip, sc.controller, ctrl.model().payload_map(), true);
 
-  // Agreement: the model terms on random states, then the two steps side by side.
+  // Agreement: the model terms on random states, then the steps side by side.
   std::mt19937 g(11);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   pinocchio::Data pd(pm);
   ChainData<7> cd;
-  double eM = 0, eG = 0, eJ = 0, eJd = 0, eW = 0, eCv = 0;
+  double eM = 0, eG = 0, eJ = 0, eJd = 0, eW = 0, eCv = 0, eLW = 0, eLT = 0;
   auto rel = [](const auto& a, const auto& b) { return (a - b).norm() / std::max(1.0, b.norm()); };
   for (int k = 0; k < 200; ++k) {
     JointVec<7> q, qd, v, a;
@@ -551,43 +609,79 @@ void bench_panda_pinocchio(const rac::PandaPayloadScenario& sc, const ChainInput
     pinocchio::computeJointTorqueRegressor(pm, pd, q, qd, a);
     const Eigen::Matrix<double, 7, 10> Wp = pd.jointTorqueRegressor.rightCols<10>() * ps.T;
     eW = std::max(eW, rel(Wr, Wp));
+    // The lean step's terms at v != qd: tau_n = M a + C(q, qd) v + g and W(q, qd, v, a).
+    cm.dynamics(v, a, tn, &Wr);
+    pinocchio::computeJointJacobians(pm, lean.pd, q);
+    lean.lean_dynamics(q, qd, v, a);
+    eLT = std::max(eLT, rel(tn, lean.tau));
+    eLW = std::max(eLW, rel(Wr, lean.W));
     // C(q, qd) v: rac's Christoffel factorisation against Pinocchio's C.
     cm.dynamics(v, JointVec<7>::Zero(), tn, nullptr);
     pinocchio::computeCoriolisMatrix(pm, pd, q, qd);
     eCv = std::max(eCv, rel(JointVec<7>(tn - gravity_torque(nominal, cd, q)), JointVec<7>(pd.C * v)));
   }
-  double eTau = 0, eTauMax = 0;
+  double eTau = 0, eTauLean = 0, eTauMax = 0;
   ctrl.reset();
   ps.reset();
+  lean.reset();
   for (std::size_t k = 0; k < kInputs; ++k) {
     const auto& o = ctrl.step(in.m[k], in.r[k]);
     const JointVec<7> tp = ps.step(in.m[k], in.r[k]);
+    const JointVec<7> tl = lean.step(in.m[k], in.r[k]);
     eTau = std::max(eTau, (o.tau - tp).norm());
+    eTauLean = std::max(eTauLean, (o.tau - tl).norm());
     eTauMax = std::max(eTauMax, o.tau.norm());
   }
-  char buf[700];
+  char buf[900];
   std::snprintf(buf, sizeof buf,
                 "Pinocchio %s vs rac on the shipped Panda URDF x %.2f, 200 random states (max relative): M %.1e, "
-                "g %.1e, J %.1e, Jdot %.1e, W(v = qd) %.1e, C(q, qd) v %.1e; the two steps over the 1024 inputs "
-                "in sequence (each adapting its own P_hat): max |tau_rac - tau_pin| %.2e N m (max |tau| %.1f N m)",
-                PINOCCHIO_VERSION, sc.nominal_scale, eM, eG, eJ, eJd, eW, eCv, eTau, eTauMax);
+                "g %.1e, J %.1e, Jdot %.1e, W(v = qd) %.1e, C(q, qd) v %.1e; lean peer (two rnea + "
+                "jointBodyRegressor) at v != qd: M a + C(q, qd) v + g %.1e, W(q, qd, v, a) %.1e; the steps over "
+                "the 1024 inputs in sequence (each adapting its own P_hat): max |tau_rac - tau_pin| %.2e N m "
+                "(assembled), %.2e N m (lean) (max |tau| %.1f N m)",
+                PINOCCHIO_VERSION, sc.nominal_scale, eM, eG, eJ, eJd, eW, eCv, eLT, eLW, eTau, eTauLean, eTauMax);
   std::printf("%s\n", buf);
   notes += std::string("; ") + buf;
 
+  // Timed interleaved: rounds of rac | assembled | lean on the same inputs.
   std::size_t i = 0;
   double fb = 0.0;
-  auto f = [&] {
-    if ((i & kMask) == 0) ps.reset();
+  auto f_rac = [&] {
+    if ((i & kMask) == 0) ctrl.reset();
     ArmMeasurement<7> m = in.m[i & kMask];
     m.qd[0] += 0.0 * fb;
-    const auto& tau = ps.step(m, in.r[i & kMask]);
-    fb = tau[0];
-    do_not_optimize(tau);
+    const auto& o = ctrl.step(m, in.r[i & kMask]);
+    fb = o.tau[0];
+    do_not_optimize(o);
     ++i;
   };
-  rs.push_back(h.run("panda_payload/pinocchio", "step from Pinocchio calls", f, calls, warmup,
-                     "computeJointJacobiansTimeVariation + frame J, dJ (LWA) + crba + computeCoriolisMatrix + "
-                     "computeGeneralizedGravity + computeJointTorqueRegressor(q, qd, qdd_p) + the same linear algebra"));
+  auto peer = [&](PinocchioPandaStep& st) {
+    return [&] {
+      if ((i & kMask) == 0) st.reset();
+      ArmMeasurement<7> m = in.m[i & kMask];
+      m.qd[0] += 0.0 * fb;
+      const auto& tau = st.step(m, in.r[i & kMask]);
+      fb = tau[0];
+      do_not_optimize(tau);
+      ++i;
+    };
+  };
+  auto f_pin = peer(ps);
+  auto f_lean = peer(lean);
+  const auto v = h.run_interleaved(
+      {{"panda_payload/rac", "TaskController::step"},
+       {"panda_payload/pinocchio", "step from Pinocchio calls"},
+       {"panda_payload/pinocchio", "lean step from Pinocchio calls"}},
+      rounds, calls, warmup,
+      {"TaskController<ChainModel<7>, Position3> from rac::panda_payload_scenario()",
+       "computeJointJacobiansTimeVariation + frame J, dJ (LWA) + crba + computeCoriolisMatrix + "
+       "computeGeneralizedGravity + computeJointTorqueRegressor(q, qd, qdd_p) (7 x 70, 10 columns used) + the same "
+       "linear algebra",
+       "computeJointJacobiansTimeVariation + frame J, dJ (LWA) + rnea(q, (qd + qd_p) / 2, qdd_p) - rnea_{g=0}(q, "
+       "(qd - qd_p) / 2, 0) + jointBodyRegressor of both passes (tip body, J_7^T Y_b) + the same linear algebra: "
+       "M qdd_p + C(q, qd) qd_p + g and the Slotine-Li W exactly, no M, C or 7 x 70 regressor"},
+      f_rac, f_pin, f_lean);
+  rs.insert(rs.end(), v.begin(), v.end());
 }
 #endif  // RAC_BENCH_WITH_PINOCCHIO
 
@@ -607,10 +701,12 @@ int main(int argc, char** argv) {
   {
     const rac::PandaPayloadScenario sc = rac::panda_payload_scenario();
     const ChainInputs<7> in = chain_inputs(sc, notes);
+#if defined(RAC_BENCH_WITH_PINOCCHIO)
+    // rac's step and the two Pinocchio steps, interleaved (Harness::run_interleaved).
+    bench_panda_pinocchio(sc, in, h, rs, opt.calls, opt.warmup, opt.rounds, notes);
+#else
     bench_chain_step("panda_payload/rac", sc, in, h, rs, opt.calls, opt.warmup,
                      "TaskController<ChainModel<7>, Position3> from rac::panda_payload_scenario()");
-#if defined(RAC_BENCH_WITH_PINOCCHIO)
-    bench_panda_pinocchio(sc, in, h, rs, opt.calls, opt.warmup, notes);
 #endif
     bench_panda_pieces(sc, in, h, rs, opt.calls, opt.warmup);
     bench_panda_identifier(sc, h, rs, opt.calls, opt.warmup);

@@ -19,7 +19,10 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
+#include <fstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #if defined(__x86_64__) || defined(_M_X64)
@@ -72,6 +75,28 @@ inline double calibrate_ns_per_tick() {
 #endif
 }
 
+/// When and under what load the run started (captured once, by the first Harness).
+struct RunStart {
+  std::string date_utc;      ///< ISO 8601, e.g. 2026-12-18T17:40:00Z
+  std::string load_average;  ///< the first three fields of /proc/loadavg ("n/a" elsewhere)
+};
+
+inline const RunStart& run_start() {
+  static const RunStart s = [] {
+    RunStart r;
+    const std::time_t t = std::time(nullptr);
+    char b[32];
+    std::strftime(b, sizeof b, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+    r.date_utc = b;
+    std::ifstream f("/proc/loadavg");
+    std::string a, b1, c;
+    if (f >> a >> b1 >> c) r.load_average = a + " " + b1 + " " + c;
+    else r.load_average = "n/a";
+    return r;
+  }();
+  return s;
+}
+
 struct Stats {
   double min = 0, median = 0, p99 = 0, p999 = 0, max = 0, mean = 0;
   std::size_t samples = 0;
@@ -101,13 +126,15 @@ struct Result {
   long calls = 0;
   int batch_size = 0;
   long allocations = 0;
+  std::vector<double> round_medians;  ///< run_interleaved: the batch median of each round
+  std::string interleaved_with;       ///< run_interleaved: the benchmarks of the rounds, in order
 };
 
 class Harness {
  public:
   static constexpr int kBatch = 16;
 
-  Harness() : ns_per_tick_(calibrate_ns_per_tick()) {
+  Harness() : ns_per_tick_((run_start(), calibrate_ns_per_tick())) {
     std::vector<double> d(1000000);
     for (auto& x : d) {
       const std::uint64_t a = ticks();
@@ -141,28 +168,64 @@ class Harness {
     r.calls = calls;
     r.batch_size = kBatch;
     rac_alloc_count::start();
-    for (long b = 0; b < nb; ++b) {
-      const std::uint64_t t0 = ticks();
-      for (int k = 0; k < kBatch; ++k) f();
-      const std::uint64_t t1 = ticks();
-      batches_[static_cast<std::size_t>(b)] = (static_cast<double>(t1 - t0) - timer_ticks_) * ns_per_tick_ / kBatch;
-    }
-    for (long i = 0; i < calls; ++i) {
-      const std::uint64_t t0 = ticks();
-      f();
-      const std::uint64_t t1 = ticks();
-      single_[static_cast<std::size_t>(i)] = (static_cast<double>(t1 - t0) - timer_ticks_) * ns_per_tick_;
-    }
+    sample(f, nb, calls, batches_.data(), single_.data());
     r.allocations = rac_alloc_count::stop();
     std::vector<double> bv(batches_.begin(), batches_.begin() + nb);
     std::vector<double> sv(single_.begin(), single_.begin() + calls);
     r.batch = stats_of(bv);
     r.single = stats_of(sv);
-    std::printf("  %-44s median %8.1f ns  (single: p99 %8.1f  p99.9 %8.1f  max %9.1f)  allocs %ld\n",
-                (group + "/" + name).c_str(), r.batch.median, r.single.p99, r.single.p999, r.single.max,
-                r.allocations);
-    std::fflush(stdout);
+    print(r);
     return r;
+  }
+
+  /// Time several calls interleaved, so that the machine's drift (a shared VM's slow
+  /// phases come and go within seconds) hits them alike: `rounds` rounds, each running
+  /// every f in turn (A B C, A B C, ...) for calls / rounds batched and calls / rounds
+  /// single calls, after a warm-up of each (`warmup` calls before the first round,
+  /// warmup / rounds, at least 1024, at the start of each round). Each Result pools the
+  /// samples of all rounds (median, tails) and keeps the batch median of every round
+  /// (round_medians), from which ratios are taken per round (bench/report.py: the
+  /// median of the per-round ratios). ids: (group, name) per f, in order.
+  template <typename... F>
+  std::vector<Result> run_interleaved(const std::vector<std::pair<std::string, std::string>>& ids, int rounds,
+                                      long calls, long warmup, const std::vector<std::string>& notes, F&&... fs) {
+    constexpr std::size_t n = sizeof...(F);
+    std::vector<Result> out(n);
+    std::string order;
+    for (std::size_t k = 0; k < n; ++k) order += (k ? " | " : "") + ids[k].first + "/" + ids[k].second;
+    const long per = std::max<long>(kBatch, calls / rounds / kBatch * kBatch);
+    const long nb = per / kBatch;
+    std::vector<std::vector<double>> bv(n), sv(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      out[k].group = ids[k].first;
+      out[k].name = ids[k].second;
+      out[k].note = k < notes.size() ? notes[k] : "";
+      out[k].calls = per * rounds;
+      out[k].batch_size = kBatch;
+      out[k].interleaved_with = order + " (" + std::to_string(rounds) + " rounds)";
+      bv[k].resize(static_cast<std::size_t>(nb * rounds));
+      sv[k].resize(static_cast<std::size_t>(per * rounds));
+    }
+    const long round_warmup = std::max(1L << 10, warmup / rounds);
+    auto one = [&](std::size_t k, auto& f, int round) {
+      for (long i = 0; i < (round == 0 ? warmup : round_warmup); ++i) f();
+      double* b = bv[k].data() + static_cast<std::size_t>(nb) * round;
+      rac_alloc_count::start();
+      sample(f, nb, per, b, sv[k].data() + static_cast<std::size_t>(per) * round);
+      out[k].allocations += rac_alloc_count::stop();
+      std::vector<double> rb(b, b + nb);
+      out[k].round_medians.push_back(stats_of(rb).median);
+    };
+    for (int round = 0; round < rounds; ++round) {
+      std::size_t k = 0;
+      (one(k++, fs, round), ...);
+    }
+    for (std::size_t k = 0; k < n; ++k) {
+      out[k].batch = stats_of(bv[k]);
+      out[k].single = stats_of(sv[k]);
+      print(out[k]);
+    }
+    return out;
   }
 
   /// Time f() for long calls (>= 10 us) one by one with steady_clock.
@@ -195,6 +258,29 @@ class Harness {
   }
 
  private:
+  template <typename F>
+  void sample(F& f, long nb, long calls, double* batches, double* single) {
+    for (long b = 0; b < nb; ++b) {
+      const std::uint64_t t0 = ticks();
+      for (int k = 0; k < kBatch; ++k) f();
+      const std::uint64_t t1 = ticks();
+      batches[b] = (static_cast<double>(t1 - t0) - timer_ticks_) * ns_per_tick_ / kBatch;
+    }
+    for (long i = 0; i < calls; ++i) {
+      const std::uint64_t t0 = ticks();
+      f();
+      const std::uint64_t t1 = ticks();
+      single[i] = (static_cast<double>(t1 - t0) - timer_ticks_) * ns_per_tick_;
+    }
+  }
+
+  static void print(const Result& r) {
+    std::printf("  %-44s median %8.1f ns  (single: p99 %8.1f  p99.9 %8.1f  max %9.1f)  allocs %ld%s\n",
+                (r.group + "/" + r.name).c_str(), r.batch.median, r.single.p99, r.single.p999, r.single.max,
+                r.allocations, r.round_medians.empty() ? "" : "  (interleaved)");
+    std::fflush(stdout);
+  }
+
   double ns_per_tick_;
   Stats timer_;
   double timer_ticks_ = 0;
@@ -202,13 +288,14 @@ class Harness {
 };
 
 /// Command line shared by the benchmark executables:
-///   [--out FILE.json] [--calls N] [--quick]
+///   [--out FILE.json] [--calls N] [--rounds N] [--quick]
 /// `exit_code` >= 0 means: stop now with that status (usage printed).
 struct Options {
   std::string out;
   long calls = 1 << 20;  ///< timed calls per benchmark
   long loops = 300;      ///< timed runs of the long (closed-loop) benchmarks
   long warmup = 0;       ///< untimed calls first: max(1024, calls / 16)
+  int rounds = 16;       ///< rounds of the interleaved pairs (Harness::run_interleaved)
   std::string command;   ///< the command line, for the JSON
   int exit_code = -1;
 };
@@ -222,11 +309,14 @@ inline Options parse_options(int argc, char** argv) {
       o.out = argv[++i];
     } else if (a == "--calls" && i + 1 < argc) {
       o.calls = std::atol(argv[++i]);
+    } else if (a == "--rounds" && i + 1 < argc) {
+      o.rounds = std::max(1, std::atoi(argv[++i]));
     } else if (a == "--quick") {
       o.calls = 1 << 14;
       o.loops = 5;
+      o.rounds = 2;
     } else {
-      std::printf("usage: %s [--out FILE.json] [--calls N] [--quick]\n", argv[0]);
+      std::printf("usage: %s [--out FILE.json] [--calls N] [--rounds N] [--quick]\n", argv[0]);
       o.exit_code = a == "--help" ? 0 : 2;
       return o;
     }

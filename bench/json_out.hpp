@@ -1,7 +1,15 @@
 // bench/json_out.hpp: machine description and the JSON report of the C++ benchmarks.
+//
+// Every report carries a "provenance" object: what was measured (the git commit the
+// binary was built from, a dirty flag, the rac version, the headers), how it was built
+// (compiler and version, flags, build type) and where and when it ran (CPU model and
+// frequency, logical CPUs, the load average and the UTC date when the harness started).
+// bench/report.py refuses to put figures into a README table whose commit is not HEAD's
+// (unless --allow-stale, which marks them).
 #pragma once
 
 #include <cstdio>
+#include <ctime>
 #include <fstream>
 #include <string>
 #include <thread>
@@ -9,7 +17,24 @@
 
 #include "harness.hpp"
 
+#ifndef RAC_BENCH_COMPILER
+#define RAC_BENCH_COMPILER "unknown"
+#endif
+#ifndef RAC_BENCH_RAC_VERSION
+#define RAC_BENCH_RAC_VERSION "unknown"
+#endif
+#ifndef RAC_BENCH_BUILD_TYPE
+#define RAC_BENCH_BUILD_TYPE "unknown"
+#endif
+#ifndef RAC_BENCH_HEADERS
+#define RAC_BENCH_HEADERS "this tree"
+#endif
+
 namespace rac_bench {
+
+// Defined in the file bench/provenance.cmake generates at build time (rac_bench_provenance).
+const char* build_commit();
+bool build_dirty();
 
 inline std::string json_escape(const std::string& s) {
   std::string o;
@@ -43,6 +68,32 @@ inline std::string read_first_line(const char* path) {
   return line;
 }
 
+/// The compiler as it names itself (__VERSION__), beside CMake's id and version.
+inline std::string compiler_banner() {
+#if defined(__clang__)
+  return "clang " + std::string(__clang_version__);
+#elif defined(__GNUC__)
+  return "g++ " + std::string(__VERSION__);
+#else
+  return "unknown";
+#endif
+}
+
+inline void write_provenance(FILE* f, const std::string& flags) {
+  const RunStart& s = run_start();
+  std::fprintf(f,
+               "  \"provenance\": {\"commit\": \"%s\", \"dirty\": %s, \"rac_version\": \"%s\", \"headers\": \"%s\", "
+               "\"compiler\": \"%s\", \"compiler_banner\": \"%s\", \"flags\": \"%s\", \"build_type\": \"%s\", "
+               "\"cpu\": \"%s\", \"cpu_mhz\": \"%s\", \"logical_cpus\": %u, \"load_average_start\": \"%s\", "
+               "\"date_utc\": \"%s\"},\n",
+               build_commit(), build_dirty() ? "true" : "false", json_escape(RAC_BENCH_RAC_VERSION).c_str(),
+               json_escape(RAC_BENCH_HEADERS).c_str(), json_escape(RAC_BENCH_COMPILER).c_str(),
+               json_escape(compiler_banner()).c_str(), json_escape(flags).c_str(),
+               json_escape(RAC_BENCH_BUILD_TYPE).c_str(), json_escape(cpuinfo("model name")).c_str(),
+               json_escape(cpuinfo("cpu MHz")).c_str(), std::thread::hardware_concurrency(),
+               json_escape(s.load_average).c_str(), s.date_utc.c_str());
+}
+
 inline void write_stats(FILE* f, const char* key, const Stats& s) {
   std::fprintf(f,
                "\"%s\": {\"min\": %.3f, \"median\": %.3f, \"p99\": %.3f, \"p99_9\": %.3f, \"max\": %.3f, "
@@ -56,18 +107,12 @@ inline bool write_json(const std::string& path, const std::string& flags, const 
   if (!f) return false;
   std::fprintf(f, "{\n  \"benchmark\": \"rac C++ latency\",\n  \"variant\": \"%s\",\n", json_escape(variant).c_str());
   std::fprintf(f, "  \"command\": \"%s\",\n", json_escape(command).c_str());
+  write_provenance(f, flags);
   std::fprintf(f, "  \"machine\": {\"cpu\": \"%s\", \"logical_cpus\": %u, \"cpu_mhz\": \"%s\", \"clocksource\": \"%s\"},\n",
                json_escape(cpuinfo("model name")).c_str(), std::thread::hardware_concurrency(),
                cpuinfo("cpu MHz").c_str(),
                read_first_line("/sys/devices/system/clocksource/clocksource0/current_clocksource").c_str());
-  std::fprintf(f, "  \"compiler\": \"%s\",\n  \"flags\": \"%s\",\n",
-#if defined(__clang__)
-               ("clang " + std::string(__clang_version__)).c_str(),
-#elif defined(__GNUC__)
-               ("g++ " + std::string(__VERSION__)).c_str(),
-#else
-               "unknown",
-#endif
+  std::fprintf(f, "  \"compiler\": \"%s\",\n  \"flags\": \"%s\",\n", json_escape(compiler_banner()).c_str(),
                json_escape(flags).c_str());
   std::fprintf(f, "  \"timer\": {\"name\": \"%s\", \"ns_per_tick\": %.6f, ", timer_name(), h.ns_per_tick());
   write_stats(f, "cost_ns", h.timer_cost_ns());
@@ -90,6 +135,12 @@ inline bool write_json(const std::string& path, const std::string& flags, const 
     write_stats(f, "batch", r.batch);
     std::fprintf(f, ", ");
     write_stats(f, "single", r.single);
+    if (!r.round_medians.empty()) {  // interleaved (Harness::run_interleaved): batch median of each round
+      std::fprintf(f, ", \"interleaved\": \"%s\", \"round_medians\": [", json_escape(r.interleaved_with).c_str());
+      for (std::size_t k = 0; k < r.round_medians.size(); ++k)
+        std::fprintf(f, "%s%.3f", k ? ", " : "", r.round_medians[k]);
+      std::fprintf(f, "]");
+    }
     std::fprintf(f, "}%s\n", i + 1 < rs.size() ? "," : "");
   }
   std::fprintf(f, "  ]\n}\n");

@@ -19,7 +19,11 @@
   Pinocchio (``bench/pinocchio_peer.py``); ratios are of figures of the same run.
 
 Figures are medians over repeats; nothing here asserts a time. The JSON written
-by ``--out`` holds the raw figures, the machine and the command line.
+by ``--out`` holds the raw figures, the machine, the command line and the run's
+provenance (:func:`provenance`: the git commit and dirty flag of the source tree, the
+rac version, the compiler of the extension module, the CPU and its frequency, the load
+average at the start and the date), which ``bench/report.py`` checks before it writes a
+README table.
 """
 
 from __future__ import annotations
@@ -41,7 +45,7 @@ import numpy as np
 from . import _core
 
 __all__ = ["cli_main", "run", "per_call_ns", "bench_controller", "bench_simulate", "bench_batch", "bench_task",
-           "bench_peers", "machine"]
+           "bench_peers", "machine", "provenance"]
 
 #: The groups of ``rac bench`` (``--only``), in the order they run.
 GROUPS = ("controller", "simulate", "batch", "task", "peers")
@@ -74,6 +78,103 @@ def machine() -> dict:
         except Exception:  # noqa: BLE001 - optional
             pass
     return {"cpu": cpu, "logical_cpus": os.cpu_count(), "platform": platform.platform(), "versions": versions}
+
+
+def _git_state(path: pathlib.Path) -> tuple[str, bool, pathlib.Path] | None:
+    """(full commit, dirty, top folder) of the git work tree holding `path`, or None.
+    Dirty: a tracked file differs from HEAD (bench/results/ excluded: the benchmarks
+    write there)."""
+    import subprocess
+
+    try:
+        run = lambda *a: subprocess.run(["git", "-C", str(path), *a], capture_output=True, text=True,  # noqa: E731
+                                        timeout=10)
+        top = run("rev-parse", "--show-toplevel")
+        head = run("rev-parse", "HEAD")
+        if top.returncode or head.returncode:
+            return None
+        root = pathlib.Path(top.stdout.strip())
+        st = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no", "--", ".",
+                             ":(exclude)bench/results"], capture_output=True, text=True, timeout=10)
+        return head.stdout.strip(), bool(st.stdout.strip()) or st.returncode != 0, root
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def _elf_comment(path: str) -> str:
+    """The .comment section of an ELF file (the compiler's identification, e.g. 'GCC:
+    (Debian 12.2.0-14) 12.2.0'), '' if it has none or is not a 64-bit little-endian ELF."""
+    import struct
+
+    try:
+        with open(path, "rb") as f:
+            h = f.read(64)
+            if h[:4] != b"\x7fELF" or h[4] != 2 or h[5] != 1:
+                return ""
+            shoff, = struct.unpack_from("<Q", h, 0x28)
+            shentsize, shnum, shstrndx = struct.unpack_from("<HHH", h, 0x3A)
+            f.seek(shoff)
+            sh = f.read(shentsize * shnum)
+            sec = [struct.unpack_from("<IIQQQQ", sh, k * shentsize) for k in range(shnum)]
+            f.seek(sec[shstrndx][4])
+            names = f.read(sec[shstrndx][5])
+            for name, _type, _flags, _addr, off, size in sec:
+                if names[name:names.index(b"\0", name)] == b".comment":
+                    f.seek(off)
+                    parts = [x.decode(errors="replace") for x in f.read(size).split(b"\0") if x]
+                    return "; ".join(dict.fromkeys(parts))
+    except (OSError, ValueError, struct.error, IndexError):
+        pass
+    return ""
+
+
+def _cpuinfo(key: str) -> str:
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith(key):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return ""
+
+
+def provenance(bench_dir: str | os.PathLike | None = None) -> dict:
+    """What is measured, how it was built, where and when it runs: the git commit (full
+    hash) and dirty flag of the tree rac is imported from (or, for an installed wheel,
+    of the source checkout holding `bench_dir`, which ``commit_source`` then says: the
+    wheel does not record the commit it was built from), the rac version, the compiler
+    of rac._core (its ELF .comment) and the build type pyproject.toml gives it, the CPU
+    model and frequency, the load average now and the UTC date. Take it at the start."""
+    from . import __version__
+
+    pkg = pathlib.Path(__file__).resolve().parent
+    state, source = _git_state(pkg), f"the git tree rac is imported from ({pkg})"
+    if state is None and bench_dir is not None:
+        state = _git_state(pathlib.Path(bench_dir))
+        source = (f"the source checkout of {pathlib.Path(bench_dir).resolve()}; rac itself is installed at {pkg} "
+                  "(a wheel does not record the commit it was built from: assumed built from this checkout)")
+    root = state[2] if state else None
+    build_type = "unknown"
+    if root is not None and (root / "pyproject.toml").is_file():
+        for line in (root / "pyproject.toml").read_text().splitlines():
+            if line.strip().startswith("cmake.build-type"):
+                build_type = line.split("=", 1)[1].strip().strip('"')
+    try:
+        load = " ".join(f"{x:.2f}" for x in os.getloadavg())
+    except OSError:
+        load = "n/a"
+    return {
+        "commit": state[0] if state else "unknown", "dirty": state[1] if state else True,
+        "commit_source": source if state else "not a git checkout: commit unknown",
+        "rac_version": __version__,
+        "compiler": _elf_comment(_core.__file__) or "unknown",
+        "flags": f"not recorded by the module; pyproject.toml: cmake.build-type = {build_type}",
+        "build_type": build_type, "python": platform.python_version(),
+        "cpu": _cpuinfo("model name") or platform.processor(), "cpu_mhz": _cpuinfo("cpu MHz"),
+        "logical_cpus": os.cpu_count(), "load_average_start": load,
+        "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+    }
 
 
 def per_call_ns(f: Callable, args: tuple, n: int, repeat: int) -> float:
@@ -495,8 +596,10 @@ def cli_main(argv: list[str]) -> int:
     bad = [s for s in only if s not in GROUPS]
     if bad:
         ap.error(f"unknown benchmark(s): {', '.join(bad)}")
+    prov = provenance(find_bench_dir(a.bench_dir))  # before the run: its load average, its date
     report = run(quick=a.quick, only=only, bench_dir=a.bench_dir, progress=not a.no_progress)
     report["command"] = "rac bench " + " ".join(argv)
+    report["provenance"] = prov
     m = report["machine"]
     print(f"rac {m['versions'].get('rac', '?')} on {m['cpu']} ({m['logical_cpus']} logical CPUs), "
           f"Python {m['versions']['python']}")
@@ -518,7 +621,8 @@ def cli_main(argv: list[str]) -> int:
             base["results"] = [r for r in base["results"] if r["group"] not in only] + report["results"]
             base.setdefault("merged_runs", []).append(
                 {"command": report["command"], "groups": list(only), "load_average": _loadavg(),
-                 "time_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "machine": report["machine"]})
+                 "time_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "machine": report["machine"],
+                 "provenance": prov})
             report = base
         pathlib.Path(a.out).write_text(json.dumps(clean(report), indent=2) + "\n")
         print(f"wrote {a.out}")

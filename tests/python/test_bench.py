@@ -36,6 +36,14 @@ def test_cli_main_writes_json_and_table(tmp_path, capsys):
     report = json.loads(out.read_text())
     assert report["machine"]["logical_cpus"] >= 1
     assert {r["group"] for r in report["results"]} == {"controller"}
+    # Provenance (bench/report.py checks it before it writes a README table).
+    prov = report["provenance"]
+    assert prov["rac_version"] == rac.__version__
+    assert prov["commit"] == "unknown" or (len(prov["commit"]) == 40 and int(prov["commit"], 16) >= 0)
+    assert isinstance(prov["dirty"], bool)
+    assert prov["cpu"] and prov["logical_cpus"] >= 1 and prov["date_utc"].endswith("Z")
+    assert len(prov["load_average_start"].split()) == 3 or prov["load_average_start"] == "n/a"
+    assert "compiler" in prov and "flags" in prov
 
 
 def test_cli_main_help_and_bad_subset(capsys):
@@ -87,3 +95,4 @@ def test_cli_merge_replaces_only_the_groups_run(tmp_path):
     assert ("simulate", "kept") in names and ("controller", "old") not in names
     assert ("controller", "Controller.step()") in names
     assert report["merged_runs"][0]["groups"] == ["controller"]
+    assert report["merged_runs"][0]["provenance"]["rac_version"] == rac.__version__
