@@ -367,7 +367,7 @@ class ArmScenario:
         """The controller's configuration as the C++ loop will use it (every field, defaults filled)."""
         return dict(_core.normalise_chain_scenario(self.to_spec())["controller"])
 
-    def plant(self):
+    def make_plant(self):
         """The true arm as the plant the closed loop integrates (``rac._core.ChainPlant``,
         rac/chain/plant.hpp): the URDF's friction and this scenario's unmodelled friction,
         the payload from its time to its release, the RK4 substeps of the run, at q0, qd0.
@@ -633,92 +633,25 @@ def _check_holdable(arm, q0, payload) -> None:
                          f"{eff[i]:.1f} N m")
 
 
-def _tip_block_regressor(arm, q) -> np.ndarray:
-    """W (N x 10) of the tip block at rest (gravity only): the payload's 10 parameters (tip
-    frame) mapped onto the last link (rac/task/chain_model.hpp)."""
-    n = arm.dof
-    z = np.zeros(n)
-    Y = arm.regressor_slotine_li(q, z, z, z)[:, 10 * (n - 1):]
-    T = np.column_stack([arm.chain.payload_in_last_frame(np.eye(10)[k]) for k in range(10)])
-    return Y @ T
-
-
-def _adaptive_stiffness(M: np.ndarray, w: np.ndarray) -> float:
-    """lambda_max(M^-1 w w^T) = w^T M^-1 w [1/s^2 per unit gain]: the stiffness one column w of
-    the regressor adds to the sampled loop per unit of its adaptation gain."""
-    return float(w @ np.linalg.solve(M, w))
-
-
-#: Adaptive stiffness allowed per column [1/s^2]: lambda_max(M_k^-1 w Gamma_jj w^T) <= this.
-ADAPTIVE_STIFFNESS = 8000.0
-
-
 def default_gains(nominal, q0, task: str, dt: float, rated_payload: float, nominal_scale) -> dict:
-    """The controller's gains and priors from the nominal model at q0 (docs/task.md,
-    "Your own arm"); nothing here reads the true arm.
+    """The controller's configuration for the nominal arm at q0: the rules of
+    cpp/include/rac/task/default_gains.hpp (the one place they are written; docs/task.md,
+    "Your own arm"), from the nominal model and the stated priors only.
 
-    - What adapts: the tip block (the payload plus the last link's own error, 10
-      parameters) and one scale per link 1 .. N-1 (the stated error form: masses and
-      inertias scaled; ``unknown = "payload_and_link_scales"``).
-    - K = kappa M_k(q0) (the full matrix: every mode of the sampled loop gets the same
-      time constant 1/kappa), kappa = 100 1/s; alpha = 40 1/s.
-    - Robust term rho = 0.5 N m with a boundary layer eps such that dt (kappa + alpha +
-      rho/eps lambda_max(M_k^-1)) = 0.4: well inside the sampled loop's stability limit
-      whatever the arm's size.
-    - Adaptation gains: the shipped arms' values (mass 20, first moments 0.5, inertia
-      0.01, scales 10), each column j of the regressor at rest capped so that its
-      adaptive stiffness w_j^T M_k^-1 w_j Gamma_jj stays below 8000 1/s^2 (a light wrist
-      under a first-moment column would otherwise ring), the inertia block scaled by
-      lambda_min(M_k) / 0.005 kg m^2 where that is below 1.
-    - Priors: the tip block's mass in [-e m_N, rated + e m_N] (e = |1/nominal_scale - 1|
-      the stated relative error, m_N the nominal last link's mass), centre of mass within
-      15 cm, inertia entries within 0.1 kg m^2 (diagonal >= -e I_N,ii); each link scale
-      within +-2e; P_hat(0) = 0.
-    - Torque limit: the URDF effort limits (1e3 N m where it states none); a damped
-      inverse below 5 % of the start's manipulability; a null-space posture term (2 1/s
-      towards q0) on a redundant arm.
+    The tip block (the payload plus the last link's own error) and one scale per link
+    1 .. N-1 adapt (``unknown = "payload_and_link_scales"``); K = kappa M_k(q0) with
+    kappa = 100 1/s, alpha = 40 1/s; rho = 0.5 N m with the boundary layer that keeps
+    dt (kappa + alpha + rho/eps lambda_max(M_k^-1)) at 0.4; adaptation rates capped per
+    regressor column by its stiffness on the nominal mass matrix; the tip block's box
+    from the rated payload and the stated relative error e = |1/nominal_scale - 1|; the
+    effort limits; a damped inverse below 5 % of the start's manipulability; a null-space
+    posture term on a redundant arm.
     """
-    n = nominal.dof
-    M = nominal.mass_matrix(q0)
-    kappa, alpha, rho = 100.0, 40.0, 0.5
-    lam = float(np.max(1.0 / np.linalg.eigvalsh(M)))
-    budget = 0.4 - dt * (kappa + alpha)
-    if budget <= 0.05:
-        raise ValueError(f"dt = {dt:g} s is too long for the default gains (kappa 100, alpha 40): use dt <= 2.5e-3 s")
-    eps = rho * lam * dt / budget
     s = np.asarray(nominal_scale, dtype=float)
     e = float(np.max(np.abs(1.0 / s - 1.0)))
-    theta = nominal.parameters()
-    mN = float(theta[10 * (n - 1)])
-    m_lo, m_hi, c_max, I_max = -e * mN, rated_payload + e * mN, 0.15, 0.1
-    h = max(abs(m_lo), m_hi) * c_max
-    IN = theta[10 * (n - 1) + 4:10 * n]
-    P_min = np.array([m_lo, -h, -h, -h, -e * abs(IN[0]), -0.5 * I_max, -e * abs(IN[2]), -0.5 * I_max,
-                      -0.5 * I_max, -e * abs(IN[5])])
-    P_max = np.array([m_hi, h, h, h, I_max, 0.5 * I_max, I_max, 0.5 * I_max, 0.5 * I_max, I_max])
-    # adaptation gains, capped per column (docstring)
-    W = _tip_block_regressor(nominal, q0)
-    z = np.zeros(n)
-    Y = nominal.regressor_slotine_li(q0, z, z, z)
-    S = [Y[:, 10 * i:10 * i + 10] @ theta[10 * i:10 * i + 10] for i in range(n - 1)]
-    base = np.array([20.0, 0.5, 0.5, 0.5] + [0.01] * 6 + [10.0] * (n - 1))
-    gam = base.copy()
-    for j, w in enumerate([W[:, j] for j in range(4)] + [None] * 6 + S):
-        if w is None:
-            continue
-        k = _adaptive_stiffness(M, w) * base[j]
-        gam[j] = base[j] * min(1.0, ADAPTIVE_STIFFNESS / max(k, 1e-300))
-    gam[4:10] *= min(1.0, float(np.linalg.eigvalsh(M)[0]) / 0.005)
-    J = _task_jacobian(nominal, q0, task)
-    w0 = math.sqrt(max(np.linalg.det(J @ J.T), 0.0))
-    eff = np.where(np.isfinite(nominal.effort_limit), nominal.effort_limit, 1e3)
-    m_task = 3 if task == "position" else 6
-    return {
-        "law": "proposed", "alpha": alpha, "K": kappa * np.diag(M).copy(), "K_full": True, "K_matrix": kappa * M,
-        "rho_mode": "constant", "rho": rho, "robust_mode": "boundary_layer", "boundary_layer": eps,
-        "Gamma": np.diag(gam), "P_hat0": np.zeros(10 + n - 1),
-        "projection": True, "P_min": np.concatenate([P_min, np.full(n - 1, -2.0 * e)]),
-        "P_max": np.concatenate([P_max, np.full(n - 1, 2.0 * e)]), "torque_limit": True, "tau_max": eff,
-        "singular_threshold": max(0.05 * w0, 1e-6), "damping": 0.02,
-        "posture_gain": 2.0 if n > m_task else 0.0, "q_posture": np.array(q0, dtype=float),
-    }
+    g = dict(nominal.chain.default_gains(np.asarray(q0, dtype=float), float(dt), float(rated_payload), e,
+                                         3 if task == "position" else 6))
+    n = nominal.dof
+    g.update({"law": "proposed", "K_full": True, "rho_mode": "constant", "robust_mode": "boundary_layer",
+              "P_hat0": np.zeros(10 + n - 1), "projection": True, "torque_limit": True})
+    return g

@@ -94,7 +94,7 @@ def error_figure(r):
     e = 1e3 * np.linalg.norm(r.e_p, axis=1)
     axs[0, 0].semilogy(t, np.maximum(e, 1e-6), "C0")
     axs[0, 0].axhline(1.0, color="r", ls=":", lw=1, label="1 mm")
-    if r.payload_time >= 0:
+    if r.payload_time > 0:  # attached at t = 0: part of the plant from the start, no event
         axs[0, 0].axvline(r.payload_time, color="k", ls="--", lw=0.8, label="payload attached")
     axs[0, 0].set_ylabel("|e_p| [mm]")
     axs[0, 0].legend(loc="upper right")

@@ -75,7 +75,10 @@ def task_metrics(r: "TaskResult", t_from: float = 1.0, recovery_window: float = 
     e = 1e3 * np.linalg.norm(r.e_p, axis=1)
     eo = np.degrees(np.linalg.norm(r.e_o, axis=1))
     te = r.payload_time
-    in_ev = (t >= te) & (t < te + recovery_window) if te >= 0 else np.zeros_like(t, dtype=bool)
+    # a payload attached at t = 0 is part of the plant from the start (ur5_pose's tool), not an
+    # event: no window is excluded and no recovery asked for (as the C++ study's task_run_metrics)
+    event = te > 0
+    in_ev = (t >= te) & (t < te + recovery_window) if event else np.zeros_like(t, dtype=bool)
     win = (t >= t_from) & ~in_ev
     out = {
         "max_e_mm": float(e[win].max()) if win.any() else math.nan,
@@ -85,7 +88,7 @@ def task_metrics(r: "TaskResult", t_from: float = 1.0, recovery_window: float = 
         "chattering": float(np.max(np.mean(np.abs(np.diff(r.tau, axis=0)), axis=0))) if len(t) > 1 else math.nan,
         "diverged": bool(r.diverged),
     }
-    if te >= 0:
+    if event:
         above = t[(t >= te) & (e >= bound_mm)]
         out["max_e_after_event_mm"] = float(e[in_ev].max()) if in_ev.any() else math.nan
         out["recovery_s"] = 0.0 if above.size == 0 else (

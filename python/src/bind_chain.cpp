@@ -20,6 +20,7 @@
 #include "arrays.hpp"
 #include "convert.hpp"
 #include "rac/chain/chain.hpp"
+#include "rac/task/default_gains.hpp"
 
 namespace py = pybind11;
 using namespace rac;
@@ -168,6 +169,36 @@ void bind_n(py::module_& m) {
            }, py::arg("samples") = 50, py::arg("seed") = 1u, py::arg("tol") = 1e-9,
            "Identifiable parameters (rac/chain/base_parameters.hpp): rank, independent and dependent "
            "columns, the (rank, 10N) map P with theta_b = P theta, and the fit residual.")
+      .def("default_gains", [](const C& c, py::handle q0, double dt, double rated_payload, double stated_error,
+                               int task_dim) {
+             DefaultGainsOptions o;
+             o.dt = dt;
+             o.rated_payload = rated_payload;
+             o.stated_error = stated_error;
+             o.task_dim = task_dim;
+             DefaultGains g;
+             try {
+               g = default_gains(c.model, read_vector<V>(q0, "q0", c.model.dof()), o);
+             } catch (const std::invalid_argument& e) {
+               throw py::value_error(e.what());
+             }
+             py::dict d;
+             d["alpha"] = g.alpha;
+             d["K"] = out(g.K);
+             d["K_matrix"] = out_mat(g.K_matrix);
+             d["rho"] = g.rho;
+             d["boundary_layer"] = g.boundary_layer;
+             d["Gamma"] = out_mat(g.Gamma);
+             d["P_min"] = out(g.P_min);
+             d["P_max"] = out(g.P_max);
+             d["tau_max"] = out(g.tau_max);
+             d["singular_threshold"] = g.singular_threshold;
+             d["damping"] = g.damping;
+             d["posture_gain"] = g.posture_gain;
+             d["q_posture"] = out(g.q_posture);
+             return d;
+           }, py::arg("q0"), py::arg("dt"), py::arg("rated_payload"), py::arg("stated_error"), py::arg("task_dim"),
+           "Gains and priors of the task-space controller on this (nominal) arm at q0 (rac/task/default_gains.hpp).")
       .def("plant", [](const C& c, double dt, int substeps, double coulomb_eps, bool friction, const std::string& method) {
              ChainPlantConfig cfg;
              cfg.dt = dt;

@@ -176,7 +176,7 @@ def test_bad_description_names_the_field(panda):
     del d["joints"][0]["inertia"]
     with pytest.raises(ValueError, match=r"joints\[0\]\.inertia"):
         rac.Arm(d)
-    with pytest.raises(ValueError, match="1 to 7"):
+    with pytest.raises(ValueError, match="1 to 12"):
         rac.Arm({"joints": []})
     with pytest.raises(ValueError, match="description must be"):
         rac.Arm([1, 2])
@@ -207,9 +207,10 @@ def test_from_urdf_errors_are_value_errors():
         rac.Arm.from_urdf(ROBOTS_DIR / "ur5.urdf", "base_link", "nope")
 
 
-@pytest.mark.parametrize("n", range(1, 8))
-def test_every_compiled_size(n):
-    """Chains of 1..7 joints load and satisfy Y_sl theta = rnea (v = qd, a = qdd)."""
+@pytest.mark.parametrize("n", list(range(1, 9)) + [12])
+def test_every_joint_count(n):
+    """Chains of 1..12 joints load into one binding (the count chosen at run time) and
+    satisfy Y_sl theta = rnea (v = qd, a = qdd)."""
     joints = []
     for i in range(n):
         T = np.eye(4)
@@ -218,7 +219,7 @@ def test_every_compiled_size(n):
                        "axis": np.roll([1.0, 0, 0], i), "inertia": payload_parameters(1.0, (0.1, 0.0, 0.05),
                                                                                       0.01 * np.eye(3))})
     arm = rac.Arm({"name": f"r{n}", "joints": joints})
-    assert arm.dof == n and type(arm.chain).__name__ == f"SerialChain{n}"
+    assert arm.dof == n and type(arm.chain).__name__ == "SerialChain"
     rng = np.random.default_rng(n)
     q, qd, qdd = rng.normal(size=(3, n))
     np.testing.assert_allclose(arm.regressor_slotine_li(q, qd, qd, qdd) @ arm.parameters(),

@@ -159,3 +159,35 @@ def test_task_controller_steps_from_python(tmp_path):
     c2 = rac.TaskController(arm, task="pose")
     assert c2.dof == 6 and c2.task == "pose"
     assert np.all(np.isfinite(c2.step(c2.scenario.q0, np.zeros(6), 0.0)))
+
+
+@pytest.mark.parametrize("name", ARM_NAMES)
+def test_python_loop_of_task_controller_and_plant_reproduces_simulate(name):
+    """rac.TaskController stepped from Python on the scenario's plant (the payload event, the
+    friction, the load identifier included) gives rac.simulate's run to 1e-9."""
+    sc = rac.scenario(name)
+    ctrl, plant = rac.TaskController(sc), sc.make_plant()
+    n, dt = sc.steps(), sc.dt
+    q, tau = np.empty((n + 1, sc.arm.dof)), np.empty((n + 1, sc.arm.dof))
+    for k in range(n + 1):
+        q[k] = plant.q
+        tau[k] = ctrl.step(plant.q, plant.qd, k * dt)
+        if k < n:
+            plant.step(tau[k])
+    r = rac.simulate(sc)
+    assert np.abs(q - r.q).max() <= 1e-9
+    assert np.abs(tau - r.tau).max() <= 1e-9 * np.abs(r.tau).max()
+    if sc.identify:
+        assert ctrl.load_events == pytest.approx(list(r.load_events))
+
+
+def test_an_eight_joint_chain_loads_and_runs(tmp_path):
+    """A 7-joint arm on a prismatic lift: 8 moving joints, one binding."""
+    arm = _arm(tmp_path, "on_lift")
+    assert arm.dof == 8 and arm.joint_types[0] == "prismatic"
+    M = arm.mass_matrix(np.zeros(8))
+    assert np.allclose(M, M.T) and np.linalg.eigvalsh(M).min() > 0
+    sc = rac.Scenario.for_arm(arm, task="position", duration=2.0)
+    r = rac.simulate(sc)
+    assert not r.diverged and r.tau.shape == (2001, 8)
+    assert r.metrics()["max_e_mm"] < 1.0
