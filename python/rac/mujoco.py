@@ -29,6 +29,7 @@ docs/mujoco.md gives the measured effect.
 from __future__ import annotations
 
 import math
+import threading
 from importlib import resources
 from typing import TYPE_CHECKING
 
@@ -125,9 +126,15 @@ class _MujocoArm:
         return float(self.data.time)
 
     def set_state(self, q, qd, t: float = 0.0) -> None:
-        """Set q, qd and time [s]; positions are recomputed (mj_forward)."""
-        self.data.qpos[:] = np.asarray(q, dtype=float)
-        self.data.qvel[:] = np.asarray(qd, dtype=float)
+        """Set q, qd and time [s]; positions are recomputed (mj_forward). ValueError for a
+        wrong shape or a non-finite entry."""
+        n = self.model.nq
+        q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
+        if q.shape != (n,) or qd.shape != (n,) or not (np.isfinite(q).all() and np.isfinite(qd).all()
+                                                      and math.isfinite(float(t))):
+            raise ValueError(f"set_state: q and qd must be {n} finite numbers and t finite")
+        self.data.qpos[:] = q
+        self.data.qvel[:] = qd
         self.data.time = float(t)
         self.data.qacc_warmstart[:] = 0.0
         self._mj.mj_forward(self.model, self.data)
@@ -632,6 +639,9 @@ class MujocoChainPlant(_MujocoArm):
         """Weld the payload (10 parameters in the tip frame, about the tip origin: the
         scenario's ``payload_true``) to the tip body: its inertia is added to what the
         tip body already holds (nothing, for the shipped URDFs)."""
+        payload = np.asarray(payload, dtype=float)
+        if payload.shape != (10,) or not np.isfinite(payload).all() or not payload[0] > 0.0:
+            raise ValueError("attach_payload: the payload must be 10 finite parameters with a mass > 0 kg")
         mj, m, b = self._mj, self.model, self.tip_body
         R = np.zeros(9)
         mj.mju_quat2Mat(R, m.body_iquat[b])
@@ -651,19 +661,22 @@ class MujocoChainPlant(_MujocoArm):
         """``n_steps`` MuJoCo RK4 steps with ``tau`` [N m] held."""
         mj, m, d = self._mj, self.model, self.data
         tau = np.asarray(tau, dtype=float)
+        if tau.shape != (self.n,) or not np.isfinite(tau).all():
+            raise ValueError(f"step: tau must be {self.n} finite torques [N m] (the state is left as it was)")
         if not self.friction_in_stages:
             for _ in range(n_steps):
                 d.qfrc_applied[:] = tau + self.friction(d.qvel)
                 mj.mj_step(m, d)
             return
         d.qfrc_applied[:] = tau
-        previous = mj.get_mjcb_passive()
-        mj.set_mjcb_passive(self._passive)
-        try:
-            for _ in range(n_steps):
-                mj.mj_step(m, d)
-        finally:
-            mj.set_mjcb_passive(previous)
+        with _PASSIVE_LOCK:  # MuJoCo's callback is process-wide: one plant at a time installs it
+            previous = mj.get_mjcb_passive()
+            mj.set_mjcb_passive(self._passive)
+            try:
+                for _ in range(n_steps):
+                    mj.mj_step(m, d)
+            finally:
+                mj.set_mjcb_passive(previous)
 
 
 def check_chain_model(name: str = "panda_payload", samples: int = 20, seed: int = 0) -> dict:
@@ -701,6 +714,11 @@ def check_chain_model(name: str = "panda_payload", samples: int = 20, seed: int 
 def _identifies(name: str, loop) -> bool:
     """Whether the scenario's controller loop runs the load identifier."""
     return bool(getattr(loop, "identify", False))
+
+
+#: Serialises the steps of the plants that install mjcb_passive (a process-wide callback):
+#: plants stepped from several threads run one after the other, each with its own callback.
+_PASSIVE_LOCK = threading.RLock()
 
 
 def _urdf_of(arm):
