@@ -29,6 +29,8 @@ set(RAC_TASK_TESTS test_task_two_link test_task_chain test_task_scenarios)
 list(APPEND RAC_TASK_TESTS test_link_torques)
 # rac/chain/aba.hpp's revolute-about-z path beside the general one (and its allocations).
 list(APPEND RAC_TASK_TESTS test_aba_fast)
+# The joint count chosen at run time (N = kDynamicJoints) against fixed N, and its allocations.
+list(APPEND RAC_TASK_TESTS test_chain_dynamic)
 foreach(name IN LISTS RAC_TASK_TESTS)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE rac::rac)
@@ -40,6 +42,8 @@ foreach(name IN LISTS RAC_TASK_TESTS)
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES TIMEOUT 300)
 endforeach()
+# test_chain_dynamic's closed loops: a second translation unit (the halves compile in parallel).
+target_sources(test_chain_dynamic PRIVATE test_chain_dynamic_loops.cpp)
 
 # test_no_alloc defines malloc/calloc/realloc/free itself (glibc interposition):
 # keep the compiler from treating them as builtins it may elide.

@@ -27,6 +27,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "rac/joint_count.hpp"
 #include "rac/types.hpp"
 
 namespace rac {
@@ -65,7 +66,7 @@ void validate_fault_policy(FaultPolicy policy, const Eigen::MatrixBase<Vec>& dam
 template <int N>
 class FaultResponse {
  public:
-  using Vec = Eigen::Matrix<double, N, 1>;
+  using Vec = BoundedMatrix<N, 1, max_joints_v<N>, 1>;
 
   void reset() noexcept {
     tau_good_.setZero();
@@ -124,7 +125,7 @@ class FaultResponse {
 
  private:
   static constexpr std::uint64_t kMaxCount = std::uint64_t{1} << 62;
-  Vec tau_good_ = Vec::Zero();
+  Vec tau_good_ = zero_or_empty<Vec>();
   bool have_good_ = false;
   std::uint64_t fault_steps_ = 0;
 };

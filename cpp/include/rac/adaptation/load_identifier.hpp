@@ -43,7 +43,8 @@
 // chi2 = |z|^2 (rls_update); while the payload block is closed its rows and columns of
 // Pc are zero and the step runs on the first 3N entries only (the same numbers).
 // Not a control law: it reads (q, qd, tau) and never changes the torque. noexcept,
-// allocation-free (fixed-size matrices, P <= 31 for N = 7); cost about one RNEA pass and
+// allocation-free (fixed-size matrices, P <= 31 for N = 7; N = kDynamicJoints: bounded
+// storage for kMaxJoints, P <= 46); cost about one RNEA pass and
 // a rank-N update of a P x P covariance per period (`decimation` thins it).
 #pragma once
 
@@ -101,26 +102,40 @@ struct LoadIdentifierConfig {
 template <int N>
 class LoadIdentifier {
  public:
-  static constexpr int P = 3 * N + 10;
-  static constexpr int kPayload = 3 * N;  ///< first index of the payload block in x
+  /// Unknowns 3N + 10 and the first index of the payload block in x, 3N (N = kDynamicJoints:
+  /// Eigen::Dynamic; see num_unknowns() and payload_index()).
+  static constexpr int P = N == kDynamicJoints ? Eigen::Dynamic : 3 * N + 10;
+  static constexpr int kPayload = N == kDynamicJoints ? Eigen::Dynamic : 3 * N;
+  static constexpr int kMaxP = 3 * max_joints_v<N> + 10;  ///< storage bound of the unknowns
   using VecN = JointVec<N>;
-  using VecP = Eigen::Matrix<double, P, 1>;
-  using MatP = Eigen::Matrix<double, P, P>;
-  using Phi = Eigen::Matrix<double, N, P>;
+  using VecP = BoundedMatrix<P, 1, kMaxP, 1>;
+  using MatP = BoundedMatrix<P, P, kMaxP, kMaxP>;
+  using Phi = BoundedMatrix<N, P, max_joints_v<N>, kMaxP>;
   static constexpr int kMaxEvents = 16;
 
-  LoadIdentifier(const SerialChain<N>& nominal, const LoadIdentifierConfig& cfg) : model_(nominal), cfg_(cfg) {
+  LoadIdentifier(const SerialChain<N>& nominal, const LoadIdentifierConfig& cfg)
+      : model_(nominal), data_(model_), cfg_(cfg) {
     cfg_.validate();
+    const int n = dof(), p = num_unknowns();
     theta_k_ = model_.parameters();
-    P0_.setZero();
-    for (int i = 0; i < N; ++i) {
+    P0_.setZero(p);
+    x_.setZero(p);
+    Pc_.setZero(p, p);
+    C_.setZero(n, n);
+    Yp_.setZero(n, 10);
+    phi_.setZero(n, p);
+    G_.setZero(p, n);
+    S_.setZero(n, n);
+    q_prev_.setZero(n);
+    qd_prev_.setZero(n);
+    for (int i = 0; i < n; ++i) {
       P0_(i) = cfg_.scale_sigma * cfg_.scale_sigma;
-      P0_(N + i) = cfg_.viscous_sigma * cfg_.viscous_sigma;
-      P0_(2 * N + i) = cfg_.coulomb_sigma * cfg_.coulomb_sigma;
+      P0_(n + i) = cfg_.viscous_sigma * cfg_.viscous_sigma;
+      P0_(2 * n + i) = cfg_.coulomb_sigma * cfg_.coulomb_sigma;
     }
     const double sm = cfg_.payload_mass_sigma, sh = cfg_.payload_mass_sigma * cfg_.payload_com_sigma,
                  sI = cfg_.payload_inertia_sigma;
-    P0_.template segment<10>(kPayload) << sm * sm, sh * sh, sh * sh, sh * sh, sI * sI, sI * sI, sI * sI, sI * sI,
+    P0_.template segment<10>(payload_index()) << sm * sm, sh * sh, sh * sh, sh * sh, sI * sI, sI * sI, sI * sI, sI * sI,
         sI * sI, sI * sI;
     reset();
   }
@@ -143,6 +158,14 @@ class LoadIdentifier {
   /// ended at t_k. Returns true when this sample declared a load event.
   bool update(const VecN& q, const VecN& qd, const VecN& tau_applied) noexcept {
     bool event = false;
+    const int n = dof();
+    if constexpr (N == kDynamicJoints) {
+      if (q.size() != n || qd.size() != n || tau_applied.size() != n) {  // not this arm's: a gap
+        have_prev_ = false;
+        ++k_;
+        return false;
+      }
+    }
     if (!(q.allFinite() && qd.allFinite() && tau_applied.allFinite())) {
       have_prev_ = false;  // a gap: the next sample starts a new difference
       ++k_;
@@ -153,14 +176,14 @@ class LoadIdentifier {
       const VecN am = (qd - qd_prev_) / cfg_.dt;
       // Y_sl(q_m, v_m, v_m, a_m) theta_k, its per-link columns and the payload's columns in one pass
       const VecN y = tau_applied - link_torques(model_, data_, theta_k_, qm, vm, am, model_.tip(), C_, Yp_);
-      phi_.template leftCols<N>() = C_;
-      for (int i = 0; i < N; ++i) {
-        phi_(i, N + i) = vm[i];
-        phi_(i, 2 * N + i) = vm[i] > 0.0 ? 1.0 : (vm[i] < 0.0 ? -1.0 : 0.0);
+      phi_.template leftCols<N>(n) = C_;
+      for (int i = 0; i < n; ++i) {
+        phi_(i, n + i) = vm[i];
+        phi_(i, 2 * n + i) = vm[i] > 0.0 ? 1.0 : (vm[i] < 0.0 ? -1.0 : 0.0);
       }
       phi_.template rightCols<10>() = Yp_;
       const VecN r = y - phi_ * x_;
-      const double power = r.squaredNorm() / N;
+      const double power = r.squaredNorm() / n;
       const double t = static_cast<double>(k_) * cfg_.dt;
       bool use = true;
       const double level = std::max(noise_, cfg_.torque_sigma * cfg_.torque_sigma);
@@ -183,9 +206,9 @@ class LoadIdentifier {
       if (use) {
         // closed payload block: its rows and columns of Pc are 0, it adds nothing (exactly)
         if (payload_open_)
-          rls_update<P>(r);
+          rls_update<P>(r, num_unknowns());
         else
-          rls_update<kPayload>(r);
+          rls_update<kPayload>(r, payload_index());
         if (!event) {
           const double a = std::min(1.0, cfg_.dt * cfg_.decimation / cfg_.noise_time);
           noise_ += a * (power - noise_);
@@ -204,7 +227,7 @@ class LoadIdentifier {
   /// consistent set of the prior; zero while no load event has been seen (start_unloaded).
   Params10 payload() const noexcept {
     if (!payload_open_) return Params10::Zero();
-    Params10 p = x_.template segment<10>(kPayload);
+    Params10 p = x_.template segment<10>(payload_index());
     project_consistent(p, cfg_.payload_prior);
     return p;
   }
@@ -217,17 +240,35 @@ class LoadIdentifier {
   double chi2() const noexcept { return last_chi2_; }
   double residual_power() const noexcept { return noise_; }
   const LoadIdentifierConfig& config() const noexcept { return cfg_; }
+  /// The joint count (N, or the model's for kDynamicJoints).
+  int dof() const noexcept { return model_.dof(); }
+  /// The number of unknowns, 3N + 10.
+  int num_unknowns() const noexcept { return 3 * dof() + 10; }
+  /// The first index of the payload block in x, 3N.
+  int payload_index() const noexcept { return 3 * dof(); }
 
  private:
   static constexpr int kRows = 16;  ///< rows of G accumulated at once (in registers)
-  /// g[0..R) = sum_t cf[t] Pc(0..R, idx[t]) (Pc column-major, leading dimension P).
+  /// g[0..R) = sum_t cf[t] Pc(0..R, idx[t]) (Pc column-major, leading dimension ld).
   template <int R>
-  static void combine(const double* Pc, const int* idx, const double* cf, int nt, double* g) noexcept {
+  static void combine(const double* Pc, int ld, const int* idx, const double* cf, int nt, double* g) noexcept {
     double acc[R];
     for (int u = 0; u < R; ++u) acc[u] = 0.0;
     for (int t = 0; t < nt; ++t) {
       const double c = cf[t];
-      const double* col = Pc + idx[t] * P;
+      const double* col = Pc + idx[t] * ld;
+      for (int u = 0; u < R; ++u) acc[u] += c * col[u];
+    }
+    for (int u = 0; u < R; ++u) g[u] = acc[u];
+  }
+  /// The same for a run-time R < kRows (the same sums in the same order).
+  static void combine_rows(int R, const double* Pc, int ld, const int* idx, const double* cf, int nt,
+                           double* g) noexcept {
+    double acc[kRows];
+    for (int u = 0; u < R; ++u) acc[u] = 0.0;
+    for (int t = 0; t < nt; ++t) {
+      const double c = cf[t];
+      const double* col = Pc + idx[t] * ld;
       for (int u = 0; u < R; ++u) acc[u] += c * col[u];
     }
     for (int u = 0; u < R; ++u) g[u] = acc[u];
@@ -242,46 +283,53 @@ class LoadIdentifier {
   /// Rejected (x, Pc unchanged) unless S is positive definite, the new x is finite and
   /// b = max diag Pc + |W|_F^2 < 1e300: b finite means W finite, and every entry of
   /// Pc - W^T W is then finite (|W^T W|_ab <= |W|_F^2, |Pc_ab| <= max diag Pc).
-  template <int M>
-  void rls_update(const VecN& r) noexcept {
-    auto Pc = Pc_.template topLeftCorner<M, M>();
-    auto G = G_.template topRows<M>();
-    for (int j = 0; j < N; ++j) {  // G(:, j) = sum over the nonzeros of row j of Phi
-      int idx[P];
-      double cf[P];
+  template <int MC>
+  void rls_update(const VecN& r, int m) noexcept {
+    const int M = MC == Eigen::Dynamic ? m : MC;  // a constant for a fixed N
+    const int n = dof(), np = num_unknowns(), kp = payload_index();
+    const int ld = static_cast<int>(Pc_.rows());  // leading dimension of Pc_ and G_ (P)
+    auto Pc = Pc_.template topLeftCorner<MC, MC>(M, M);
+    auto G = G_.template topRows<MC>(M);
+    for (int j = 0; j < n; ++j) {  // G(:, j) = sum over the nonzeros of row j of Phi
+      int idx[kMaxP];
+      double cf[kMaxP];
       int nt = 0;
-      for (int i = j; i < N; ++i, ++nt) idx[nt] = i;
-      idx[nt++] = N + j;
-      idx[nt++] = 2 * N + j;
-      if (M == P)
-        for (int i = kPayload; i < P; ++i, ++nt) idx[nt] = i;
+      for (int i = j; i < n; ++i, ++nt) idx[nt] = i;
+      idx[nt++] = n + j;
+      idx[nt++] = 2 * n + j;
+      if (M == np)
+        for (int i = kp; i < np; ++i, ++nt) idx[nt] = i;
       for (int t = 0; t < nt; ++t) cf[t] = phi_(j, idx[t]);
       int a = 0;
-      for (; a + kRows <= M; a += kRows) combine<kRows>(Pc_.data() + a, idx, cf, nt, &G_(a, j));
-      constexpr int rest = M % kRows;
-      if (rest > 0) combine<(rest > 0 ? rest : 1)>(Pc_.data() + a, idx, cf, nt, &G_(a, j));
+      for (; a + kRows <= M; a += kRows) combine<kRows>(Pc_.data() + a, ld, idx, cf, nt, &G_(a, j));
+      if constexpr (MC == Eigen::Dynamic) {
+        if (M - a > 0) combine_rows(M - a, Pc_.data() + a, ld, idx, cf, nt, &G_(a, j));
+      } else {
+        constexpr int rest = MC % kRows;
+        if (rest > 0) combine<(rest > 0 ? rest : 1)>(Pc_.data() + a, ld, idx, cf, nt, &G_(a, j));
+      }
     }
     // S = Phi G (lower triangle; + sigma^2 I in the factorisation below)
     const double s2 = cfg_.torque_sigma * cfg_.torque_sigma;
-    for (int b = 0; b < N; ++b)
-      for (int a = b; a < N; ++a) {
+    for (int b = 0; b < n; ++b)
+      for (int a = b; a < n; ++a) {
         double v = 0.0;
-        for (int i = a; i < N; ++i) v += phi_(a, i) * G(i, b);
-        v += phi_(a, N + a) * G(N + a, b) + phi_(a, 2 * N + a) * G(2 * N + a, b);
-        if (M == P) v += phi_.row(a).template tail<10>().dot(G.col(b).template tail<10>());
+        for (int i = a; i < n; ++i) v += phi_(a, i) * G(i, b);
+        v += phi_(a, n + a) * G(n + a, b) + phi_(a, 2 * n + a) * G(2 * n + a, b);
+        if (M == np) v += phi_.row(a).template tail<10>().dot(G.col(b).template tail<10>());
         S_(a, b) = v;
       }
     // S = L L^T in place (lower triangle; rejected unless every pivot is > 0) and, with it,
     // W^T = G L^-T (column j by forward substitution) and z = L^-1 r
-    VecN z;
-    for (int j = 0; j < N; ++j) {
+    VecN z = uninitialised<VecN>(n);
+    for (int j = 0; j < n; ++j) {
       double d = S_(j, j) + s2;
       for (int k = 0; k < j; ++k) d -= S_(j, k) * S_(j, k);
       if (d <= 0.0) return;
       d = std::sqrt(d);
       const double id = 1.0 / d;
       S_(j, j) = d;
-      for (int a = j + 1; a < N; ++a) {
+      for (int a = j + 1; a < n; ++a) {
         double v = S_(a, j);
         for (int k = 0; k < j; ++k) v -= S_(a, k) * S_(j, k);
         S_(a, j) = v * id;
@@ -298,19 +346,19 @@ class LoadIdentifier {
       z[j] = zj * id;
     }
     last_chi2_ = z.squaredNorm();
-    const Eigen::Matrix<double, M, 1> xn = x_.template head<M>() + G * z;
+    const BoundedMatrix<MC, 1, (MC == Eigen::Dynamic ? kMaxP : MC), 1> xn = x_.template head<MC>(M) + G * z;
     const double bound = Pc.diagonal().maxCoeff() + G.squaredNorm();
     if (!(xn.allFinite() && bound < 1e300)) return;  // (a non-finite W makes the bound NaN or inf)
-    x_.template head<M>() = xn;
+    x_.template head<MC>(M) = xn;
     // the lower triangle of Pc -= W^T W, then mirrored (Pc stays exactly symmetric)
     const double* Wt = G_.data();  // column k of W^T: Wt + k P
     for (int b = 0; b < M; ++b) {
-      double wb[N];
-      for (int k = 0; k < N; ++k) wb[k] = Wt[b + k * P];
+      double wb[max_joints_v<N>];
+      for (int k = 0; k < n; ++k) wb[k] = Wt[b + k * ld];
       double* pc = &Pc_(0, b);
       for (int a = b; a < M; ++a) {
         double t = 0.0;
-        for (int k = 0; k < N; ++k) t += Wt[a + k * P] * wb[k];
+        for (int k = 0; k < n; ++k) t += Wt[a + k * ld] * wb[k];
         pc[a] -= t;
       }
     }
@@ -319,12 +367,13 @@ class LoadIdentifier {
   }
 
   void close_payload() noexcept {
-    Pc_.template middleRows<10>(kPayload).setZero();
-    Pc_.template middleCols<10>(kPayload).setZero();
+    Pc_.template middleRows<10>(payload_index()).setZero();
+    Pc_.template middleCols<10>(payload_index()).setZero();
   }
   void open_payload() noexcept {
     close_payload();
-    Pc_.template block<10, 10>(kPayload, kPayload) = P0_.template segment<10>(kPayload).asDiagonal();
+    const int kp = payload_index();
+    Pc_.template block<10, 10>(kp, kp) = P0_.template segment<10>(kp).asDiagonal();
     payload_open_ = true;
   }
 
@@ -334,12 +383,13 @@ class LoadIdentifier {
   ChainParams<N> theta_k_;
   VecP P0_, x_;
   MatP Pc_;
-  JointMat<N> C_ = JointMat<N>::Zero();                            ///< per-link columns Y_i theta_k,i
-  Eigen::Matrix<double, N, 10> Yp_ = Eigen::Matrix<double, N, 10>::Zero();  ///< payload columns Y_N T
-  Phi phi_ = Phi::Zero();
-  Eigen::Matrix<double, P, N> G_ = Eigen::Matrix<double, P, N>::Zero();  ///< Pc Phi^T, then W^T
-  JointMat<N> S_ = JointMat<N>::Zero();
-  VecN q_prev_ = VecN::Zero(), qd_prev_ = VecN::Zero();
+  // sized (zero) by the constructor
+  JointMat<N> C_;                                      ///< per-link columns Y_i theta_k,i
+  JointRowsMat<N, 10> Yp_;                             ///< payload columns Y_N T
+  Phi phi_;
+  BoundedMatrix<P, N, kMaxP, max_joints_v<N>> G_;      ///< Pc Phi^T, then W^T
+  JointMat<N> S_;
+  VecN q_prev_, qd_prev_;
   bool have_prev_ = false, payload_open_ = false;
   std::uint64_t k_ = 0;
   int suspect_ = 0, quiet_ = 0, events_ = 0;

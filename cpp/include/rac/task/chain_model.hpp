@@ -67,13 +67,15 @@ inline void inertia_row(Row& row, double c, const spatial::Motion& s, const spat
 /// slotine_li_forward and data.oMi of forward_kinematics.
 template <int N>
 inline void regressor_block(const SerialChain<N>& model, const ChainData<N>& data, int i,
-                            Eigen::Matrix<double, N, 10>& Y) noexcept {
+                            JointRowsMat<N, 10>& Y) noexcept {
   using namespace spatial;
+  const int n = model.dof();
+  Y.resize(n, 10);
   const Transform& oMi = data.oMi[i];
   const Motion& vi = data.v[i];
   const Motion& wi = data.w[i];
   const Motion& ai = data.a[i];
-  for (int j = 0; j < N; ++j) {
+  for (int j = 0; j < n; ++j) {
     if (j > i) {
       Y.row(j).setZero();
       continue;
@@ -101,26 +103,36 @@ inline void regressor_block(const SerialChain<N>& model, const ChainData<N>& dat
 template <int N_>
 class ChainModel {
  public:
-  static constexpr int N = N_;
-  static constexpr int kMaxParameters = 10 * N;
+  static constexpr int N = N_;  ///< joint count, or kDynamicJoints (then dof())
+  static constexpr int kMaxParameters = max_per_joint_v<N, 10>;
   using VecN = JointVec<N>;
   using MatN = JointMat<N>;
-  using ParamVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 10 * N, 1>;
-  using ParamMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 10 * N, 10 * N>;
-  using Regressor = Eigen::Matrix<double, N, Eigen::Dynamic, 0, N, 10 * N>;
+  using ParamVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxParameters, 1>;
+  using ParamMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxParameters, kMaxParameters>;
+  using Regressor = Eigen::Matrix<double, N, Eigen::Dynamic, 0, max_joints_v<N>, kMaxParameters>;
 
-  ChainModel(const SerialChain<N>& nominal, Unknown unknown) : model_(nominal), data_(), unknown_(unknown) {
+  ChainModel(const SerialChain<N>& nominal, Unknown unknown) : model_(nominal), data_(model_), unknown_(unknown) {
     const int u = static_cast<int>(unknown);
     if (u < 0 || u > 2)
       throw std::invalid_argument("ChainModel.unknown must be payload, all_links or payload_and_link_scales");
+    const int n = model_.dof();
     for (int k = 0; k < 10; ++k) T_.col(k) = model_.payload_in_last_frame(Params10::Unit(k));
     theta_k_ = model_.parameters();
     tip_body_ = T_.fullPivLu().solve(Params10(theta_k_.template tail<10>()));
-    rac::forward_kinematics(model_, data_, VecN(VecN::Zero()));
+    q_.setZero(n);
+    qd_.setZero(n);
+    J_.setZero(6, n);
+    Jd_.setZero(6, n);
+    Y_.setZero(n, 10 * n);
+    Yb_.setZero(n, 10);
+    rac::forward_kinematics(model_, data_, VecN(VecN::Zero(n)));
   }
 
+  /// The joint count (N, or the chain's for kDynamicJoints).
+  int dof() const noexcept { return model_.dof(); }
   int num_parameters() const noexcept {
-    return unknown_ == Unknown::payload ? 10 : unknown_ == Unknown::all_links ? 10 * N : 10 + N - 1;
+    const int n = model_.dof();
+    return unknown_ == Unknown::payload ? 10 : unknown_ == Unknown::all_links ? 10 * n : 10 + n - 1;
   }
   Unknown unknown() const noexcept { return unknown_; }
   const SerialChain<N>& chain() const noexcept { return model_; }
@@ -138,8 +150,8 @@ class ChainModel {
   }
 
   Eigen::Vector2d planar_position() const noexcept { return data_.oMtip.p.template head<2>(); }
-  Eigen::Matrix<double, 2, N> planar_jacobian() const noexcept { return J_.template topRows<2>(); }
-  Eigen::Matrix<double, 2, N> planar_jacobian_dot() const noexcept { return Jd_.template topRows<2>(); }
+  JointColsMat<2, N> planar_jacobian() const noexcept { return J_.template topRows<2>(); }
+  JointColsMat<2, N> planar_jacobian_dot() const noexcept { return Jd_.template topRows<2>(); }
   double planar_det() const noexcept {
     if constexpr (N == 2) return J_(0, 0) * J_(1, 1) - J_(0, 1) * J_(1, 0);
     return 0.0;
@@ -158,19 +170,21 @@ class ChainModel {
       return;
     }
     if (unknown_ == Unknown::payload_and_link_scales && W) {
+      const int n = model_.dof();
       regressor_slotine_li(model_, data_, q_, qd_, v, a, Y_);
-      tau_nominal.setZero();
-      for (int i = 0; i < N; ++i) {
+      tau_nominal.setZero(n);
+      W->resize(n, 10 + n - 1);
+      for (int i = 0; i < n; ++i) {
         const VecN col = Y_.template middleCols<10>(10 * i) * theta_k_.template segment<10>(10 * i);
         tau_nominal += col;
-        if (i < N - 1) W->col(10 + i) = col;
+        if (i < n - 1) W->col(10 + i) = col;
       }
       W->template leftCols<10>().noalias() = Y_.template rightCols<10>() * T_;
       return;
     }
     tau_nominal = rnea_slotine_li(model_, data_, theta_k_, q_, qd_, v, a);  // leaves data.v, w, a
     if (W) {
-      task_detail::regressor_block(model_, data_, N - 1, Yb_);
+      task_detail::regressor_block(model_, data_, model_.dof() - 1, Yb_);
       W->noalias() = Yb_ * T_;
     }
   }
@@ -188,10 +202,10 @@ class ChainModel {
   Eigen::Matrix<double, 10, 10> T_;
   Params10 tip_body_ = Params10::Zero();
   ChainParams<N> theta_k_;
-  VecN q_ = VecN::Zero(), qd_ = VecN::Zero();
-  ChainJacobian<N> J_ = ChainJacobian<N>::Zero(), Jd_ = ChainJacobian<N>::Zero();
-  ChainRegressor<N> Y_ = ChainRegressor<N>::Zero();
-  Eigen::Matrix<double, N, 10> Yb_ = Eigen::Matrix<double, N, 10>::Zero();
+  VecN q_, qd_;              // sized (zero) by the constructor
+  ChainJacobian<N> J_, Jd_;
+  ChainRegressor<N> Y_;
+  JointRowsMat<N, 10> Yb_;
 };
 
 }  // namespace rac

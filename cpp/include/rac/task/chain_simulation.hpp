@@ -44,8 +44,8 @@ namespace rac {
 /// The true arm's joint friction, added to what the URDF states (<dynamics>).
 template <int N>
 struct ChainFriction {
-  JointVec<N> viscous = JointVec<N>::Zero();  ///< [N m s/rad]
-  JointVec<N> coulomb = JointVec<N>::Zero();  ///< [N m]
+  JointVec<N> viscous = zero_or_empty<JointVec<N>>();  ///< [N m s/rad] (kDynamicJoints: empty = zero)
+  JointVec<N> coulomb = zero_or_empty<JointVec<N>>();  ///< [N m] (kDynamicJoints: empty = zero)
   double eps = 0.02;                          ///< tanh velocity scale [rad/s] (smooth: RK4 keeps its order)
 };
 
@@ -53,7 +53,7 @@ struct ChainFriction {
 /// ChainTaskSimulation): D = diag(URDF damping + viscous + coulomb / eps) [1/s].
 template <int N>
 inline double friction_stiffness(const SerialChain<N>& arm, const ChainFriction<N>& f, const JointVec<N>& q) {
-  ChainData<N> d;
+  ChainData<N> d(arm);
   JointMat<N> M;
   crba(arm, d, q, M);
   const JointVec<N> D = arm.damping() + f.viscous + f.coulomb / f.eps;
@@ -69,7 +69,10 @@ inline int stable_substeps(int substeps, double dt, double lambda) {
   return std::max(substeps, static_cast<int>(std::min(1000.0, std::ceil(dt * lambda / 2.0))));
 }
 
-/// Everything one closed-loop run of a chain task scenario needs.
+/// Everything one closed-loop run of a chain task scenario needs. N = kDynamicJoints:
+/// the joint count is the arm description's; q0, qd0 and the friction vectors may be
+/// left empty (zero), the controller configuration must have the arm's size
+/// (Config(num_parameters, dof), e.g. from nominal_gains and the other fields).
 template <int N, template <class> class TaskT>
 struct ChainTaskScenario {
   using Controller = TaskController<ChainModel<N>, TaskT>;
@@ -84,7 +87,7 @@ struct ChainTaskScenario {
   Unknown unknown = Unknown::payload;   ///< what the controller adapts
   Config controller = Config(10);
   TaskPath path;
-  JointVec<N> q0 = JointVec<N>::Zero(), qd0 = JointVec<N>::Zero();  ///< initial state
+  JointVec<N> q0 = zero_or_empty<JointVec<N>>(), qd0 = zero_or_empty<JointVec<N>>();  ///< initial state
   ChainFriction<N> friction;
   bool payload_enabled = false;
   double payload_time = 4.0;            ///< [s]
@@ -110,11 +113,41 @@ struct ChainTaskScenario {
 
   std::size_t steps() const noexcept { return static_cast<std::size_t>(std::llround(duration / controller.dt)); }
 
+  /// The joint count: N, or the arm description's for kDynamicJoints.
+  int dof() const noexcept {
+    if constexpr (N == kDynamicJoints)
+      return static_cast<int>(arm.joints.size());
+    else
+      return N;
+  }
+
+  /// A copy with the empty joint vectors of a kDynamicJoints scenario (q0, qd0, the
+  /// friction) set to zero at the arm's count (fixed N: an unchanged copy).
+  ChainTaskScenario sized() const {
+    ChainTaskScenario s = *this;
+    if constexpr (N == kDynamicJoints) {
+      const int n = dof();
+      for (JointVec<N>* v : {&s.q0, &s.qd0, &s.friction.viscous, &s.friction.coulomb})
+        if (v->size() == 0 && n >= 1 && n <= kMaxJoints) v->setZero(n);
+    }
+    return s;
+  }
+
   void validate() const {
     auto need = [&](bool ok, const std::string& field, const std::string& rule) {
       if (!ok) throw std::invalid_argument("ChainTaskScenario." + field + " " + rule);
     };
     need(std::isfinite(nominal_scale) && nominal_scale > 0.0, "nominal_scale", "must be finite and > 0");
+    const int n = dof();
+    if constexpr (N == kDynamicJoints) {
+      need(n >= 1 && n <= kMaxJoints, "arm",
+           "must have 1 to kMaxJoints = " + std::to_string(kMaxJoints) + " moving joints (got " + std::to_string(n) +
+               ")");
+      const std::string ns = std::to_string(n);
+      need(q0.size() == n && qd0.size() == n, "q0", "and qd0 must have the arm's " + ns + " entries");
+      need(friction.viscous.size() == n && friction.coulomb.size() == n, "friction",
+           ".viscous and .coulomb must have the arm's " + ns + " entries");
+    }
     path.validate("ChainTaskScenario.path");
     need(q0.allFinite() && qd0.allFinite(), "q0", "and qd0 must be finite");
     need(friction.viscous.allFinite() && (friction.viscous.array() >= 0.0).all(), "friction.viscous",
@@ -161,21 +194,23 @@ class ChainTaskSimulation {
   using Controller = typename Scenario::Controller;
 
   explicit ChainTaskSimulation(const Scenario& sc)
-      : sc_((sc.validate(), sc)),
-        truth_(sc.arm),
-        ctrl_(ChainModel<N>(sc.nominal_model(), sc.unknown), sc.controller) {
+      : sc_(sc.sized()),
+        truth_((sc_.validate(), sc_.arm)),
+        data_(truth_),
+        ctrl_(ChainModel<N>(sc_.nominal_model(), sc_.unknown), sc_.controller) {
+    const int N_ = truth_.dof();
     sc_.substeps = stable_substeps(sc_.substeps, sc_.controller.dt, friction_stiffness(truth_, sc_.friction, sc_.q0));
     theta_ = truth_.parameters();
     theta_payload_ = sc_.payload_enabled ? truth_.parameters_with_payload(sc_.payload) : theta_;
     steps_ = sc_.steps();
     const std::size_t rows = steps_ + 1;
-    L_.dof = N;
+    L_.dof = N_;
     L_.num_parameters = ctrl_.num_parameters();
     const std::size_t P = static_cast<std::size_t>(L_.num_parameters);
     L_.t.resize(rows);
-    L_.q.resize(N * rows);
-    L_.qd.resize(N * rows);
-    L_.tau.resize(N * rows);
+    L_.q.resize(N_ * rows);
+    L_.qd.resize(N_ * rows);
+    L_.tau.resize(N_ * rows);
     L_.p.resize(3 * rows);
     L_.p_d.resize(3 * rows);
     L_.e_p.resize(3 * rows);
@@ -204,9 +239,10 @@ class ChainTaskSimulation {
     L.status_union = 0;
     L.dt = dt;
     const int P = L.num_parameters;
+    const int n = truth_.dof();
     std::size_t row = 0;
     typename Controller::Measurement m;
-    JointVec<N> tau_prev = JointVec<N>::Zero();
+    JointVec<N> tau_prev = JointVec<N>::Zero(n);
     if (id_) id_->reset();
     payload_events_ = -1;  // identifier_payload(): nothing cached
     L.load_events.clear();
@@ -232,10 +268,10 @@ class ChainTaskSimulation {
       const auto& out = ctrl_.step(m, ref);
       L.status_union |= out.status;
       L.t[row] = t;
-      for (int i = 0; i < N; ++i) {
-        L.q[N * row + i] = q_[i];
-        L.qd[N * row + i] = qd_[i];
-        L.tau[N * row + i] = out.tau[i];
+      for (int i = 0; i < n; ++i) {
+        L.q[n * row + i] = q_[i];
+        L.qd[n * row + i] = qd_[i];
+        L.tau[n * row + i] = out.tau[i];
       }
       const Eigen::Vector3d e = ref.p - X.p;
       const Eigen::Vector3d eo =
@@ -285,7 +321,7 @@ class ChainTaskSimulation {
   /// whether the block is open (!start_unloaded or an event seen, i.e. the event count).
   /// With the identifier's decimation the estimate moves every decimation-th period.
   const Params10& identifier_payload() noexcept {
-    constexpr int k0 = adaptation::LoadIdentifier<N>::kPayload;
+    const int k0 = id_->payload_index();
     const double* x = id_->estimate().data() + k0;
     if (id_->events() != payload_events_ || std::memcmp(x, payload_raw_.data(), 10 * sizeof(double)) != 0) {
       payload_ = id_->payload();
@@ -299,7 +335,7 @@ class ChainTaskSimulation {
   JointVec<N> accel(const JointVec<N>& q, const JointVec<N>& qd, const JointVec<N>& tau, const ChainParams<N>& theta,
                     bool xup_current = false) noexcept {
     JointVec<N> tf = tau + friction_torque(truth_, qd, 0.0);  // the URDF's <dynamics> (sign)
-    for (int i = 0; i < N; ++i)
+    for (int i = 0; i < truth_.dof(); ++i)
       tf[i] -= sc_.friction.viscous[i] * qd[i] + sc_.friction.coulomb[i] * std::tanh(qd[i] / sc_.friction.eps);
     if (!xup_current) chain_detail::joint_transforms(truth_, data_, q);
     return chain_detail::aba_from_transforms(truth_, data_, theta, qd, tf);
@@ -329,7 +365,7 @@ class ChainTaskSimulation {
   std::optional<adaptation::LoadIdentifier<N>> id_;
   std::mt19937_64 rng_;
   ChainParams<N> theta_, theta_payload_;
-  JointVec<N> q_ = JointVec<N>::Zero(), qd_ = JointVec<N>::Zero();
+  JointVec<N> q_ = zero_or_empty<JointVec<N>>(), qd_ = zero_or_empty<JointVec<N>>();
   Params10 payload_ = Params10::Zero(), payload_raw_ = Params10::Zero();  ///< identifier_payload()'s cache
   int payload_events_ = -1;                                              ///< its event count (-1: empty)
   std::size_t steps_ = 0;

@@ -96,28 +96,30 @@ struct has_filtered_torque_model<M, std::void_t<decltype(std::declval<const M&>(
 
 /// Configuration of TaskController<Model, Task>; validated once at construction
 /// (std::invalid_argument naming the field). Sizes of the parameter fields must equal
-/// the model's num_parameters().
+/// the model's num_parameters(), those of the joint fields its joint count: for a model
+/// with N = kDynamicJoints (ChainModel<kDynamicJoints>) the joint fields start empty,
+/// sized by Config(num_parameters, dof) or resize_joints(dof).
 template <class Model, int M>
 struct TaskControllerConfig {
   static constexpr int N = Model::N;
-  using VecN = Eigen::Matrix<double, N, 1>;
+  using VecN = BoundedMatrix<N, 1, max_joints_v<N>, 1>;
   using VecM = Eigen::Matrix<double, M, 1>;
-  using MatN = Eigen::Matrix<double, N, N>;
+  using MatN = BoundedMatrix<N, N, max_joints_v<N>, max_joints_v<N>>;
   using ParamVector = typename Model::ParamVector;
   using ParamMatrix = typename Model::ParamMatrix;
   /// Joint terms, in the order [b_1 .. b_N, F_v,1 .. F_v,N, F_c,1 .. F_c,N].
-  using JointVector = Eigen::Matrix<double, 3 * N, 1>;
+  using JointVector = BoundedMatrix<per_joint_v<N, 3>, 1, max_per_joint_v<N, 3>, 1>;
   static constexpr bool kExtendedLaw = task_detail::has_filtered_torque_model<Model>::value;
 
   Law law = Law::proposed;
   double alpha = 20.0;                     ///< eq. (11) [1/s]
-  VecN K = VecN::Constant(10.0);           ///< gain on Z_q per joint [N m s/rad]
+  VecN K = constant_or_empty<VecN>(10.0);  ///< gain on Z_q per joint [N m s/rad]
   /// Use the full symmetric positive definite K_matrix instead of diag(K): on an arm
   /// whose M(q) is far from diagonal (Panda, axes 1 and 3 nearly aligned) a diagonal K
   /// sized for each joint over-drives the light coupled mode in the sampled loop;
   /// K_matrix = kappa M_k(q0) scales every mode alike (V_dot keeps -Z_q^T K Z_q < 0).
   bool K_full = false;
-  MatN K_matrix = MatN::Identity();
+  MatN K_matrix = identity_or_empty<MatN>();
   RhoMode rho_mode = RhoMode::constant;
   double rho = 0.0;                        ///< constant robust gain [N m]
   double xi_f0 = 0.0, xi_f1 = 0.0, xi_t = 0.0;  ///< eq. (33) bounds
@@ -128,7 +130,7 @@ struct TaskControllerConfig {
   bool projection = false;                 ///< clip P_hat to [P_min, P_max] after each update
   ParamVector P_min, P_max;
   bool torque_limit = false;               ///< clip tau to [-tau_max, tau_max]
-  VecN tau_max = VecN::Constant(1e3);      ///< [N m]
+  VecN tau_max = constant_or_empty<VecN>(1e3);  ///< [N m]
   bool freeze_adaptation_when_saturated = false;
   double dt = 1e-3;                        ///< controller period [s]
   double singular_threshold = 0.05;        ///< w0: manipulability below which J^+ is damped
@@ -137,17 +139,17 @@ struct TaskControllerConfig {
   VecM Kp = VecM::Constant(400.0);         ///< pd_gravity: task stiffness
   VecM Kd = VecM::Constant(40.0);          ///< pd_gravity: task damping
   FaultPolicy fault_policy = FaultPolicy::gravity;  ///< safe torque of a faulted step (rac/fault_policy.hpp)
-  VecN fault_damping = VecN::Constant(2.0);         ///< D of -D qd in the gravity and hold policies [N m s/rad]
+  VecN fault_damping = constant_or_empty<VecN>(2.0);  ///< D of -D qd in the gravity and hold policies [N m s/rad]
   double fault_hold_time = 0.05;                    ///< hold: the last good torque is held this long [s]
   double posture_gain = 0.0;               ///< k_0 of the null-space posture term [1/s] (N > M)
-  VecN q_posture = VecN::Zero();           ///< posture the null space is pulled towards
+  VecN q_posture = zero_or_empty<VecN>();  ///< posture the null space is pulled towards
   /// Null-space excitation (N > M): the posture reference moves as
   /// q_posture + posture_amplitude .* sin(posture_omega_i t + posture_phase_i), t = k dt
   /// counted by the controller from reset(); J (I - J^+ J) = 0 keeps it out of the task
   /// while it turns the tip, which is what lets a payload's centre of mass be seen.
-  VecN posture_amplitude = VecN::Zero();   ///< [rad]
-  VecN posture_omega = VecN::Zero();       ///< [rad/s] per joint
-  VecN posture_phase = VecN::Zero();       ///< [rad]
+  VecN posture_amplitude = zero_or_empty<VecN>();  ///< [rad]
+  VecN posture_omega = zero_or_empty<VecN>();      ///< [rad/s] per joint
+  VecN posture_phase = zero_or_empty<VecN>();      ///< [rad]
   /// Physically consistent rigid body (header): first index of its 10 parameters in
   /// P_hat, or -1 (none). The body is consistent_offset + P_hat[block, block + 10).
   int consistent_block = -1;
@@ -168,14 +170,69 @@ struct TaskControllerConfig {
   double dead_zone = 0.0;                   ///< no tracking-driven adaptation while |Z_q| <= dead_zone [rad/s]
   adaptation::Leakage leakage = adaptation::Leakage::none;  ///< sigma- or e-modification towards P_hat0
   double leakage_gain = 0.0;                ///< sigma [1/s] or e-modification gain [s/rad]
-  JointVector Gamma_joint = JointVector::Zero();          ///< gains of the joint terms (0 = not estimated)
-  JointVector joint_max = JointVector::Constant(10.0);    ///< with projection: |b| <= max, 0 <= F_v, F_c <= max
+  JointVector Gamma_joint = zero_or_empty<JointVector>();        ///< gains of the joint terms (0 = not estimated)
+  JointVector joint_max = constant_or_empty<JointVector>(10.0);  ///< with projection: |b| <= max, 0 <= F_v, F_c <= max
   double coulomb_velocity = 0.05;           ///< F_c column uses tanh(qd / coulomb_velocity) [rad/s]
 
   explicit TaskControllerConfig(int num_parameters = ParamVector::RowsAtCompileTime > 0
                                                          ? int(ParamVector::RowsAtCompileTime)
                                                          : 0) {
     resize_parameters(num_parameters);
+  }
+  /// The same configuration for another joint-count type of the model (e.g. a fixed-N
+  /// configuration for ChainModel<kDynamicJoints>): every field copied (Eigen's sizes convert;
+  /// the target's bounds must hold the source's sizes).
+  template <class OtherModel>
+  explicit TaskControllerConfig(const TaskControllerConfig<OtherModel, M>& o)
+      : law(o.law), alpha(o.alpha), K(o.K), K_full(o.K_full), K_matrix(o.K_matrix), rho_mode(o.rho_mode),
+        rho(o.rho), xi_f0(o.xi_f0), xi_f1(o.xi_f1), xi_t(o.xi_t), robust_mode(o.robust_mode),
+        boundary_layer(o.boundary_layer), Gamma(o.Gamma), P_hat0(o.P_hat0), projection(o.projection),
+        P_min(o.P_min), P_max(o.P_max), torque_limit(o.torque_limit), tau_max(o.tau_max),
+        freeze_adaptation_when_saturated(o.freeze_adaptation_when_saturated), dt(o.dt),
+        singular_threshold(o.singular_threshold), damping(o.damping), input_limit(o.input_limit), Kp(o.Kp),
+        Kd(o.Kd), fault_policy(o.fault_policy), fault_damping(o.fault_damping), fault_hold_time(o.fault_hold_time),
+        posture_gain(o.posture_gain), q_posture(o.q_posture), posture_amplitude(o.posture_amplitude),
+        posture_omega(o.posture_omega), posture_phase(o.posture_phase), consistent_block(o.consistent_block),
+        consistent_mode(o.consistent_mode), consistent_gain(o.consistent_gain),
+        consistent_prior(o.consistent_prior), consistent_offset(o.consistent_offset), regressor(o.regressor),
+        qdd_filter_time_constant(o.qdd_filter_time_constant), estimator(o.estimator),
+        prediction_bandwidth(o.prediction_bandwidth), prediction_gain(o.prediction_gain),
+        prediction_normalisation(o.prediction_normalisation), gain_update(o.gain_update),
+        forgetting(o.forgetting), gain_bound(o.gain_bound), dead_zone(o.dead_zone), leakage(o.leakage),
+        leakage_gain(o.leakage_gain), Gamma_joint(o.Gamma_joint), joint_max(o.joint_max),
+        coulomb_velocity(o.coulomb_velocity) {}
+  /// P parameters and `dof` joints (the joint fields at their defaults): the constructor
+  /// for N = kDynamicJoints; for a fixed N, dof must be N (std::invalid_argument).
+  TaskControllerConfig(int num_parameters, int dof) {
+    resize_parameters(num_parameters);
+    resize_joints(dof);
+  }
+  /// Size every joint field to `dof` joints at its default (K 10, K_matrix I, tau_max
+  /// 1e3, fault_damping 2, posture fields 0, Gamma_joint 0, joint_max 10). Throws
+  /// std::invalid_argument unless 1 <= dof <= kMaxJoints (and dof == N for a fixed N).
+  void resize_joints(int dof) {
+    if (N == kDynamicJoints ? !(dof >= 1 && dof <= kMaxJoints) : dof != N)
+      throw std::invalid_argument("TaskControllerConfig: dof must be " +
+                                  (N == kDynamicJoints ? "1 .. kMaxJoints = " + std::to_string(kMaxJoints)
+                                                       : "N = " + std::to_string(N)) +
+                                  " (got " + std::to_string(dof) + ")");
+    K = VecN::Constant(dof, 10.0);
+    K_matrix = MatN::Identity(dof, dof);
+    tau_max = VecN::Constant(dof, 1e3);
+    fault_damping = VecN::Constant(dof, 2.0);
+    q_posture = VecN::Zero(dof);
+    posture_amplitude = VecN::Zero(dof);
+    posture_omega = VecN::Zero(dof);
+    posture_phase = VecN::Zero(dof);
+    Gamma_joint = JointVector::Zero(3 * dof);
+    joint_max = JointVector::Constant(3 * dof, 10.0);
+  }
+  /// The joint count the joint fields are sized for (N for a fixed N).
+  int dof() const noexcept {
+    if constexpr (N == kDynamicJoints)
+      return static_cast<int>(K.size());
+    else
+      return N;
   }
   /// Size Gamma (identity), P_hat0 (0), P_min (-1e3) and P_max (1e3) for P parameters.
   void resize_parameters(int P) {
@@ -198,9 +255,35 @@ struct TaskControllerConfig {
   }
 
   void validate(int num_parameters, const std::string& w = "TaskControllerConfig.") const {
+    validate(num_parameters, dof(), w);
+  }
+  /// The same for an arm of `dof` joints: every joint field must have that size.
+  void validate(int num_parameters, int dof, const std::string& w = "TaskControllerConfig.") const {
     auto need = [&](bool ok, const std::string& name, const std::string& rule) {
       if (!ok) throw std::invalid_argument(w + name + " " + rule);
     };
+    {
+      const std::string ns = std::to_string(dof);
+      need(N == kDynamicJoints ? (dof >= 1 && dof <= kMaxJoints) : dof == N, "dof",
+           "must be " + (N == kDynamicJoints ? "1 .. kMaxJoints = " + std::to_string(kMaxJoints)
+                                             : "N = " + std::to_string(N)) + " (got " + ns + ")");
+      auto sized = [&](Eigen::Index size, Eigen::Index want, const char* name) {
+        need(size == want, name,
+             "must have " + std::to_string(want) + " entries for the arm's " + ns + " joints (got " +
+                 std::to_string(size) + "; size the configuration with Config(num_parameters, dof))");
+      };
+      sized(K.size(), dof, "K");
+      sized(K_matrix.rows(), dof, "K_matrix");
+      sized(K_matrix.cols(), dof, "K_matrix");
+      sized(tau_max.size(), dof, "tau_max");
+      sized(fault_damping.size(), dof, "fault_damping");
+      sized(q_posture.size(), dof, "q_posture");
+      sized(posture_amplitude.size(), dof, "posture_amplitude");
+      sized(posture_omega.size(), dof, "posture_omega");
+      sized(posture_phase.size(), dof, "posture_phase");
+      sized(Gamma_joint.size(), 3 * dof, "Gamma_joint");
+      sized(joint_max.size(), 3 * dof, "joint_max");
+    }
     const int lw = static_cast<int>(law);
     need(lw >= 0 && lw <= 4, "law", "must be one of proposed, computed_torque, adaptive, robust, pd_gravity");
     need(std::isfinite(alpha) && alpha > 0.0, "alpha", "must be finite and > 0");
@@ -293,13 +376,13 @@ template <class Model, template <class> class TaskT>
 class TaskController {
  public:
   using Task = TaskT<Model>;
-  static constexpr int N = Model::N;
+  static constexpr int N = Model::N;  ///< joint count, or kDynamicJoints (then dof())
   static constexpr int M = Task::M;
   using Config = TaskControllerConfig<Model, M>;
   using Output = TaskControlOutput<N, M>;
   using Measurement = ArmMeasurement<N>;
-  using VecN = Eigen::Matrix<double, N, 1>;
-  using MatN = Eigen::Matrix<double, N, N>;
+  using VecN = typename Config::VecN;
+  using MatN = typename Config::MatN;
   using VecM = Eigen::Matrix<double, M, 1>;
   using MatM = Eigen::Matrix<double, M, M>;
   using ParamVector = typename Model::ParamVector;
@@ -307,17 +390,31 @@ class TaskController {
   using Regressor = typename Model::Regressor;
   using JointVector = typename Config::JointVector;
   static constexpr bool kExtendedLaw = Config::kExtendedLaw;
-  static_assert(M <= N, "the task dimension must not exceed the joint count");
+  static_assert(N == kDynamicJoints || M <= N, "the task dimension must not exceed the joint count");
 
   TaskController(const Model& model, const Config& config) : model_(model), cfg_(config) {
+    if constexpr (N == kDynamicJoints) {
+      n_ = model_.dof();
+      if (n_ < M)
+        throw std::invalid_argument("TaskController: the " + std::string(Task::name) + " task (" + std::to_string(M) +
+                                    "-D) needs at least " + std::to_string(M) + " joints; the arm has " +
+                                    std::to_string(n_));
+    }
+    const int n = dof();
     np_ = model_.num_parameters();
-    cfg_.validate(np_);
+    cfg_.validate(np_, n);
     if (cfg_.adapts() && np_ > 0) Gamma_inv_ = cfg_.Gamma.llt().solve(ParamMatrix::Identity(np_, np_));
     else Gamma_inv_ = ParamMatrix::Zero(np_, np_);
     Gamma_diagonal_ = cfg_.Gamma.isDiagonal(0.0);
     Gamma_diag_ = cfg_.Gamma.diagonal();
     Gamma_inv_diag_ = Gamma_inv_.diagonal();
-    W_ = Regressor::Zero(N, np_);
+    W_ = Regressor::Zero(n, np_);
+    q_safe_.setZero(n);
+    qd_prev_.setZero(n);
+    qdd_hat_.setZero(n);
+    qdd_next_.setZero(n);
+    d_hat_.setZero(3 * n);
+    d_next_.setZero(3 * n);
     P_dot_ = ParamVector::Zero(np_);
     drive_ = ParamVector::Zero(np_);
     P_next_ = ParamVector::Zero(np_);
@@ -347,7 +444,15 @@ class TaskController {
     fault_.reset();
     have_safe_ = false;
     q_safe_.setZero();
-    out_ = Output{};
+    out_ = blank_output();
+  }
+
+  /// The joint count: N, or the model's for N = kDynamicJoints.
+  int dof() const noexcept {
+    if constexpr (N == kDynamicJoints)
+      return n_;
+    else
+      return N;
   }
 
   /// One control period. Returns the output (valid until the next call). `m` and `r`
@@ -368,15 +473,39 @@ class TaskController {
   }
 
  private:
+  // A redundant arm (N > M) may be one at run time (N = kDynamicJoints).
+  static constexpr bool kMaybeRedundant = N == kDynamicJoints || N > M;
+  bool redundant() const noexcept { return dof() > M; }
+  // A joint vector of the arm's size (fixed N: always).
+  template <class V>
+  bool has_dof(const V& v) const noexcept {
+    if constexpr (N == kDynamicJoints)
+      return v.size() == n_;
+    else
+      return true;
+  }
+  // The output with every joint vector of the arm's size, zero (fixed N: Output{}).
+  Output blank_output() const noexcept {
+    Output o{};
+    if constexpr (N == kDynamicJoints) {
+      for (VecN* v : {&o.tau, &o.Z_q, &o.q_dot_p, &o.q_ddot_p, &o.u_a, &o.u_r}) v->setZero(n_);
+    }
+    return o;
+  }
+
   template <class Meas, class Ref, class Update>
   const Output& step_impl(const Meas& m, const Ref& r, const Update& update_model) noexcept {
+    const int n = dof();
     // The clock of the posture excitation (redundant arms): every period counts, faulted or not.
     double t_now = 0.0;
-    if constexpr (N > M) t_now = static_cast<double>(k_++) * cfg_.dt;
+    if constexpr (kMaybeRedundant) {
+      if (redundant()) t_now = static_cast<double>(k_++) * cfg_.dt;
+    }
     (void)t_now;
     Output& o = out_;
     o.saturated = o.projected = false;
     o.status = status::kOk;
+    if (!(has_dof(m.q) && has_dof(m.qd))) return fault(m, status::kFaultRange);
     if (!inputs_fine(m, r)) return fault(m, inputs_finite(m, r) ? status::kFaultRange : status::kFaultNonFinite);
 
     update_model();
@@ -396,28 +525,15 @@ class TaskController {
       o.Z_x = tt.X_dot_p - tt.X_dot;  // eq. (12)
       if (inv.compute(tt.J, cfg_.singular_threshold, cfg_.damping, tt.det)) st |= status::kSingular;
       o.manipulability = inv.w;
-      if constexpr (N > M) {
-        // Redundant: posture velocity in the null space, exact derivative (header).
-        // qd_0 = qd_r + k_0 (q_r - q), d/dt qd_0 = qdd_r + k_0 (qd_r - qd), q_r the posture.
-        VecN q_r = cfg_.q_posture, qd_r = VecN::Zero(), qdd_r = VecN::Zero();
-        if (excite_) {
-          const double t = t_now;
-          for (int i = 0; i < N; ++i) {
-            const double a = cfg_.posture_amplitude[i], om = cfg_.posture_omega[i];
-            const double ph = om * t + cfg_.posture_phase[i];
-            q_r[i] += a * std::sin(ph);
-            qd_r[i] = a * om * std::cos(ph);
-            qdd_r[i] = -a * om * om * std::sin(ph);
-          }
-        }
-        const VecN qd0 = qd_r + cfg_.posture_gain * (q_r - m.q);
-        const VecM w = tt.X_dot_p - tt.J * qd0;
-        o.q_dot_p = inv.Jp * w + qd0;  // eq. (14) with the null-space term
-        const VecN y = tt.J_dot.transpose() * (inv.A_inv * w) + qdd_r + cfg_.posture_gain * (qd_r - m.qd);
-        o.q_ddot_p = inv.Jp * (tt.X_ddot_p - tt.J_dot * o.q_dot_p) + (y - inv.Jp * (tt.J * y));
+      if constexpr (N == kDynamicJoints) {
+        if (redundant())
+          redundant_references(m, tt, inv, t_now, o);
+        else
+          square_references(tt, inv, o);
+      } else if constexpr (N > M) {
+        redundant_references(m, tt, inv, t_now, o);
       } else {
-        o.q_dot_p = inv.Jp * tt.X_dot_p;                                   // eq. (14)
-        o.q_ddot_p = inv.Jp * (tt.X_ddot_p - tt.J_dot * o.q_dot_p);       // eq. (15), docs/errata.md C1
+        square_references(tt, inv, o);
       }
       o.Z_q = o.q_dot_p - m.qd;  // eq. (16)
 
@@ -435,7 +551,7 @@ class TaskController {
         } else {
           // Printed eq. (26): W = Y(q, qd, qdd_hat), qdd_hat a backward difference of qd,
           // optionally low-passed; the nominal part above keeps the Slotine-Li form.
-          const VecN raw = have_prev_ ? VecN((m.qd - qd_prev_) / cfg_.dt) : VecN::Zero();
+          const VecN raw = have_prev_ ? VecN((m.qd - qd_prev_) / cfg_.dt) : VecN::Zero(n);
           qdd_next_ = qdd_hat_ + qdd_beta_ * (raw - qdd_hat_);
           acceleration_regressor(m.qd, qdd_next_);
           o.u_a = W_ * P_hat_;
@@ -594,6 +710,38 @@ class TaskController {
     return ok;
   }
 
+  // qd_p and qdd_p of eqs. (14)-(15) on a square arm (M = N).
+  EIGEN_ALWAYS_INLINE void square_references(const TaskTerms<M, N>& tt, const DampedInverse<M, N>& inv,
+                                             Output& o) const noexcept {
+    o.q_dot_p = inv.Jp * tt.X_dot_p;                                   // eq. (14)
+    o.q_ddot_p = inv.Jp * (tt.X_ddot_p - tt.J_dot * o.q_dot_p);       // eq. (15), docs/errata.md C1
+  }
+  // The same on a redundant arm (N > M): posture velocity in the null space, exact
+  // derivative (header). qd_0 = qd_r + k_0 (q_r - q), d/dt qd_0 = qdd_r + k_0 (qd_r - qd),
+  // q_r the posture.
+  template <class Meas>
+  EIGEN_ALWAYS_INLINE void redundant_references(const Meas& m, const TaskTerms<M, N>& tt,
+                                                const DampedInverse<M, N>& inv, double t_now,
+                                                Output& o) const noexcept {
+    const int n = dof();
+    VecN q_r = cfg_.q_posture, qd_r = VecN::Zero(n), qdd_r = VecN::Zero(n);
+    if (excite_) {
+      const double t = t_now;
+      for (int i = 0; i < n; ++i) {
+        const double a = cfg_.posture_amplitude[i], om = cfg_.posture_omega[i];
+        const double ph = om * t + cfg_.posture_phase[i];
+        q_r[i] += a * std::sin(ph);
+        qd_r[i] = a * om * std::cos(ph);
+        qdd_r[i] = -a * om * om * std::sin(ph);
+      }
+    }
+    const VecN qd0 = qd_r + cfg_.posture_gain * (q_r - m.q);
+    const VecM w = tt.X_dot_p - tt.J * qd0;
+    o.q_dot_p = inv.Jp * w + qd0;  // eq. (14) with the null-space term
+    const VecN y = tt.J_dot.transpose() * (inv.A_inv * w) + qdd_r + cfg_.posture_gain * (qd_r - m.qd);
+    o.q_ddot_p = inv.Jp * (tt.X_ddot_p - tt.J_dot * o.q_dot_p) + (y - inv.Jp * (tt.J * y));
+  }
+
   // The pd_gravity baseline: tau = J^T (Kp e + Kd e_dot) + g_k(q). Out of line, as the
   // other options below: the common step stays small enough for the compiler to inline
   // its model and inverse.
@@ -692,8 +840,8 @@ class TaskController {
     }
   }
 
-  // Joint-term columns at velocity v: [I, diag(v), diag(tanh(v / v_c))] (N x 3N).
-  Eigen::Matrix<double, N, 3 * N> joint_columns(const VecN& v) const noexcept {
+  // Joint-term columns at velocity v: [I, diag(v), diag(tanh(v / v_c))] (N x 3N; kExtendedLaw models).
+  BoundedMatrix<N, per_joint_v<N, 3>, max_joints_v<N>, max_per_joint_v<N, 3>> joint_columns(const VecN& v) const noexcept {
     Eigen::Matrix<double, N, 3 * N> Y = Eigen::Matrix<double, N, 3 * N>::Zero();
     for (int i = 0; i < N; ++i) {
       Y(i, i) = 1.0;
@@ -756,27 +904,28 @@ class TaskController {
   const Output& fault(const Meas& m, std::uint32_t bit) noexcept {
     Output& o = out_;
     const double L = cfg_.input_limit;
-    const bool q_ok = all_finite(m.q) && within(m.q, L);
-    const bool qd_ok = all_finite(m.qd) && within(m.qd, L);
+    const int n = dof();
+    const bool q_ok = has_dof(m.q) && all_finite(m.q) && within(m.q, L);
+    const bool qd_ok = has_dof(m.qd) && all_finite(m.qd) && within(m.qd, L);
     const bool have_q = q_ok || have_safe_;
-    const VecN q = q_ok ? m.q : q_safe_;
+    const VecN q = q_ok ? VecN(m.q) : q_safe_;
     auto gravity_of = [&](bool estimated, VecN& g) noexcept {
       if (!have_q) return false;
       if (!(estimated && np_ > 0)) {
         g = model_.gravity_nominal(q);
         return true;
       }
-      model_.update(q, VecN::Zero());
-      model_.dynamics(VecN::Zero(), VecN::Zero(), g, &W_);
+      model_.update(q, VecN::Zero(n));
+      model_.dynamics(VecN::Zero(n), VecN::Zero(n), g, &W_);
       g += W_ * P_hat_;
-      g += d_hat_.template head<N>();  // the estimated constant joint torques b (0 unless estimated)
+      g += d_hat_.template head<N>(n);  // the estimated constant joint torques b (0 unless estimated)
       return true;
     };
-    VecN tau;
+    VecN tau = uninitialised<VecN>(n);
     const std::uint32_t bits = fault_.safe_torque(cfg_.fault_policy, cfg_.fault_damping, cfg_.fault_hold_time, cfg_.dt,
                                                   qd_ok ? &m.qd : nullptr, cfg_.torque_limit, cfg_.tau_max,
                                                   gravity_of, tau);
-    o = Output{};
+    o = blank_output();
     o.tau = tau;
     o.status = bit | bits;
     o.saturated = (bits & status::kSaturated) != 0;
@@ -786,6 +935,7 @@ class TaskController {
   Model model_;
   Task task_;
   Config cfg_;
+  int n_ = N;  // joint count (N = kDynamicJoints: the model's; use dof())
   int np_ = 0;
   ParamMatrix Gamma_inv_;
   ParamVector Gamma_diag_, Gamma_inv_diag_;
@@ -796,18 +946,18 @@ class TaskController {
   using Params10 = Eigen::Matrix<double, 10, 1>;
   Regressor W_;
   FaultResponse<N> fault_;
-  VecN q_safe_ = VecN::Zero();
+  VecN q_safe_ = zero_or_empty<VecN>();
   bool have_safe_ = false;
   Output out_;
   // Acceleration form of the regressor: qdd_hat and the last qd.
   double qdd_beta_ = 1.0;
-  VecN qd_prev_ = VecN::Zero(), qdd_hat_ = VecN::Zero(), qdd_next_ = VecN::Zero();
+  VecN qd_prev_ = zero_or_empty<VecN>(), qdd_hat_ = zero_or_empty<VecN>(), qdd_next_ = zero_or_empty<VecN>();
   bool have_prev_ = false;
   bool adapt_ = false, robust_ = false;  // cfg_.adapts() with parameters, cfg_.uses_robust()
   // Joint terms and the composite law.
   bool extended_ = false;
-  JointVector d_hat_ = JointVector::Zero();
-  JointVector d_next_ = JointVector::Zero();  // the update's result before the finiteness check
+  JointVector d_hat_ = zero_or_empty<JointVector>();
+  JointVector d_next_ = zero_or_empty<JointVector>();  // the update's result before the finiteness check
   std::conditional_t<kExtendedLaw, ExtendedLaw, NoExtendedLaw> ext_;
 };
 

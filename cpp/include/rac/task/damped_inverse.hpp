@@ -21,13 +21,16 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
+#include "rac/joint_count.hpp"
+
 namespace rac {
 
 template <int M, int N>
 struct DampedInverse {
-  static_assert(M >= 1 && M <= N, "the task dimension M must be between 1 and the joint count N");
-  using MatJ = Eigen::Matrix<double, M, N>;
-  using MatJp = Eigen::Matrix<double, N, M>;
+  static_assert(M >= 1 && (N == kDynamicJoints || M <= N),
+                "the task dimension M must be between 1 and the joint count N");
+  using MatJ = JointColsMat<M, N>;
+  using MatJp = JointRowsMat<N, M>;
   using MatA = Eigen::Matrix<double, M, M>;
 
   MatJp Jp;          ///< J^+ (N x M)

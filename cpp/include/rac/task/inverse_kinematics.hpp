@@ -28,7 +28,8 @@ template <int N>
 inline IkResult inverse_kinematics(const SerialChain<N>& model, JointVec<N>& q, const Eigen::Vector3d& p_d,
                                    const Eigen::Matrix3d* R_d = nullptr, double tol = 1e-10, int max_iter = 500,
                                    double limit_margin = 0.0) {
-  ChainData<N> data;
+  const int n = model.dof();
+  ChainData<N> data(model);
   ChainJacobian<N> J;
   const JointVec<N> seed = q;
   IkResult r;
@@ -54,11 +55,11 @@ inline IkResult inverse_kinematics(const SerialChain<N>& model, JointVec<N>& q, 
     const double step = dq.norm();
     if (step > 0.2) dq *= 0.2 / step;  // trust region
     q += dq;
-    for (int i = 0; i < N; ++i)  // projected onto the limits (less the margin)
+    for (int i = 0; i < n; ++i)  // projected onto the limits (less the margin)
       q[i] = std::min(std::max(q[i], model.lower()[i] + limit_margin), model.upper()[i] - limit_margin);
   }
   r.within_limits = true;
-  for (int i = 0; i < N; ++i)
+  for (int i = 0; i < n; ++i)
     r.within_limits &= q[i] >= model.lower()[i] + limit_margin - 1e-12 && q[i] <= model.upper()[i] - limit_margin + 1e-12;
   r.ok = r.converged && r.within_limits;
   return r;

@@ -23,9 +23,11 @@ namespace rac {
 template <int N>
 inline void tip_jacobian_dot(const SerialChain<N>& model, const ChainData<N>& data, const JointVec<N>& qd,
                              ChainJacobian<N>& Jd) noexcept {
-  Eigen::Vector3d a[N], w[N], v[N];
+  const int n = model.dof();
+  Jd.resize(6, n);
+  Eigen::Vector3d a[max_joints_v<N>], w[max_joints_v<N>], v[max_joints_v<N>];
   Eigen::Vector3d wp = Eigen::Vector3d::Zero(), vp = Eigen::Vector3d::Zero(), pp = Eigen::Vector3d::Zero();
-  for (int j = 0; j < N; ++j) {
+  for (int j = 0; j < n; ++j) {
     const Eigen::Vector3d& pj = data.oMi[j].p;
     a[j] = data.oMi[j].R * model.axis(j);
     v[j] = vp + wp.cross(pj - pp);
@@ -41,7 +43,7 @@ inline void tip_jacobian_dot(const SerialChain<N>& model, const ChainData<N>& da
   }
   const Eigen::Vector3d& pt = data.oMtip.p;
   const Eigen::Vector3d vt = vp + wp.cross(pt - pp);
-  for (int j = 0; j < N; ++j) {
+  for (int j = 0; j < n; ++j) {
     const Eigen::Vector3d da = w[j].cross(a[j]);
     if (model.is_revolute(j)) {
       Jd.template block<3, 1>(0, j) = da.cross(pt - data.oMi[j].p) + a[j].cross(vt - v[j]);

@@ -25,7 +25,7 @@ struct Pose6 {
   static constexpr bool uses_orientation = true;
   static constexpr int position_dim = 3;  ///< entries of p, p_dot, p_ddot (and a measured position) read
   static constexpr const char* name = "pose";
-  static_assert(N >= 6, "a 6-D pose task needs at least 6 joints");
+  static_assert(N == kDynamicJoints || N >= 6, "a 6-D pose task needs at least 6 joints");
 
   template <class Meas, class Ref>
   void evaluate(const Model& model, const Meas& m, const Ref& r, double alpha, TaskTerms<M, N>& t) const noexcept {

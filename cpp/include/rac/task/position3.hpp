@@ -19,7 +19,7 @@ struct Position3 {
   static constexpr bool uses_orientation = false;
   static constexpr int position_dim = 3;  ///< entries of p, p_dot, p_ddot (and a measured position) read
   static constexpr const char* name = "position";
-  static_assert(N >= 3, "a 3-D position task needs at least 3 joints");
+  static_assert(N == kDynamicJoints || N >= 3, "a 3-D position task needs at least 3 joints");
 
   template <class Meas, class Ref>
   void evaluate(const Model& model, const Meas& m, const Ref& r, double alpha, TaskTerms<M, N>& t) const noexcept {

@@ -69,7 +69,7 @@ inline Params10 box_payload(double m, const Eigen::Vector3d& com, const Eigen::V
 template <int N>
 inline JointVec<N> effort_or_default(const SerialChain<N>& c) {
   JointVec<N> e = c.effort_limit();
-  for (int i = 0; i < N; ++i)
+  for (int i = 0; i < c.dof(); ++i)
     if (!std::isfinite(e[i])) e[i] = kDefaultEffort;
   return e;
 }
@@ -122,7 +122,7 @@ using Ur5PoseScenario = ChainTaskScenario<6, Pose6>;
 /// Gains of the scenarios from the nominal model at q0 (header comment).
 template <int N, class Config>
 inline void nominal_gains(const SerialChain<N>& nominal, const JointVec<N>& q0, double kappa, Config& c) {
-  ChainData<N> d;
+  ChainData<N> d(nominal);
   JointMat<N> Mk;
   crba(nominal, d, q0, Mk);
   c.K = kappa * Mk.diagonal();

@@ -28,16 +28,19 @@
 
 #include <Eigen/Core>
 
+#include "rac/joint_count.hpp"
 #include "rac/types.hpp"  // status bits
 
 namespace rac {
 
 /// Joint measurement of an N-joint arm, optionally the measured tip position [m]
-/// (else the controller's forward kinematics is used).
+/// (else the controller's forward kinematics is used). N = kDynamicJoints: q and qd
+/// start empty, to be set to the arm's count.
 template <int N>
 struct ArmMeasurement {
-  Eigen::Matrix<double, N, 1> q = Eigen::Matrix<double, N, 1>::Zero();   ///< [rad or m]
-  Eigen::Matrix<double, N, 1> qd = Eigen::Matrix<double, N, 1>::Zero();  ///< [rad/s or m/s]
+  using Vec = BoundedMatrix<N, 1, max_joints_v<N>, 1>;
+  Vec q = zero_or_empty<Vec>();   ///< [rad or m]
+  Vec qd = zero_or_empty<Vec>();  ///< [rad/s or m/s]
   bool has_position = false;
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< measured tip position (planar: x, y)
   /// Measured tip velocity [m/s] (planar: x, y), else J qd (eq. 6); the task's position
@@ -90,23 +93,25 @@ auto reference_acceleration(const TaskReference& r) noexcept {
 template <int M, int N>
 struct TaskTerms {
   Eigen::Matrix<double, M, 1> e, e_dot, X_dot, X_dot_p, X_ddot_p;
-  Eigen::Matrix<double, M, N> J, J_dot;
+  JointColsMat<M, N> J, J_dot;
   double det = 0.0;  ///< det J when M == N == 2 (closed-form inverse), else unused
 };
 
-/// The torque, status and diagnostics of one step of TaskController.
+/// The torque, status and diagnostics of one step of TaskController (N = kDynamicJoints:
+/// the joint vectors start empty; the controller sizes them to the arm).
 template <int N, int M>
 struct TaskControlOutput {
-  Eigen::Matrix<double, N, 1> tau = Eigen::Matrix<double, N, 1>::Zero();  ///< joint torque [N m]
+  using VecN = BoundedMatrix<N, 1, max_joints_v<N>, 1>;
+  VecN tau = zero_or_empty<VecN>();                                       ///< joint torque [N m]
   std::uint32_t status = status::kOk;                                     ///< bits of rac::status
   Eigen::Matrix<double, M, 1> e = Eigen::Matrix<double, M, 1>::Zero();      ///< task error
   Eigen::Matrix<double, M, 1> e_dot = Eigen::Matrix<double, M, 1>::Zero();  ///< its rate
   Eigen::Matrix<double, M, 1> Z_x = Eigen::Matrix<double, M, 1>::Zero();    ///< eq. (12)
-  Eigen::Matrix<double, N, 1> Z_q = Eigen::Matrix<double, N, 1>::Zero();    ///< eq. (16)
-  Eigen::Matrix<double, N, 1> q_dot_p = Eigen::Matrix<double, N, 1>::Zero();   ///< eq. (14)
-  Eigen::Matrix<double, N, 1> q_ddot_p = Eigen::Matrix<double, N, 1>::Zero();  ///< eq. (15)
-  Eigen::Matrix<double, N, 1> u_a = Eigen::Matrix<double, N, 1>::Zero();  ///< adaptive term
-  Eigen::Matrix<double, N, 1> u_r = Eigen::Matrix<double, N, 1>::Zero();  ///< robust term
+  VecN Z_q = zero_or_empty<VecN>();       ///< eq. (16)
+  VecN q_dot_p = zero_or_empty<VecN>();   ///< eq. (14)
+  VecN q_ddot_p = zero_or_empty<VecN>();  ///< eq. (15)
+  VecN u_a = zero_or_empty<VecN>();       ///< adaptive term
+  VecN u_r = zero_or_empty<VecN>();       ///< robust term
   double rho = 0.0;           ///< robust gain used
   double manipulability = 0;  ///< w = sqrt(det(J J^T))
   /// eq. (28), only where the caller knows the true plant and records it

@@ -1,0 +1,142 @@
+// tests/cpp/test_chain_dynamic_loops.cpp: the closed-loop half of test_chain_dynamic
+// (its own translation unit, so that the two halves compile in parallel): panda_payload
+// (Position3, with the load identifier) and ur5_pose (Pose6) with N = kDynamicJoints
+// against the fixed-N runs, and the allocations of the dynamic TaskController::step and
+// ChainTaskSimulation::run (counted by alloc_count.hpp, included by the other half).
+#include <algorithm>
+#include <cstdio>
+#include <type_traits>
+#include <vector>
+
+#include "check.hpp"
+
+#include "rac/task/scenarios.hpp"
+
+// The allocation counter of alloc_count.hpp, wrapped in test_chain_dynamic.cpp.
+void dynamic_alloc_start() noexcept;
+long dynamic_alloc_stop() noexcept;
+
+using namespace rac;
+
+namespace {
+
+constexpr int D = kDynamicJoints;
+double volatile g_sink = 0.0;
+
+// ---- the closed loops ----
+
+template <int N, template <class> class TaskT>
+ChainTaskScenario<D, TaskT> dynamic_scenario(const ChainTaskScenario<N, TaskT>& f) {
+  using DS = ChainTaskScenario<D, TaskT>;
+  DS s;
+  s.name = f.name;
+  s.arm = f.arm;
+  s.nominal_scale = f.nominal_scale;
+  s.nominal_arm = f.nominal_arm;
+  s.unknown = f.unknown;
+  s.controller = typename DS::Config(f.controller);
+  s.path = f.path;
+  s.q0 = f.q0;
+  s.qd0 = f.qd0;
+  s.friction.viscous = f.friction.viscous;
+  s.friction.coulomb = f.friction.coulomb;
+  s.friction.eps = f.friction.eps;
+  s.payload_enabled = f.payload_enabled;
+  s.payload_time = f.payload_time;
+  s.payload_release_time = f.payload_release_time;
+  s.payload = f.payload;
+  s.duration = f.duration;
+  s.substeps = f.substeps;
+  s.max_joint_speed = f.max_joint_speed;
+  s.orientation_logged = f.orientation_logged;
+  s.identify = f.identify;
+  s.identifier = f.identifier;
+  s.x_noise_std = f.x_noise_std;
+  s.noise_seed = f.noise_seed;
+  return s;
+}
+
+double vec_rel(const std::vector<double>& a, const std::vector<double>& b, bool& bitwise) {
+  if (a.size() != b.size()) {
+    bitwise = false;
+    return INFINITY;
+  }
+  double num = 0.0, den = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    num = std::max(num, std::abs(a[i] - b[i]));
+    den = std::max(den, std::abs(b[i]));
+    bitwise &= a[i] == b[i];
+  }
+  return num / std::max(den, 1e-300);
+}
+
+template <int N, template <class> class TaskT>
+void compare_closed_loop(const ChainTaskScenario<N, TaskT>& fsc, double duration, const char* name) {
+  ChainTaskScenario<N, TaskT> f = fsc;
+  f.duration = duration;
+  const ChainTaskScenario<D, TaskT> d = dynamic_scenario(f);
+  ChainTaskSimulation<N, TaskT> fs(f);
+  ChainTaskSimulation<D, TaskT> ds(d);
+  CHECK_EQ_INT(ds.scenario().substeps, fs.scenario().substeps);
+  const ChainTaskLog& lf = fs.run();
+  dynamic_alloc_start();
+  const ChainTaskLog& ld = ds.run();
+  const long allocs = dynamic_alloc_stop();
+  CHECK_MSG(allocs == 0, "allocations in ChainTaskSimulation<kDynamicJoints>::run: %.0f (N = %.0f)", double(allocs),
+            double(N));
+  CHECK_EQ_INT(ld.n, lf.n);
+  CHECK_EQ_INT(ld.dof, lf.dof);
+  CHECK_EQ_INT(ld.num_parameters, lf.num_parameters);
+  CHECK(!lf.diverged && !ld.diverged);
+  CHECK_EQ_INT(ld.status_union, lf.status_union);
+  bool bitwise = true;
+  const double eq = vec_rel(ld.q, lf.q, bitwise), etau = vec_rel(ld.tau, lf.tau, bitwise),
+               eP = vec_rel(ld.P_hat, lf.P_hat, bitwise), ep = vec_rel(ld.e_p, lf.e_p, bitwise),
+               eid = vec_rel(ld.payload_id, lf.payload_id, bitwise);
+  CHECK_LE(eq, 1e-12);
+  CHECK_LE(etau, 1e-12);
+  CHECK_LE(eP, 1e-12);
+  CHECK_LE(eid, 1e-12);
+  CHECK_EQ_INT(ld.load_events.size(), lf.load_events.size());
+  std::printf("  %s (%.1f s, %zu rows): dynamic vs fixed N = %d: q %.2g, tau %.2g, P_hat %.2g, e_p %.2g, payload_id %.2g "
+              "(%s); allocations in run() %ld\n",
+              name, duration, lf.n, N, eq, etau, eP, ep, eid, bitwise ? "bitwise" : "not bitwise", allocs);
+
+  // TaskController::step alone: the dynamic controller, counted over 200 periods
+  auto& c = ds.controller();
+  c.reset();
+  typename std::decay_t<decltype(c)>::Measurement m;
+  m.q = d.q0;
+  m.qd = JointVec<D>::Zero(ds.truth().dof());
+  const TaskReference r0 = d.path(0.0);
+  (void)c.step(m, r0);
+  dynamic_alloc_start();
+  double acc = 0.0;
+  for (int k = 0; k < 200; ++k) {
+    const TaskReference r = d.path(1e-3 * k);
+    m.q[0] += 1e-5;
+    acc += c.step(m, r).tau.sum();
+  }
+  // a faulted step (NaN) and a wrongly sized measurement take the safe torque
+  m.q[0] = NAN;
+  acc += double(c.step(m, r0).status);
+  m.q[0] = d.q0[0];
+  const auto good_q = m.q;
+  m.q.resize(ds.truth().dof() - 1);
+  const std::uint32_t st = c.step(m, r0).status;
+  m.q = good_q;
+  const long sa = dynamic_alloc_stop();
+  g_sink = g_sink + acc;
+  CHECK((st & status::kFaultRange) != 0);
+  CHECK_EQ_INT(c.output().tau.size(), ds.truth().dof());
+  CHECK_MSG(sa == 0, "allocations in TaskController<ChainModel<kDynamicJoints>>::step: %.0f (N = %.0f)", double(sa),
+            double(N));
+  std::printf("  %s: allocations in 202 dynamic TaskController steps (one faulted, one wrongly sized) %ld\n", name, sa);
+}
+
+}  // namespace
+
+void closed_loops() {
+  compare_closed_loop(panda_payload_scenario(), 10.0, "panda_payload");
+  compare_closed_loop(ur5_pose_scenario(), 10.0, "ur5_pose");
+}
