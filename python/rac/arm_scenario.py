@@ -514,10 +514,9 @@ class ArmScenario:
         n = arm.dof
         if task == "pose" and n < 6:
             raise ValueError(f"task 'pose' needs at least 6 moving joints; arm '{arm.name}' has {n}: use 'position'")
-        counts = tuple(_core.TASK_LOOP_JOINT_COUNTS)
-        if n not in counts:
-            raise ValueError(f"arm '{arm.name}' has {n} moving joints; this build runs the task loop on "
-                             f"{', '.join(map(str, counts))} joints")
+        if not 1 <= n <= _core.TASK_LOOP_MAX_JOINTS:
+            raise ValueError(f"arm '{arm.name}' has {n} moving joints; the task loop takes 1 to "
+                             f"{_core.TASK_LOOP_MAX_JOINTS}")
         if payload is not None and not isinstance(payload, Payload):
             raise TypeError("payload must be a rac.Payload or None")
         duration = _real(duration, "duration", 0.0, lo_open=True)

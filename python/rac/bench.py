@@ -381,11 +381,11 @@ def bench_task(repeat: int = 21, duration: float = 10.0, progress: Callable[[], 
         gc.collect()
         full.append(_timed(lambda: simulate("panda_payload", duration=duration)))
         t0 = time.perf_counter()
-        d = _core.simulate_task("panda_payload", duration=duration)
+        d = _core.simulate_chain(_panda_spec(duration))
         core.append(time.perf_counter() - t0)
         wrap.append(_timed(lambda: TaskResult.from_core(d, name="panda_payload")))
         del d
-        setup.append(_timed(lambda: _core.simulate_task("panda_payload", duration=1e-3)))
+        setup.append(_timed(lambda: _core.simulate_chain(_panda_spec(1e-3))))
     if progress:
         progress()
     f, c, s, w = (_median(x) * 1e3 for x in (full, core, setup, wrap))
@@ -394,11 +394,11 @@ def bench_task(repeat: int = 21, duration: float = 10.0, progress: Callable[[], 
                      f"{int(_core.task_loop('panda_payload').substeps)} RK4 plant step(s) each, the load identifier, "
                      f"every sample logged, TaskResult; min {min(full) * 1e3:.3g} ms of {repeat}; "
                      "target <= 100 ms", repeats=repeat, per_step_us=f / steps * 1e3))
-    rows.append(_row("task", "  of which _core.simulate_task (C++: set-up + loop + arrays)", c, "ms"))
-    rows.append(_row("task", "  of which set-up (simulate_task of 1 ms: scenario IK, log allocation, arrays)", s, "ms",
+    rows.append(_row("task", "  of which _core.simulate_chain (C++: set-up + loop + arrays)", c, "ms"))
+    rows.append(_row("task", "  of which set-up (simulate_chain of 1 ms: scenario, log allocation, arrays)", s, "ms",
                      "panda_payload_scenario() solves the start by IK and walks the path by IK continuation "
                      "(201 solves) every call"))
-    rows.append(_row("task", "  of which the C++ loop (simulate_task - set-up)", c - s, "ms",
+    rows.append(_row("task", "  of which the C++ loop (simulate_chain - set-up)", c - s, "ms",
                      f"{(c - s) / steps * 1e3:.2f} us per period: controller step + RK4 plant + load identifier + log"))
     rows.append(_row("task", "  of which TaskResult.from_core (Python wrapping)", w, "ms"))
     mj = None
@@ -458,6 +458,15 @@ def _optional_peer(rows: list, bench_dir: pathlib.Path, name: str, needs: str, l
     except ImportError as exc:
         rows.append(_row("peers", label, float("nan"), "", f"skipped: {exc}"))
         return None
+
+
+def _panda_spec(duration: float) -> dict:
+    """panda_payload's scenario as the dict the C++ loop reads, with another duration."""
+    from .scenarios import scenario
+
+    sc = scenario("panda_payload")
+    sc.duration = duration
+    return sc.to_spec()
 
 
 def _timed(f) -> float:

@@ -301,6 +301,27 @@ def simulate_task(name: str = "panda_payload", duration: Optional[float] = None,
     """
     if not is_task_scenario(name):
         raise ValueError(f"scenario must be one of {', '.join(TASK_SCENARIOS)} (got {name!r})")
-    d = _core.simulate_task(name, duration=duration, law=law, nominal_scale=nominal_scale,
-                            payload_time=payload_time, payload_mass=payload_mass, identify=identify)
+    from .scenarios import scenario
+
+    sc = scenario(name)  # the registry's rac.Scenario; the overrides below are edits of it
+    if duration is not None:
+        sc.duration = duration
+    if identify is not None:
+        sc.identify = bool(identify)
+    if law is not None:
+        sc.controller["law"] = law
+    if nominal_scale is not None:
+        sc.nominal_scale = nominal_scale
+    if payload_mass is not None:
+        if not (isinstance(payload_mass, (int, float)) and math.isfinite(payload_mass) and payload_mass >= 0.0):
+            raise ValueError(f"payload_mass must be finite and >= 0 kg (got {payload_mass!r})")
+        if payload_mass == 0.0:
+            sc.payload = None
+        elif sc.payload is not None:
+            p = sc.payload
+            sc.payload = type(p)(mass=float(payload_mass), com=p.com, time=p.time, release=p.release, size=p.size,
+                                 inertia=p.inertia)
+    if payload_time is not None and sc.payload is not None:
+        sc.payload.time = float(payload_time)
+    d = _core.simulate_chain(sc.to_spec())
     return TaskResult.from_core(d, name=label or name)

@@ -27,30 +27,15 @@ namespace {
 using racpy::out;
 using racpy::out_mat;
 
-Law law_of(const std::string& s) {
-  if (s == "proposed") return Law::proposed;
-  if (s == "computed_torque") return Law::computed_torque;
-  if (s == "adaptive") return Law::adaptive;
-  if (s == "robust") return Law::robust;
-  if (s == "pd_gravity") return Law::pd_gravity;
-  throw py::value_error("law must be one of proposed, computed_torque, adaptive, robust, pd_gravity (got '" + s + "')");
-}
-
-/// The joint counts and tasks compiled into the module; dispatch() picks one from a
-/// scenario dict and calls Op<N, Task>::run(spec).
-constexpr int kLoopJointCounts[] = {6, 7};
-
+/// One instantiation per task serves every joint count (kDynamicJoints: 1 to kMaxJoints,
+/// storage for the maximum inline); dispatch() picks the task from a scenario dict and
+/// calls Op<kDynamicJoints, Task>::run(spec).
 template <template <int, template <class> class> class Op, template <class> class TaskT>
 py::object dispatch_n(int n, const py::dict& spec) {
-  switch (n) {
-    case 6: return Op<6, TaskT>::run(spec);
-    case 7: return Op<7, TaskT>::run(spec);
-    default: break;
-  }
-  std::string counts;
-  for (int c : kLoopJointCounts) counts += (counts.empty() ? "" : ", ") + std::to_string(c);
-  throw py::value_error("scenario.arm has " + std::to_string(n) + " moving joints; this build runs the task loop on " +
-                        counts + " joints");
+  if (n < 1 || n > kMaxJoints)
+    throw py::value_error("scenario.arm has " + std::to_string(n) + " moving joints; rac supports 1 to " +
+                          std::to_string(kMaxJoints));
+  return Op<kDynamicJoints, TaskT>::run(spec);
 }
 
 template <template <int, template <class> class> class Op>
@@ -97,34 +82,6 @@ struct NormaliseOp {
   }
 };
 
-template <int N, template <class> class TaskT>
-py::dict simulate_scenario(ChainTaskScenario<N, TaskT> sc, std::optional<double> duration,
-                           std::optional<std::string> law, std::optional<double> nominal_scale,
-                           std::optional<double> payload_time, std::optional<double> payload_mass,
-                           std::optional<bool> identify) {
-  if (duration) sc.duration = *duration;
-  if (identify) sc.identify = *identify;
-  if (law) sc.controller.law = law_of(*law);
-  if (nominal_scale) sc.nominal_scale = *nominal_scale;
-  if (payload_time) sc.payload_time = *payload_time;
-  if (payload_mass) {
-    if (!(*payload_mass >= 0.0))
-      throw py::value_error("payload_mass must be >= 0 (got " + std::to_string(*payload_mass) + ")");
-    const double m0 = sc.payload[0];
-    if (*payload_mass == 0.0) sc.payload_enabled = false;
-    else if (m0 > 0.0) sc.payload *= *payload_mass / m0;
-  }
-  std::optional<ChainTaskSimulation<N, TaskT>> sim;
-  try {
-    sim.emplace(sc);
-  } catch (const std::invalid_argument& e) {
-    throw py::value_error(e.what());
-  }
-  racpy::watch([&](std::atomic<bool>& stop, std::atomic<std::size_t>&) { sim->run(&stop); }, 1, py::none(),
-               "simulate_task");
-  return racpy::task_log_dict(sim->log(), racpy::task_log_info(sc, sim->truth()));
-}
-
 /// A scenario's controller (with its load identifier, when the scenario runs one) and
 /// reference, stepped from Python: rac.TaskController and the MuJoCo plant of
 /// python/rac/mujoco.py drive it. The true arm's terms (tip_pose, mass_matrix, bias) are
@@ -140,14 +97,16 @@ class TaskLoop {
   explicit TaskLoop(const Sc& sc)
       : sc_((sc.validate(), sc)), truth_(sc.arm), ctrl_(ChainModel<N>(sc.nominal_model(), sc.unknown), sc.controller) {
     if (sc_.identify) id_.emplace(sc_.nominal_model(), sc_.identifier);
+    tau_prev_ = VecN::Zero(truth_.dof());
   }
+  int dof() const noexcept { return truth_.dof(); }
 
   /// tau at (q, qd) for the reference `r`; the identifier (if any) sees (q, qd) and the
   /// torque of the previous call, as in ChainTaskSimulation.
   const typename Ctrl::Output& step_ref(py::handle q, py::handle qd, const TaskReference& r, py::handle x, double t) {
     typename Ctrl::Measurement m;
-    m.q = racpy::read_vec<N>(q, "q", false);
-    m.qd = racpy::read_vec<N>(qd, "qd", false);
+    m.q = racpy::read_vector<VecN>(q, "q", dof(), false);
+    m.qd = racpy::read_vector<VecN>(qd, "qd", dof(), false);
     if (!x.is_none()) {
       m.has_position = true;
       m.position = racpy::read_vec<3>(x, "x", false);
@@ -210,7 +169,7 @@ class TaskLoop {
   void reset() {
     ctrl_.reset();
     if (id_) id_->reset();
-    tau_prev_.setZero();
+    tau_prev_.setZero(dof());
     events_.clear();
   }
   /// The load identifier's payload (10, tip frame), zeros without an identifier.
@@ -219,17 +178,18 @@ class TaskLoop {
   }
   const std::vector<double>& load_events() const { return events_; }
   py::array_t<double> tip_pose(py::handle q) {
-    forward_kinematics(truth_, data_, racpy::read_vec<N>(q, "q"));
+    forward_kinematics(truth_, data_, racpy::read_vector<VecN>(q, "q", dof()));
     return racpy::transform_array(data_.oMtip);
   }
   py::array_t<double> mass_matrix(py::handle q) {
     JointMat<N> Mq;
-    crba(truth_, data_, racpy::read_vec<N>(q, "q"), Mq);
+    crba(truth_, data_, racpy::read_vector<VecN>(q, "q", dof()), Mq);
     return out_mat(Mq);
   }
   /// C(q, qd) qd + g(q) of the true arm (no friction).
   py::array_t<double> bias(py::handle q, py::handle qd) {
-    return out(rnea(truth_, data_, racpy::read_vec<N>(q, "q"), racpy::read_vec<N>(qd, "qd"), VecN(VecN::Zero())));
+    return out(rnea(truth_, data_, racpy::read_vector<VecN>(q, "q", dof()), racpy::read_vector<VecN>(qd, "qd", dof()),
+                    VecN(VecN::Zero(dof()))));
   }
   const Sc& scenario() const { return sc_; }
   Ctrl& controller() { return ctrl_; }
@@ -242,7 +202,7 @@ class TaskLoop {
   ChainData<N> data_;
   Ctrl ctrl_;
   std::optional<adaptation::LoadIdentifier<N>> id_;
-  VecN tau_prev_ = VecN::Zero();
+  VecN tau_prev_;
   std::vector<double> events_;
 };
 
@@ -261,7 +221,7 @@ struct LoopOp {
 template <int N, template <class> class TaskT>
 void bind_loop(py::module_& m) {
   using L = TaskLoop<N, TaskT>;
-  const std::string cls = std::string("TaskLoop") + std::to_string(N) + "_" + TaskT<ChainModel<N>>::name;
+  const std::string cls = std::string("TaskLoop_") + TaskT<ChainModel<N>>::name;
   py::class_<L>(m, cls.c_str(),
                 "A scenario's controller, load identifier and reference, stepped from Python (rac.TaskController, "
                 "rac.mujoco).")
@@ -278,12 +238,13 @@ void bind_loop(py::module_& m) {
            py::arg("x") = py::none(), py::arg("t") = 0.0, "tau for an explicit reference")
       .def("step_into",
            [](L& l, py::array_t<double> tau_out, py::handle q, py::handle qd, double t, py::handle x) {
-             if (tau_out.ndim() != 1 || tau_out.shape(0) != N || !tau_out.writeable())
-               throw py::value_error("tau_out must be a writable float64 array of shape (" + std::to_string(N) + ",)");
+             const int n = l.dof();
+             if (tau_out.ndim() != 1 || tau_out.shape(0) != n || !tau_out.writeable())
+               throw py::value_error("tau_out must be a writable float64 array of shape (" + std::to_string(n) + ",)");
              if (!std::isfinite(t)) throw py::value_error("t must be finite");
              const auto& o = l.step_ref(q, qd, l.scenario().path(t), x, t);
              auto w = tau_out.mutable_unchecked<1>();
-             for (int i = 0; i < N; ++i) w(i) = o.tau[i];
+             for (int i = 0; i < n; ++i) w(i) = o.tau[i];
              return o.status;
            },
            py::arg("tau_out"), py::arg("q"), py::arg("qd"), py::arg("t"), py::arg("x") = py::none(),
@@ -295,7 +256,7 @@ void bind_loop(py::module_& m) {
       .def("mass_matrix", &L::mass_matrix, py::arg("q"), "M(q) of the true arm (no payload)")
       .def("bias", &L::bias, py::arg("q"), py::arg("qd"), "C(q, qd) qd + g(q) of the true arm (no payload)")
       .def("scenario", [](const L& l) { return racpy::scenario_to_dict(l.scenario()); }, "The scenario as a dict")
-      .def_property_readonly("dof", [](const L&) { return N; })
+      .def_property_readonly("dof", &L::dof)
       .def_property_readonly("task", [](const L&) { return std::string(TaskT<ChainModel<N>>::name); })
       .def_property_readonly("q0", [](const L& l) { return out(l.scenario().q0); })
       .def_property_readonly("dt", [](const L& l) { return l.scenario().controller.dt; })
@@ -326,11 +287,6 @@ void bind_loop(py::module_& m) {
       .def_property_readonly("name", [](const L& l) { return l.scenario().name; });
 }
 
-template <template <class> class TaskT>
-void bind_loops(py::module_& m) {
-  bind_loop<6, TaskT>(m);
-  bind_loop<7, TaskT>(m);
-}
 
 py::dict shipped_scenario(const std::string& name) {
   if (name == "panda_payload") return racpy::scenario_to_dict(panda_payload_scenario());
@@ -345,7 +301,8 @@ struct StartOp {
     const ChainDescription arm = racpy::description_from_dict(spec["arm"].cast<py::dict>());
     const TaskPath path = racpy::path_from_dict(racpy::spec_detail::get_dict(spec, "path", "scenario"), "scenario.path");
     const Eigen::Vector3d e0 = racpy::read_vec<3>(spec["e0"], "e0");
-    const JointVec<N> seed = racpy::read_vec<N>(spec["seed"], "seed");
+    const int n = static_cast<int>(arm.joints.size());
+    const JointVec<N> seed = racpy::read_vector<JointVec<N>>(spec["seed"], "seed", n);
     try {
       const SerialChain<N> chain(arm);
       return out(initial_configuration(chain, path, e0, seed, TaskT<ChainModel<N>>::M == 6,
@@ -389,7 +346,7 @@ void bind_task(py::module_& m) {
         "The true arm of a chain scenario as a ChainPlant (friction, payload events, substeps, initial state: "
         "what its closed loop integrates).");
   m.def("task_scenario_names", []() { return std::vector<std::string>{"panda_payload", "ur5_pose"}; },
-        "Names of the shipped task-space scenarios on chains (rac/task/scenarios.hpp).");
+        "Names of the shipped task-space scenarios on chains (rac/task/scenarios.hpp, rac.scenarios registers them).");
   m.def("chain_scenario", &shipped_scenario, py::arg("name"),
         "A shipped chain scenario (rac/task/scenarios.hpp) as the dict rac.Scenario reads.");
   m.def("simulate_chain", [](const py::dict& spec) { return dispatch<SimulateOp>(spec); }, py::arg("scenario"),
@@ -409,26 +366,9 @@ void bind_task(py::module_& m) {
       }, py::arg("mass"), py::arg("com"), py::arg("size"),
       "10 parameters (tip frame, about its origin) of a solid box of the given mass [kg], centre of mass [m] and "
       "sides [m].");
-  m.attr("TASK_LOOP_JOINT_COUNTS") = std::vector<int>(std::begin(kLoopJointCounts), std::end(kLoopJointCounts));
-  m.def(
-      "simulate_task",
-      [](const std::string& name, std::optional<double> duration, std::optional<std::string> law,
-         std::optional<double> nominal_scale, std::optional<double> payload_time,
-         std::optional<double> payload_mass, std::optional<bool> identify) -> py::dict {
-        if (name == "panda_payload")
-          return simulate_scenario(panda_payload_scenario(), duration, law, nominal_scale, payload_time, payload_mass,
-                                   identify);
-        if (name == "ur5_pose")
-          return simulate_scenario(ur5_pose_scenario(), duration, law, nominal_scale, payload_time, payload_mass,
-                                   identify);
-        throw py::value_error("scenario must be one of panda_payload, ur5_pose (got '" + name + "')");
-      },
-      py::arg("name"), py::arg("duration") = py::none(), py::arg("law") = py::none(),
-      py::arg("nominal_scale") = py::none(), py::arg("payload_time") = py::none(),
-      py::arg("payload_mass") = py::none(), py::arg("identify") = py::none(),
-      "Run a shipped task scenario's closed loop in C++ (GIL released); returns a dict of numpy arrays.");
-  bind_loops<Position3>(m);
-  bind_loops<Pose6>(m);
+  m.attr("TASK_LOOP_MAX_JOINTS") = kMaxJoints;
+  bind_loop<kDynamicJoints, Position3>(m);
+  bind_loop<kDynamicJoints, Pose6>(m);
   m.def("task_loop", [](py::handle scenario) -> py::object {
         if (PyUnicode_Check(scenario.ptr())) return dispatch<LoopOp>(shipped_scenario(scenario.cast<std::string>()));
         if (!py::isinstance<py::dict>(scenario))

@@ -304,22 +304,30 @@ rac::ChainTaskScenario<N, TaskT> scenario_from_dict(const py::dict& d) {
   if (!d.contains("arm") || !py::isinstance<py::dict>(d["arm"])) throw py::value_error(w + ".arm is missing");
   sc.arm = description_from_dict(d["arm"].cast<py::dict>());
   const int n = static_cast<int>(sc.arm.joints.size());
-  if (n != N) throw py::value_error(w + ".arm has " + std::to_string(n) + " joints, this loop " + std::to_string(N));
+  if (N != rac::kDynamicJoints && n != N)
+    throw py::value_error(w + ".arm has " + std::to_string(n) + " joints, this loop " + std::to_string(N));
+  if (n < 1 || n > rac::kMaxJoints)
+    throw py::value_error(w + ".arm has " + std::to_string(n) + " moving joints; rac supports 1 to " +
+                          std::to_string(rac::kMaxJoints));
   sc.nominal_scale = get_real(d, "nominal_scale", sc.nominal_scale, w);
   if (d.contains("nominal_arm") && !d["nominal_arm"].is_none()) {
     if (!py::isinstance<py::dict>(d["nominal_arm"])) throw py::type_error(w + ".nominal_arm must be a description");
     sc.nominal_arm = description_from_dict(d["nominal_arm"].cast<py::dict>());
   }
   sc.unknown = enum_of(d, "unknown", sc.unknown, w);
-  const int P = sc.unknown == rac::Unknown::payload ? 10 : sc.unknown == rac::Unknown::all_links ? 10 * N : 10 + N - 1;
-  sc.controller = typename Sc::Config(P);
-  controller_from_dict(get_dict(d, "controller", w), sc.controller, N, P, Sc::Controller::M, w + ".controller");
+  const int P = sc.unknown == rac::Unknown::payload ? 10 : sc.unknown == rac::Unknown::all_links ? 10 * n : 10 + n - 1;
+  sc.controller = typename Sc::Config(P, n);
+  controller_from_dict(get_dict(d, "controller", w), sc.controller, n, P, Sc::Controller::M, w + ".controller");
   sc.path = path_from_dict(get_dict(d, "path", w), w + ".path");
-  read_into(d, "q0", sc.q0, N, w);
-  read_into(d, "qd0", sc.qd0, N, w);
+  sc.q0 = rac::JointVec<N>::Zero(n);
+  sc.qd0 = rac::JointVec<N>::Zero(n);
+  sc.friction.viscous = rac::JointVec<N>::Zero(n);
+  sc.friction.coulomb = rac::JointVec<N>::Zero(n);
+  read_into(d, "q0", sc.q0, n, w);
+  read_into(d, "qd0", sc.qd0, n, w);
   const py::dict f = get_dict(d, "friction", w);
-  read_into(f, "viscous", sc.friction.viscous, N, w + ".friction");
-  read_into(f, "coulomb", sc.friction.coulomb, N, w + ".friction");
+  read_into(f, "viscous", sc.friction.viscous, n, w + ".friction");
+  read_into(f, "coulomb", sc.friction.coulomb, n, w + ".friction");
   sc.friction.eps = get_real(f, "eps", sc.friction.eps, w + ".friction");
   const py::dict p = get_dict(d, "payload", w);
   sc.payload_enabled = get_bool(p, "enabled", sc.payload_enabled, w + ".payload");
@@ -337,7 +345,7 @@ rac::ChainTaskScenario<N, TaskT> scenario_from_dict(const py::dict& d) {
   if (s.contains("seed")) sc.noise_seed = to_uint64(s["seed"], w + ".sensor.seed");
   try {
     sc.validate();
-    sc.controller.validate(P, w + ".controller.");
+    sc.controller.validate(P, n, w + ".controller.");
     if (sc.identify) sc.identifier.validate(w + ".identifier.");
     (void)sc.nominal_model();  // validates a nominal_arm (same chain) or the scale
   } catch (const std::invalid_argument& e) {

@@ -37,7 +37,7 @@ TaskLogInfo task_log_info(const rac::ChainTaskScenario<N, TaskT>& sc, const rac:
   g.name = sc.name;
   g.task = TaskT<rac::ChainModel<N>>::name;
   g.unknown = unknown_name(sc.unknown);
-  g.dof = N;
+  g.dof = truth.dof();
   g.law = static_cast<int>(sc.controller.law);
   g.identified = sc.identify;
   g.effort = rac::effort_or_default(truth);

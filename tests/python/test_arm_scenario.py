@@ -34,10 +34,16 @@ def test_shipped_arm_scenarios_are_data_and_reproduce_the_cpp_factories(name):
     for k in ("q_noise_std", "qd_noise_std", "encoder_resolution", "x_noise_std", "delay_samples"):
         assert hasattr(sc.sensor, k)
     r = rac.simulate(sc)
-    ref = rac.task_scenarios.TaskResult.from_core(_core.simulate_task(name), name=name)
-    # the C++ factory's arm is the generated header rac/task/robots/*.hpp; rac.Arm.panda() reads
-    # the URDF, whose rpy -> rotation goes through numpy's sin/cos (1 ulp apart on one entry)
-    _same(r, ref, rtol=1e-12)
+    # the C++ factory (rac/task/scenarios.hpp) as data: the same configuration, field by field
+    spec, ref = sc.to_spec(), _core.chain_scenario(name)
+    for k in ("q0", "qd0"):
+        assert np.array_equal(spec[k], ref[k]), k
+    for k, v in ref["controller"].items():
+        assert np.array_equal(np.asarray(spec["controller"][k]), np.asarray(v)) if not isinstance(v, str) \
+            else spec["controller"][k] == v, k
+    assert np.array_equal(spec["payload"]["parameters"], ref["payload"]["parameters"])
+    ref = rac.task_scenarios.simulate_task(name)  # the same loop through the registry's overrides path
+    _same(r, ref)
     assert isinstance(r, rac.SimulationResult)
     assert r.e.shape == (len(r.t), 6 if sc.task == "pose" else 3)
     assert np.array_equal(r.e[:, :3], r.e_p)

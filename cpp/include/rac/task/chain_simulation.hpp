@@ -34,6 +34,7 @@
 
 #include "rac/adaptation/load_identifier.hpp"
 #include "rac/chain/chain.hpp"
+#include "rac/chain/plant.hpp"
 #include "rac/task/chain_model.hpp"
 #include "rac/task/controller.hpp"
 #include "rac/task/so3.hpp"
@@ -197,11 +198,12 @@ class ChainTaskSimulation {
       : sc_(sc.sized()),
         truth_((sc_.validate(), sc_.arm)),
         data_(truth_),
-        ctrl_(ChainModel<N>(sc_.nominal_model(), sc_.unknown), sc_.controller) {
+        ctrl_(ChainModel<N>(sc_.nominal_model(), sc_.unknown), sc_.controller),
+        plant_(truth_, plant_config(sc_, truth_)) {
     const int N_ = truth_.dof();
-    sc_.substeps = stable_substeps(sc_.substeps, sc_.controller.dt, friction_stiffness(truth_, sc_.friction, sc_.q0));
-    theta_ = truth_.parameters();
-    theta_payload_ = sc_.payload_enabled ? truth_.parameters_with_payload(sc_.payload) : theta_;
+    sc_.substeps = plant_.config().substeps;
+    plant_.set_unmodelled_friction(sc_.friction.viscous, sc_.friction.coulomb, sc_.friction.eps);
+    if (sc_.payload_enabled) plant_.attach_payload(sc_.payload, sc_.payload_time, sc_.payload_release_time);
     steps_ = sc_.steps();
     const std::size_t rows = steps_ + 1;
     L_.dof = N_;
@@ -229,10 +231,7 @@ class ChainTaskSimulation {
   const ChainTaskLog& run(const std::atomic<bool>* stop = nullptr) noexcept {
     const double dt = sc_.controller.dt;
     ctrl_.reset();
-    q_ = sc_.q0;
-    qd_ = sc_.qd0;
-    const ChainParams<N>* theta = &theta_;
-    bool payload_done = !sc_.payload_enabled;
+    plant_.reset(sc_.q0, sc_.qd0, 0.0);  // validated at construction: does not throw here
     ChainTaskLog& L = L_;
     L.diverged = false;
     L.divergence_time = std::numeric_limits<double>::quiet_NaN();
@@ -250,11 +249,8 @@ class ChainTaskSimulation {
     std::normal_distribution<double> gauss(0.0, 1.0);
     for (std::size_t k = 0;; ++k) {
       const double t = static_cast<double>(k) * dt;
-      if (!payload_done && t >= sc_.payload_time) {
-        theta = &theta_payload_;
-        payload_done = true;
-      }
-      if (sc_.payload_enabled && t >= sc_.payload_release_time) theta = &theta_;
+      const JointVec<N>& q_ = plant_.q();
+      const JointVec<N>& qd_ = plant_.qd();
       m.q = q_;
       m.qd = qd_;
       forward_kinematics(truth_, data_, q_);
@@ -293,10 +289,11 @@ class ChainTaskSimulation {
       }
       ++row;
       if (k >= steps_ || (stop && stop->load(std::memory_order_relaxed))) break;
-      step_plant(out.tau, *theta, dt);
-      if (!(q_.allFinite() && qd_.allFinite())) {
+      // the true arm over the coming period (a non-finite result leaves its state as it
+      // was and says so: the run has diverged)
+      if (plant_.step(out.tau) & (status::kFaultNumerical | status::kFaultNonFinite)) {
         L.diverged = true;
-      } else if (qd_.cwiseAbs().maxCoeff() > sc_.max_joint_speed) {
+      } else if (plant_.qd().cwiseAbs().maxCoeff() > sc_.max_joint_speed) {
         L.diverged = true;
       }
       if (L.diverged) {
@@ -330,32 +327,17 @@ class ChainTaskSimulation {
     }
     return payload_;
   }
-  /// qdd of the true arm; xup_current: data_.Xup already holds the joint transforms at q
-  /// (the first stage of a period: run() called forward_kinematics(truth_, data_, q_)).
-  JointVec<N> accel(const JointVec<N>& q, const JointVec<N>& qd, const JointVec<N>& tau, const ChainParams<N>& theta,
-                    bool xup_current = false) noexcept {
-    JointVec<N> tf = tau + friction_torque(truth_, qd, 0.0);  // the URDF's <dynamics> (sign)
-    for (int i = 0; i < truth_.dof(); ++i)
-      tf[i] -= sc_.friction.viscous[i] * qd[i] + sc_.friction.coulomb[i] * std::tanh(qd[i] / sc_.friction.eps);
-    if (!xup_current) chain_detail::joint_transforms(truth_, data_, q);
-    return chain_detail::aba_from_transforms(truth_, data_, theta, qd, tf);
-  }
-  /// One period of RK4 substeps from (q_, qd_); called after forward_kinematics(truth_,
-  /// data_, q_) with nothing writing data_ in between (the first stage reuses data_.Xup).
-  void step_plant(const JointVec<N>& tau, const ChainParams<N>& theta, double dt) noexcept {
-    const double h = dt / sc_.substeps;
-    for (int s = 0; s < sc_.substeps; ++s) {
-      const JointVec<N> q = q_, v = qd_;
-      const JointVec<N> a1 = accel(q, v, tau, theta, s == 0);
-      const JointVec<N> v2 = v + 0.5 * h * a1;
-      const JointVec<N> a2 = accel(q + 0.5 * h * v, v2, tau, theta);
-      const JointVec<N> v3 = v + 0.5 * h * a2;
-      const JointVec<N> a3 = accel(q + 0.5 * h * v2, v3, tau, theta);
-      const JointVec<N> v4 = v + h * a3;
-      const JointVec<N> a4 = accel(q + h * v3, v4, tau, theta);
-      q_ = q + (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4);
-      qd_ = v + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
-    }
+  /// The plant's configuration: one RK4 step per period at least, raised to keep
+  /// h lambda_max(M^-1 D) <= 2 for the friction's boundary layer (header comment); the
+  /// URDF's Coulomb term as sign (coulomb_eps 0), the scenario's own on top (tanh).
+  static ChainPlantConfig plant_config(const Scenario& sc, const SerialChain<N>& truth) {
+    ChainPlantConfig c;
+    c.dt = sc.controller.dt;
+    c.substeps = stable_substeps(sc.substeps, sc.controller.dt, friction_stiffness(truth, sc.friction, sc.q0));
+    c.coulomb_eps = 0.0;
+    c.friction = true;
+    c.method = ForwardDynamicsMethod::aba;
+    return c;
   }
 
   Scenario sc_;
@@ -363,9 +345,8 @@ class ChainTaskSimulation {
   ChainData<N> data_;
   Controller ctrl_;
   std::optional<adaptation::LoadIdentifier<N>> id_;
+  ChainPlant<N> plant_;  ///< the true arm (rac/chain/plant.hpp: the one chain plant)
   std::mt19937_64 rng_;
-  ChainParams<N> theta_, theta_payload_;
-  JointVec<N> q_ = zero_or_empty<JointVec<N>>(), qd_ = zero_or_empty<JointVec<N>>();
   Params10 payload_ = Params10::Zero(), payload_raw_ = Params10::Zero();  ///< identifier_payload()'s cache
   int payload_events_ = -1;                                              ///< its event count (-1: empty)
   std::size_t steps_ = 0;
