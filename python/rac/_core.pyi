@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['ArmParameters', 'CHAIN_EFFORT_LIMIT', 'CHAIN_MAX_DOF', 'CHAIN_POSITION_LIMIT', 'CHAIN_VELOCITY_LIMIT', 'ChainPlant1', 'ChainPlant2', 'ChainPlant3', 'ChainPlant4', 'ChainPlant5', 'ChainPlant6', 'ChainPlant7', 'ControlOutput', 'Controller', 'ControllerConfig', 'CoulombModel', 'Disturbance', 'Estimator', 'FaultPolicy', 'GainUpdate', 'Law', 'Leakage', 'PandaPayloadLoop', 'Path', 'PathKind', 'PayloadEvent', 'Plant', 'RegressorForm', 'RhoMode', 'RobustMode', 'Scenario', 'SensorModel', 'SerialChain1', 'SerialChain2', 'SerialChain3', 'SerialChain4', 'SerialChain5', 'SerialChain6', 'SerialChain7', 'UnstructuredTerms', 'Ur5PoseLoop', 'XFilterConfig', 'XFilterKind', 'coriolis_matrix', 'forward_kinematics', 'gravity', 'identify_scenario', 'initial_state_for_error', 'inverse_kinematics', 'jacobian', 'jacobian_dot', 'mass_matrix', 'paper_literal_scenario', 'paper_scenario', 'regressor', 'regressor_slotine_li', 'serial_chain', 'simulate', 'simulate_batch', 'simulate_task', 'status', 'study_run_metrics', 'study_task_run_metrics', 'study_task_simulate', 'table1_arm', 'table2_known_arm', 'task_loop', 'task_scenario_names', 'theta', 'tuned_noise_scenario', 'tuned_scenario']
+__all__: list[str] = ['ArmParameters', 'CHAIN_EFFORT_LIMIT', 'CHAIN_MAX_DOF', 'CHAIN_POSITION_LIMIT', 'CHAIN_VELOCITY_LIMIT', 'ChainPlant', 'ControlOutput', 'Controller', 'ControllerConfig', 'CoulombModel', 'Disturbance', 'Estimator', 'FaultPolicy', 'GainUpdate', 'Law', 'Leakage', 'Path', 'PathKind', 'PayloadEvent', 'Plant', 'RegressorForm', 'RhoMode', 'RobustMode', 'Scenario', 'SensorModel', 'SerialChain', 'TASK_LOOP_MAX_JOINTS', 'TaskLoop_pose', 'TaskLoop_position', 'UnstructuredTerms', 'XFilterConfig', 'XFilterKind', 'box_payload', 'chain_initial_configuration', 'chain_scenario', 'coriolis_matrix', 'forward_kinematics', 'gravity', 'identify_scenario', 'initial_state_for_error', 'inverse_kinematics', 'jacobian', 'jacobian_dot', 'mass_matrix', 'normalise_chain_scenario', 'paper_literal_scenario', 'paper_scenario', 'regressor', 'regressor_slotine_li', 'scenario_plant', 'serial_chain', 'simulate', 'simulate_batch', 'simulate_chain', 'status', 'study_run_metrics', 'study_task_run_metrics', 'study_task_simulate', 'table1_arm', 'table2_known_arm', 'task_loop', 'task_scenario_names', 'theta', 'tuned_noise_scenario', 'tuned_scenario']
 class Law:
     """
     Control law run by Controller.step().
@@ -1750,9 +1750,9 @@ class XFilterConfig:
     @time_constant.setter
     def time_constant(self, arg1: float) -> None:
         ...
-class SerialChain1:
+class SerialChain:
     """
-    The 1-joint serial chain (rac/chain/model.hpp) and its workspace. Built by serial_chain(description); rac.Arm is the documented interface.
+    The serial chain of 1 to 12 joints, their count chosen at run time (rac/chain/model.hpp) and its workspace. Built by serial_chain(description); rac.Arm is the documented interface.
     """
     def aba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
         ...
@@ -1774,6 +1774,10 @@ class SerialChain1:
         """
     def coriolis_matrix(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
         ...
+    def default_gains(self, q0: typing.Any, dt: typing.SupportsFloat | typing.SupportsIndex, rated_payload: typing.SupportsFloat | typing.SupportsIndex, stated_error: typing.SupportsFloat | typing.SupportsIndex, task_dim: typing.SupportsInt | typing.SupportsIndex) -> dict:
+        """
+        Gains and priors of the task-space controller on this (nominal) arm at q0 (rac/task/default_gains.hpp).
+        """
     def description(self) -> dict:
         """
         The (validated) description as a dict.
@@ -1814,11 +1818,11 @@ class SerialChain1:
         ...
     def rnea_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
         ...
-    def scaled(self, s: typing.SupportsFloat | typing.SupportsIndex) -> SerialChain1:
+    def scaled(self, s: typing.SupportsFloat | typing.SupportsIndex) -> SerialChain:
         ...
-    def with_parameters(self, theta: numpy.typing.ArrayLike) -> SerialChain1:
+    def with_parameters(self, theta: numpy.typing.ArrayLike) -> SerialChain:
         ...
-    def with_payload(self, payload: typing.Any) -> SerialChain1:
+    def with_payload(self, payload: typing.Any) -> SerialChain:
         """
         A copy with 10 payload parameters (tip frame, about its origin) added to link N.
         """
@@ -1861,7 +1865,7 @@ class SerialChain1:
     @property
     def velocity_limit(self) -> numpy.typing.NDArray[numpy.float64]:
         ...
-class ChainPlant1:
+class ChainPlant:
     """
     The simulated arm (rac/chain/plant.hpp): RK4 with substeps, joint friction, a payload switched in at a given time, limits reported in the status word (never clamped). Made by Arm.plant().
     """
@@ -1869,9 +1873,9 @@ class ChainPlant1:
         """
         qdd under tau with friction, current parameter set.
         """
-    def attach_payload(self, payload: typing.Any, t_attach: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+    def attach_payload(self, payload: typing.Any, t_attach: typing.SupportsFloat | typing.SupportsIndex = 0.0, t_release: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
         """
-        Attach 10 payload parameters (tip frame, about its origin) from time t_attach [s] on.
+        Attach 10 payload parameters (tip frame, about its origin) for t_attach <= t < t_release [s].
         """
     def detach_payload(self) -> None:
         ...
@@ -1882,6 +1886,10 @@ class ChainPlant1:
     def reset(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, t: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
         """
         Set the state q [rad or m], qd, time t [s].
+        """
+    def set_unmodelled_friction(self, viscous: typing.Any, coulomb: typing.Any, eps: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        """
+        Joint friction the URDF does not state: tau_f -= viscous qd + coulomb tanh(qd / eps).
         """
     def step(self, tau: numpy.typing.ArrayLike, tau_ext: typing.Any | None = None) -> int:
         """
@@ -1905,960 +1913,55 @@ class ChainPlant1:
     @property
     def t(self) -> float:
         ...
-class SerialChain2:
+class TaskLoop_position:
     """
-    The 2-joint serial chain (rac/chain/model.hpp) and its workspace. Built by serial_chain(description); rac.Arm is the documented interface.
+    A scenario's controller, load identifier and reference, stepped from Python (rac.TaskController, rac.mujoco).
     """
-    def aba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def base_parameters(self, samples: typing.SupportsInt | typing.SupportsIndex = 50, seed: typing.SupportsInt | typing.SupportsIndex = 1, tol: typing.SupportsFloat | typing.SupportsIndex = 1e-09) -> dict:
-        """
-        Identifiable parameters (rac/chain/base_parameters.hpp): rank, independent and dependent columns, the (rank, 10N) map P with theta_b = P theta, and the fit residual.
-        """
-    def bias_acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Jdot qd of the tip (6,), [linear; angular].
-        """
-    def check_effort(self, tau: numpy.typing.ArrayLike) -> int:
-        """
-        Status word of tau: non-finite fault, effort limit bit.
-        """
-    def check_state(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> int:
-        """
-        Status word of (q, qd) (rac/chain/limits.hpp): non-finite fault, position/velocity limit bits.
-        """
-    def coriolis_matrix(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def description(self) -> dict:
-        """
-        The (validated) description as a dict.
-        """
-    def forward_dynamics_crba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def forward_kinematics(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Tip pose in the base frame (4, 4).
-        """
-    def friction_torque(self, qd: numpy.typing.ArrayLike, eps: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def gravity_torque(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def jacobian(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Tip Jacobian (6, N), rows [linear; angular], base-frame axes.
-        """
-    def link_poses(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Poses of the joint frames F_1..F_N in the base frame (N, 4, 4).
-        """
-    def mass_matrix(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        The 10N inertial parameters.
-        """
-    def payload_in_last_frame(self, payload: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def plant(self, dt: typing.SupportsFloat | typing.SupportsIndex = 0.001, substeps: typing.SupportsInt | typing.SupportsIndex = 1, coulomb_eps: typing.SupportsFloat | typing.SupportsIndex = 0.01, friction: bool = True, method: str = 'aba') -> ...:
-        """
-        A ChainPlantN simulating this arm (rac/chain/plant.hpp).
-        """
-    def regressor_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def rnea(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, qdd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def rnea_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def scaled(self, s: typing.SupportsFloat | typing.SupportsIndex) -> SerialChain2:
-        ...
-    def with_parameters(self, theta: numpy.typing.ArrayLike) -> SerialChain2:
-        ...
-    def with_payload(self, payload: typing.Any) -> SerialChain2:
-        """
-        A copy with 10 payload parameters (tip frame, about its origin) added to link N.
-        """
-    @property
-    def damping(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def dof(self) -> int:
-        ...
-    @property
-    def effort_limit(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def friction(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def gravity(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def joint_names(self) -> list[str]:
-        ...
-    @property
-    def joint_types(self) -> list[str]:
-        ...
-    @property
-    def link_names(self) -> list[str]:
-        ...
-    @property
-    def lower(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def name(self) -> str:
-        ...
-    @property
-    def tip(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def upper(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def velocity_limit(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-class ChainPlant2:
-    """
-    The simulated arm (rac/chain/plant.hpp): RK4 with substeps, joint friction, a payload switched in at a given time, limits reported in the status word (never clamped). Made by Arm.plant().
-    """
-    def acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        qdd under tau with friction, current parameter set.
-        """
-    def attach_payload(self, payload: typing.Any, t_attach: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
-        """
-        Attach 10 payload parameters (tip frame, about its origin) from time t_attach [s] on.
-        """
-    def detach_payload(self) -> None:
-        ...
-    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        The 10N parameters in use now.
-        """
-    def reset(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, t: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
-        """
-        Set the state q [rad or m], qd, time t [s].
-        """
-    def step(self, tau: numpy.typing.ArrayLike, tau_ext: typing.Any | None = None) -> int:
-        """
-        One step of dt under the drive torque tau (+ an external joint torque); returns the status word (a non-finite torque: kFaultNonFinite, state untouched).
-        """
-    @property
-    def dt(self) -> float:
-        ...
-    @property
-    def payload_attached(self) -> bool:
-        ...
-    @property
-    def q(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def qd(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def qdd(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def t(self) -> float:
-        ...
-class SerialChain3:
-    """
-    The 3-joint serial chain (rac/chain/model.hpp) and its workspace. Built by serial_chain(description); rac.Arm is the documented interface.
-    """
-    def aba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def base_parameters(self, samples: typing.SupportsInt | typing.SupportsIndex = 50, seed: typing.SupportsInt | typing.SupportsIndex = 1, tol: typing.SupportsFloat | typing.SupportsIndex = 1e-09) -> dict:
-        """
-        Identifiable parameters (rac/chain/base_parameters.hpp): rank, independent and dependent columns, the (rank, 10N) map P with theta_b = P theta, and the fit residual.
-        """
-    def bias_acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Jdot qd of the tip (6,), [linear; angular].
-        """
-    def check_effort(self, tau: numpy.typing.ArrayLike) -> int:
-        """
-        Status word of tau: non-finite fault, effort limit bit.
-        """
-    def check_state(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> int:
-        """
-        Status word of (q, qd) (rac/chain/limits.hpp): non-finite fault, position/velocity limit bits.
-        """
-    def coriolis_matrix(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def description(self) -> dict:
-        """
-        The (validated) description as a dict.
-        """
-    def forward_dynamics_crba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def forward_kinematics(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Tip pose in the base frame (4, 4).
-        """
-    def friction_torque(self, qd: numpy.typing.ArrayLike, eps: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def gravity_torque(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def jacobian(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Tip Jacobian (6, N), rows [linear; angular], base-frame axes.
-        """
-    def link_poses(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Poses of the joint frames F_1..F_N in the base frame (N, 4, 4).
-        """
-    def mass_matrix(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        The 10N inertial parameters.
-        """
-    def payload_in_last_frame(self, payload: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def plant(self, dt: typing.SupportsFloat | typing.SupportsIndex = 0.001, substeps: typing.SupportsInt | typing.SupportsIndex = 1, coulomb_eps: typing.SupportsFloat | typing.SupportsIndex = 0.01, friction: bool = True, method: str = 'aba') -> ...:
-        """
-        A ChainPlantN simulating this arm (rac/chain/plant.hpp).
-        """
-    def regressor_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def rnea(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, qdd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def rnea_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def scaled(self, s: typing.SupportsFloat | typing.SupportsIndex) -> SerialChain3:
-        ...
-    def with_parameters(self, theta: numpy.typing.ArrayLike) -> SerialChain3:
-        ...
-    def with_payload(self, payload: typing.Any) -> SerialChain3:
-        """
-        A copy with 10 payload parameters (tip frame, about its origin) added to link N.
-        """
-    @property
-    def damping(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def dof(self) -> int:
-        ...
-    @property
-    def effort_limit(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def friction(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def gravity(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def joint_names(self) -> list[str]:
-        ...
-    @property
-    def joint_types(self) -> list[str]:
-        ...
-    @property
-    def link_names(self) -> list[str]:
-        ...
-    @property
-    def lower(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def name(self) -> str:
-        ...
-    @property
-    def tip(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def upper(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def velocity_limit(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-class ChainPlant3:
-    """
-    The simulated arm (rac/chain/plant.hpp): RK4 with substeps, joint friction, a payload switched in at a given time, limits reported in the status word (never clamped). Made by Arm.plant().
-    """
-    def acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        qdd under tau with friction, current parameter set.
-        """
-    def attach_payload(self, payload: typing.Any, t_attach: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
-        """
-        Attach 10 payload parameters (tip frame, about its origin) from time t_attach [s] on.
-        """
-    def detach_payload(self) -> None:
-        ...
-    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        The 10N parameters in use now.
-        """
-    def reset(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, t: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
-        """
-        Set the state q [rad or m], qd, time t [s].
-        """
-    def step(self, tau: numpy.typing.ArrayLike, tau_ext: typing.Any | None = None) -> int:
-        """
-        One step of dt under the drive torque tau (+ an external joint torque); returns the status word (a non-finite torque: kFaultNonFinite, state untouched).
-        """
-    @property
-    def dt(self) -> float:
-        ...
-    @property
-    def payload_attached(self) -> bool:
-        ...
-    @property
-    def q(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def qd(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def qdd(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def t(self) -> float:
-        ...
-class SerialChain4:
-    """
-    The 4-joint serial chain (rac/chain/model.hpp) and its workspace. Built by serial_chain(description); rac.Arm is the documented interface.
-    """
-    def aba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def base_parameters(self, samples: typing.SupportsInt | typing.SupportsIndex = 50, seed: typing.SupportsInt | typing.SupportsIndex = 1, tol: typing.SupportsFloat | typing.SupportsIndex = 1e-09) -> dict:
-        """
-        Identifiable parameters (rac/chain/base_parameters.hpp): rank, independent and dependent columns, the (rank, 10N) map P with theta_b = P theta, and the fit residual.
-        """
-    def bias_acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Jdot qd of the tip (6,), [linear; angular].
-        """
-    def check_effort(self, tau: numpy.typing.ArrayLike) -> int:
-        """
-        Status word of tau: non-finite fault, effort limit bit.
-        """
-    def check_state(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> int:
-        """
-        Status word of (q, qd) (rac/chain/limits.hpp): non-finite fault, position/velocity limit bits.
-        """
-    def coriolis_matrix(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def description(self) -> dict:
-        """
-        The (validated) description as a dict.
-        """
-    def forward_dynamics_crba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def forward_kinematics(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Tip pose in the base frame (4, 4).
-        """
-    def friction_torque(self, qd: numpy.typing.ArrayLike, eps: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def gravity_torque(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def jacobian(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Tip Jacobian (6, N), rows [linear; angular], base-frame axes.
-        """
-    def link_poses(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Poses of the joint frames F_1..F_N in the base frame (N, 4, 4).
-        """
-    def mass_matrix(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        The 10N inertial parameters.
-        """
-    def payload_in_last_frame(self, payload: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def plant(self, dt: typing.SupportsFloat | typing.SupportsIndex = 0.001, substeps: typing.SupportsInt | typing.SupportsIndex = 1, coulomb_eps: typing.SupportsFloat | typing.SupportsIndex = 0.01, friction: bool = True, method: str = 'aba') -> ...:
-        """
-        A ChainPlantN simulating this arm (rac/chain/plant.hpp).
-        """
-    def regressor_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def rnea(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, qdd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def rnea_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def scaled(self, s: typing.SupportsFloat | typing.SupportsIndex) -> SerialChain4:
-        ...
-    def with_parameters(self, theta: numpy.typing.ArrayLike) -> SerialChain4:
-        ...
-    def with_payload(self, payload: typing.Any) -> SerialChain4:
-        """
-        A copy with 10 payload parameters (tip frame, about its origin) added to link N.
-        """
-    @property
-    def damping(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def dof(self) -> int:
-        ...
-    @property
-    def effort_limit(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def friction(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def gravity(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def joint_names(self) -> list[str]:
-        ...
-    @property
-    def joint_types(self) -> list[str]:
-        ...
-    @property
-    def link_names(self) -> list[str]:
-        ...
-    @property
-    def lower(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def name(self) -> str:
-        ...
-    @property
-    def tip(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def upper(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def velocity_limit(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-class ChainPlant4:
-    """
-    The simulated arm (rac/chain/plant.hpp): RK4 with substeps, joint friction, a payload switched in at a given time, limits reported in the status word (never clamped). Made by Arm.plant().
-    """
-    def acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        qdd under tau with friction, current parameter set.
-        """
-    def attach_payload(self, payload: typing.Any, t_attach: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
-        """
-        Attach 10 payload parameters (tip frame, about its origin) from time t_attach [s] on.
-        """
-    def detach_payload(self) -> None:
-        ...
-    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        The 10N parameters in use now.
-        """
-    def reset(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, t: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
-        """
-        Set the state q [rad or m], qd, time t [s].
-        """
-    def step(self, tau: numpy.typing.ArrayLike, tau_ext: typing.Any | None = None) -> int:
-        """
-        One step of dt under the drive torque tau (+ an external joint torque); returns the status word (a non-finite torque: kFaultNonFinite, state untouched).
-        """
-    @property
-    def dt(self) -> float:
-        ...
-    @property
-    def payload_attached(self) -> bool:
-        ...
-    @property
-    def q(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def qd(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def qdd(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def t(self) -> float:
-        ...
-class SerialChain5:
-    """
-    The 5-joint serial chain (rac/chain/model.hpp) and its workspace. Built by serial_chain(description); rac.Arm is the documented interface.
-    """
-    def aba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def base_parameters(self, samples: typing.SupportsInt | typing.SupportsIndex = 50, seed: typing.SupportsInt | typing.SupportsIndex = 1, tol: typing.SupportsFloat | typing.SupportsIndex = 1e-09) -> dict:
-        """
-        Identifiable parameters (rac/chain/base_parameters.hpp): rank, independent and dependent columns, the (rank, 10N) map P with theta_b = P theta, and the fit residual.
-        """
-    def bias_acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Jdot qd of the tip (6,), [linear; angular].
-        """
-    def check_effort(self, tau: numpy.typing.ArrayLike) -> int:
-        """
-        Status word of tau: non-finite fault, effort limit bit.
-        """
-    def check_state(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> int:
-        """
-        Status word of (q, qd) (rac/chain/limits.hpp): non-finite fault, position/velocity limit bits.
-        """
-    def coriolis_matrix(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def description(self) -> dict:
-        """
-        The (validated) description as a dict.
-        """
-    def forward_dynamics_crba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def forward_kinematics(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Tip pose in the base frame (4, 4).
-        """
-    def friction_torque(self, qd: numpy.typing.ArrayLike, eps: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def gravity_torque(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def jacobian(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Tip Jacobian (6, N), rows [linear; angular], base-frame axes.
-        """
-    def link_poses(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Poses of the joint frames F_1..F_N in the base frame (N, 4, 4).
-        """
-    def mass_matrix(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        The 10N inertial parameters.
-        """
-    def payload_in_last_frame(self, payload: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def plant(self, dt: typing.SupportsFloat | typing.SupportsIndex = 0.001, substeps: typing.SupportsInt | typing.SupportsIndex = 1, coulomb_eps: typing.SupportsFloat | typing.SupportsIndex = 0.01, friction: bool = True, method: str = 'aba') -> ...:
-        """
-        A ChainPlantN simulating this arm (rac/chain/plant.hpp).
-        """
-    def regressor_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def rnea(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, qdd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def rnea_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def scaled(self, s: typing.SupportsFloat | typing.SupportsIndex) -> SerialChain5:
-        ...
-    def with_parameters(self, theta: numpy.typing.ArrayLike) -> SerialChain5:
-        ...
-    def with_payload(self, payload: typing.Any) -> SerialChain5:
-        """
-        A copy with 10 payload parameters (tip frame, about its origin) added to link N.
-        """
-    @property
-    def damping(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def dof(self) -> int:
-        ...
-    @property
-    def effort_limit(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def friction(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def gravity(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def joint_names(self) -> list[str]:
-        ...
-    @property
-    def joint_types(self) -> list[str]:
-        ...
-    @property
-    def link_names(self) -> list[str]:
-        ...
-    @property
-    def lower(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def name(self) -> str:
-        ...
-    @property
-    def tip(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def upper(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def velocity_limit(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-class ChainPlant5:
-    """
-    The simulated arm (rac/chain/plant.hpp): RK4 with substeps, joint friction, a payload switched in at a given time, limits reported in the status word (never clamped). Made by Arm.plant().
-    """
-    def acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        qdd under tau with friction, current parameter set.
-        """
-    def attach_payload(self, payload: typing.Any, t_attach: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
-        """
-        Attach 10 payload parameters (tip frame, about its origin) from time t_attach [s] on.
-        """
-    def detach_payload(self) -> None:
-        ...
-    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        The 10N parameters in use now.
-        """
-    def reset(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, t: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
-        """
-        Set the state q [rad or m], qd, time t [s].
-        """
-    def step(self, tau: numpy.typing.ArrayLike, tau_ext: typing.Any | None = None) -> int:
-        """
-        One step of dt under the drive torque tau (+ an external joint torque); returns the status word (a non-finite torque: kFaultNonFinite, state untouched).
-        """
-    @property
-    def dt(self) -> float:
-        ...
-    @property
-    def payload_attached(self) -> bool:
-        ...
-    @property
-    def q(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def qd(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def qdd(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def t(self) -> float:
-        ...
-class SerialChain6:
-    """
-    The 6-joint serial chain (rac/chain/model.hpp) and its workspace. Built by serial_chain(description); rac.Arm is the documented interface.
-    """
-    def aba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def base_parameters(self, samples: typing.SupportsInt | typing.SupportsIndex = 50, seed: typing.SupportsInt | typing.SupportsIndex = 1, tol: typing.SupportsFloat | typing.SupportsIndex = 1e-09) -> dict:
-        """
-        Identifiable parameters (rac/chain/base_parameters.hpp): rank, independent and dependent columns, the (rank, 10N) map P with theta_b = P theta, and the fit residual.
-        """
-    def bias_acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Jdot qd of the tip (6,), [linear; angular].
-        """
-    def check_effort(self, tau: numpy.typing.ArrayLike) -> int:
-        """
-        Status word of tau: non-finite fault, effort limit bit.
-        """
-    def check_state(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> int:
-        """
-        Status word of (q, qd) (rac/chain/limits.hpp): non-finite fault, position/velocity limit bits.
-        """
-    def coriolis_matrix(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def description(self) -> dict:
-        """
-        The (validated) description as a dict.
-        """
-    def forward_dynamics_crba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def forward_kinematics(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Tip pose in the base frame (4, 4).
-        """
-    def friction_torque(self, qd: numpy.typing.ArrayLike, eps: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def gravity_torque(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def jacobian(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Tip Jacobian (6, N), rows [linear; angular], base-frame axes.
-        """
-    def link_poses(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Poses of the joint frames F_1..F_N in the base frame (N, 4, 4).
-        """
-    def mass_matrix(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        The 10N inertial parameters.
-        """
-    def payload_in_last_frame(self, payload: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def plant(self, dt: typing.SupportsFloat | typing.SupportsIndex = 0.001, substeps: typing.SupportsInt | typing.SupportsIndex = 1, coulomb_eps: typing.SupportsFloat | typing.SupportsIndex = 0.01, friction: bool = True, method: str = 'aba') -> ...:
-        """
-        A ChainPlantN simulating this arm (rac/chain/plant.hpp).
-        """
-    def regressor_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def rnea(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, qdd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def rnea_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def scaled(self, s: typing.SupportsFloat | typing.SupportsIndex) -> SerialChain6:
-        ...
-    def with_parameters(self, theta: numpy.typing.ArrayLike) -> SerialChain6:
-        ...
-    def with_payload(self, payload: typing.Any) -> SerialChain6:
-        """
-        A copy with 10 payload parameters (tip frame, about its origin) added to link N.
-        """
-    @property
-    def damping(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def dof(self) -> int:
-        ...
-    @property
-    def effort_limit(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def friction(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def gravity(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def joint_names(self) -> list[str]:
-        ...
-    @property
-    def joint_types(self) -> list[str]:
-        ...
-    @property
-    def link_names(self) -> list[str]:
-        ...
-    @property
-    def lower(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def name(self) -> str:
-        ...
-    @property
-    def tip(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def upper(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def velocity_limit(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-class ChainPlant6:
-    """
-    The simulated arm (rac/chain/plant.hpp): RK4 with substeps, joint friction, a payload switched in at a given time, limits reported in the status word (never clamped). Made by Arm.plant().
-    """
-    def acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        qdd under tau with friction, current parameter set.
-        """
-    def attach_payload(self, payload: typing.Any, t_attach: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
-        """
-        Attach 10 payload parameters (tip frame, about its origin) from time t_attach [s] on.
-        """
-    def detach_payload(self) -> None:
-        ...
-    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        The 10N parameters in use now.
-        """
-    def reset(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, t: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
-        """
-        Set the state q [rad or m], qd, time t [s].
-        """
-    def step(self, tau: numpy.typing.ArrayLike, tau_ext: typing.Any | None = None) -> int:
-        """
-        One step of dt under the drive torque tau (+ an external joint torque); returns the status word (a non-finite torque: kFaultNonFinite, state untouched).
-        """
-    @property
-    def dt(self) -> float:
-        ...
-    @property
-    def payload_attached(self) -> bool:
-        ...
-    @property
-    def q(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def qd(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def qdd(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def t(self) -> float:
-        ...
-class SerialChain7:
-    """
-    The 7-joint serial chain (rac/chain/model.hpp) and its workspace. Built by serial_chain(description); rac.Arm is the documented interface.
-    """
-    def aba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def base_parameters(self, samples: typing.SupportsInt | typing.SupportsIndex = 50, seed: typing.SupportsInt | typing.SupportsIndex = 1, tol: typing.SupportsFloat | typing.SupportsIndex = 1e-09) -> dict:
-        """
-        Identifiable parameters (rac/chain/base_parameters.hpp): rank, independent and dependent columns, the (rank, 10N) map P with theta_b = P theta, and the fit residual.
-        """
-    def bias_acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Jdot qd of the tip (6,), [linear; angular].
-        """
-    def check_effort(self, tau: numpy.typing.ArrayLike) -> int:
-        """
-        Status word of tau: non-finite fault, effort limit bit.
-        """
-    def check_state(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> int:
-        """
-        Status word of (q, qd) (rac/chain/limits.hpp): non-finite fault, position/velocity limit bits.
-        """
-    def coriolis_matrix(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def description(self) -> dict:
-        """
-        The (validated) description as a dict.
-        """
-    def forward_dynamics_crba(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def forward_kinematics(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Tip pose in the base frame (4, 4).
-        """
-    def friction_torque(self, qd: numpy.typing.ArrayLike, eps: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def gravity_torque(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def jacobian(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Tip Jacobian (6, N), rows [linear; angular], base-frame axes.
-        """
-    def link_poses(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Poses of the joint frames F_1..F_N in the base frame (N, 4, 4).
-        """
-    def mass_matrix(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        The 10N inertial parameters.
-        """
-    def payload_in_last_frame(self, payload: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def plant(self, dt: typing.SupportsFloat | typing.SupportsIndex = 0.001, substeps: typing.SupportsInt | typing.SupportsIndex = 1, coulomb_eps: typing.SupportsFloat | typing.SupportsIndex = 0.01, friction: bool = True, method: str = 'aba') -> ...:
-        """
-        A ChainPlantN simulating this arm (rac/chain/plant.hpp).
-        """
-    def regressor_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def rnea(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, qdd: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def rnea_slotine_li(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, v: numpy.typing.ArrayLike, a: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    def scaled(self, s: typing.SupportsFloat | typing.SupportsIndex) -> SerialChain7:
-        ...
-    def with_parameters(self, theta: numpy.typing.ArrayLike) -> SerialChain7:
-        ...
-    def with_payload(self, payload: typing.Any) -> SerialChain7:
-        """
-        A copy with 10 payload parameters (tip frame, about its origin) added to link N.
-        """
-    @property
-    def damping(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def dof(self) -> int:
-        ...
-    @property
-    def effort_limit(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def friction(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def gravity(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def joint_names(self) -> list[str]:
-        ...
-    @property
-    def joint_types(self) -> list[str]:
-        ...
-    @property
-    def link_names(self) -> list[str]:
-        ...
-    @property
-    def lower(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def name(self) -> str:
-        ...
-    @property
-    def tip(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def upper(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def velocity_limit(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-class ChainPlant7:
-    """
-    The simulated arm (rac/chain/plant.hpp): RK4 with substeps, joint friction, a payload switched in at a given time, limits reported in the status word (never clamped). Made by Arm.plant().
-    """
-    def acceleration(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, tau: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        qdd under tau with friction, current parameter set.
-        """
-    def attach_payload(self, payload: typing.Any, t_attach: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
-        """
-        Attach 10 payload parameters (tip frame, about its origin) from time t_attach [s] on.
-        """
-    def detach_payload(self) -> None:
-        ...
-    def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        The 10N parameters in use now.
-        """
-    def reset(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, t: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
-        """
-        Set the state q [rad or m], qd, time t [s].
-        """
-    def step(self, tau: numpy.typing.ArrayLike, tau_ext: typing.Any | None = None) -> int:
-        """
-        One step of dt under the drive torque tau (+ an external joint torque); returns the status word (a non-finite torque: kFaultNonFinite, state untouched).
-        """
-    @property
-    def dt(self) -> float:
-        ...
-    @property
-    def payload_attached(self) -> bool:
-        ...
-    @property
-    def q(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def qd(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def qdd(self) -> numpy.typing.NDArray[numpy.float64]:
-        ...
-    @property
-    def t(self) -> float:
-        ...
-class PandaPayloadLoop:
-    """
-    A task scenario's controller and reference stepped from Python (rac.mujoco drives it).
-    """
-    def bias(self, q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], qd: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
+    def bias(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
         """
         C(q, qd) qd + g(q) of the true arm (no payload)
         """
-    def mass_matrix(self, q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
+    def mass_matrix(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
         """
         M(q) of the true arm (no payload)
         """
+    def output(self) -> dict:
+        """
+        Diagnostics of the last step (rac/task/task_types.hpp TaskControlOutput)
+        """
     def reference(self, t: typing.SupportsFloat | typing.SupportsIndex) -> dict:
-        ...
-    def step(self, q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], qd: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], t: typing.SupportsFloat | typing.SupportsIndex) -> numpy.typing.NDArray[numpy.float64]:
         """
-        tau of the controller at (q, qd), time t
+        The scenario's reference at t: p, p_dot, p_ddot, R, omega, omega_dot
         """
-    def tip_pose(self, q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
+    def reset(self) -> None:
+        """
+        Back to the initial estimate (and an empty identifier).
+        """
+    def scenario(self) -> dict:
+        """
+        The scenario as a dict
+        """
+    def step(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, t: typing.SupportsFloat | typing.SupportsIndex, x: typing.Any | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        tau of the controller at (q, qd) for the scenario's reference at time t [s]; x: a measured tip position
+        """
+    def step_into(self, tau_out: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, t: typing.SupportsFloat | typing.SupportsIndex, x: typing.Any | None = None) -> int:
+        """
+        step() writing tau into tau_out; returns the status word
+        """
+    def step_reference(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, p_d: typing.Any, p_d_dot: typing.Any, p_d_ddot: typing.Any, R_d: typing.Any | None = None, omega_d: typing.Any | None = None, omega_d_dot: typing.Any | None = None, x: typing.Any | None = None, t: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        tau for an explicit reference
+        """
+    def tip_pose(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
         """
         4 x 4 pose of the tip of the true arm
         """
     @property
     def P_hat(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def dof(self) -> int:
         ...
     @property
     def dt(self) -> float:
@@ -2921,34 +2024,62 @@ class PandaPayloadLoop:
         ...
     @property
     def substeps(self) -> int:
+        ...
+    @property
+    def task(self) -> str:
         ...
     @property
     def urdf_damping(self) -> numpy.typing.NDArray[numpy.float64]:
         ...
-class Ur5PoseLoop:
+class TaskLoop_pose:
     """
-    A task scenario's controller and reference stepped from Python (rac.mujoco drives it).
+    A scenario's controller, load identifier and reference, stepped from Python (rac.TaskController, rac.mujoco).
     """
-    def bias(self, q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], qd: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
+    def bias(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
         """
         C(q, qd) qd + g(q) of the true arm (no payload)
         """
-    def mass_matrix(self, q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
+    def mass_matrix(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
         """
         M(q) of the true arm (no payload)
         """
+    def output(self) -> dict:
+        """
+        Diagnostics of the last step (rac/task/task_types.hpp TaskControlOutput)
+        """
     def reference(self, t: typing.SupportsFloat | typing.SupportsIndex) -> dict:
-        ...
-    def step(self, q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], qd: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], t: typing.SupportsFloat | typing.SupportsIndex) -> numpy.typing.NDArray[numpy.float64]:
         """
-        tau of the controller at (q, qd), time t
+        The scenario's reference at t: p, p_dot, p_ddot, R, omega, omega_dot
         """
-    def tip_pose(self, q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
+    def reset(self) -> None:
+        """
+        Back to the initial estimate (and an empty identifier).
+        """
+    def scenario(self) -> dict:
+        """
+        The scenario as a dict
+        """
+    def step(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, t: typing.SupportsFloat | typing.SupportsIndex, x: typing.Any | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        tau of the controller at (q, qd) for the scenario's reference at time t [s]; x: a measured tip position
+        """
+    def step_into(self, tau_out: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, t: typing.SupportsFloat | typing.SupportsIndex, x: typing.Any | None = None) -> int:
+        """
+        step() writing tau into tau_out; returns the status word
+        """
+    def step_reference(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, p_d: typing.Any, p_d_dot: typing.Any, p_d_ddot: typing.Any, R_d: typing.Any | None = None, omega_d: typing.Any | None = None, omega_d_dot: typing.Any | None = None, x: typing.Any | None = None, t: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        tau for an explicit reference
+        """
+    def tip_pose(self, q: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
         """
         4 x 4 pose of the tip of the true arm
         """
     @property
     def P_hat(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def dof(self) -> int:
         ...
     @property
     def dt(self) -> float:
@@ -3011,6 +2142,9 @@ class Ur5PoseLoop:
         ...
     @property
     def substeps(self) -> int:
+        ...
+    @property
+    def task(self) -> str:
         ...
     @property
     def urdf_damping(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -3022,6 +2156,18 @@ def _log_pool() -> tuple[int, int]:
 def _log_pool_clear() -> None:
     """
     Free the recycled logs.
+    """
+def box_payload(mass: typing.SupportsFloat | typing.SupportsIndex, com: typing.Any, size: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    10 parameters (tip frame, about its origin) of a solid box of the given mass [kg], centre of mass [m] and sides [m].
+    """
+def chain_initial_configuration(spec: dict) -> typing.Any:
+    """
+    q0 by IK so that the tip starts at p_d(0) - e0 (and R_d(0) for a pose task), then the whole path walked by IK; ValueError naming the point that fails. spec: arm, task, path, e0, seed.
+    """
+def chain_scenario(name: str) -> dict:
+    """
+    A shipped chain scenario (rac/task/scenarios.hpp) as the dict rac.Scenario reads.
     """
 def coriolis_matrix(theta: numpy.typing.ArrayLike, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
     """
@@ -3059,6 +2205,10 @@ def mass_matrix(theta: numpy.typing.ArrayLike, q: numpy.typing.ArrayLike) -> num
     """
     M(q) of eqs. (40)-(42), corrected; shape (2, 2) [kg m^2].
     """
+def normalise_chain_scenario(scenario: dict) -> typing.Any:
+    """
+    The scenario dict validated and completed with every field the C++ run uses.
+    """
 def paper_literal_scenario() -> Scenario:
     """
     paper with the printed acceleration regressor.
@@ -3075,6 +2225,10 @@ def regressor_slotine_li(q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike, 
     """
     Ysl theta = M a + C(q, qd) v + G; shape (2, 5).
     """
+def scenario_plant(scenario: dict) -> typing.Any:
+    """
+    The true arm of a chain scenario as a ChainPlant (friction, payload events, substeps, initial state: what its closed loop integrates).
+    """
 def serial_chain(description: dict) -> typing.Any:
     """
     A SerialChainN from a description dict (rac.urdf.ChainDescription.to_dict()); ValueError naming the field on bad input.
@@ -3087,9 +2241,9 @@ def simulate_batch(scenarios: typing.Any, threads: int = 2, progress: typing.Any
     """
     Run independent scenarios on a C++ thread pool (GIL released); returns a list of dicts. progress(n), when given, is called with the number of newly finished runs. A run that fails stops the batch: ValueError or MemoryError naming it; Ctrl-C or an exception of progress stops it too, and is re-raised.
     """
-def simulate_task(name: str, duration: typing.SupportsFloat | typing.SupportsIndex | None = None, law: str | None = None, nominal_scale: typing.SupportsFloat | typing.SupportsIndex | None = None, payload_time: typing.SupportsFloat | typing.SupportsIndex | None = None, payload_mass: typing.SupportsFloat | typing.SupportsIndex | None = None, identify: bool | None = None) -> dict:
+def simulate_chain(scenario: dict) -> typing.Any:
     """
-    Run a task scenario's closed loop in C++ (GIL released); returns a dict of numpy arrays.
+    Run the closed loop of a chain scenario dict in C++ (GIL released; Ctrl-C stops it); returns a dict of numpy arrays.
     """
 def study_run_metrics(scenarios: typing.Any, threads: int = 2, threshold_mm: float = 1.0, after_s: float = 1.0, chatter_from_s: float = 0.1, progress: typing.Any | None = None) -> dict:
     """
@@ -3097,7 +2251,7 @@ def study_run_metrics(scenarios: typing.Any, threads: int = 2, threshold_mm: flo
     """
 def study_task_run_metrics(specs: typing.Any, threads: int = 2, t_from_s: typing.Any = 1.0, recovery_window_s: typing.Any = 0.5, bound_mm: typing.Any = 1.0, bound_deg: typing.Any = 0.1, chattering_max: typing.Any = 0.05, progress: typing.Any | None = None) -> dict:
     """
-    Run task-scenario specs (dicts of TaskStudySpec fields: scenario, law, conditions) on a std::thread pool (GIL released) keeping only the claim's metrics (rac/study.hpp); returns a dict of numpy columns.
+    Run task-scenario specs (dicts of TaskStudySpec fields: scenario, law, conditions) on a std::thread pool (GIL released) keeping only the claim's metrics (python/src/bind_study.cpp: TaskStudySpec, task_run_metrics); returns a dict of numpy columns.
     """
 def study_task_simulate(specs: typing.Any, threads: int = 2, t_from_s: typing.Any = 1.0, recovery_window_s: typing.Any = 0.5, bound_mm: typing.Any = 1.0, bound_deg: typing.Any = 0.1, chattering_max: typing.Any = 0.05, progress: typing.Any | None = None) -> list:
     """
@@ -3111,13 +2265,13 @@ def table2_known_arm() -> ArmParameters:
     """
     Table 2: the controller's nominal model.
     """
-def task_loop(name: str) -> typing.Any:
+def task_loop(scenario: typing.Any) -> typing.Any:
     """
-    The controller and reference of a task scenario, stepped from Python.
+    The controller, load identifier and reference of a chain scenario (a name or a dict), stepped from Python.
     """
 def task_scenario_names() -> list[str]:
     """
-    Names of the task-space scenarios on chains (rac/task/scenarios.hpp).
+    Names of the shipped task-space scenarios on chains (rac/task/scenarios.hpp, rac.scenarios registers them).
     """
 def theta(arm: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
     """
@@ -3132,9 +2286,10 @@ def tuned_scenario() -> Scenario:
     rac's configuration meeting the paper's claim at 1 kHz.
     """
 CHAIN_EFFORT_LIMIT: int = 262144
-CHAIN_MAX_DOF: int = 7
+CHAIN_MAX_DOF: int = 12
 CHAIN_POSITION_LIMIT: int = 65536
 CHAIN_VELOCITY_LIMIT: int = 131072
+TASK_LOOP_MAX_JOINTS: int = 12
 
 
 class status:

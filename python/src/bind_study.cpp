@@ -106,12 +106,13 @@ inline void pd_gains_matched(ChainTaskScenario<N, TaskT>& sc) {
   constexpr int M = Ctrl::M;
   auto& c = sc.controller;
   ChainModel<N> model(SerialChain<N>(sc.arm).scaled(sc.nominal_scale), sc.unknown);
-  model.update(sc.q0, JointVec<N>(JointVec<N>::Zero()));
+  const int n = sc.dof();
+  model.update(sc.q0, JointVec<N>(JointVec<N>::Zero(n)));
   const Eigen::Matrix<double, M, N> J = model.tip_jacobian().template topRows<M>();
   const Eigen::Matrix<double, M, M> A = J * J.transpose();
   const Eigen::Matrix<double, N, M> Jp = J.transpose() * A.inverse();
   JointMat<N> K_eff = c.K_full ? JointMat<N>(c.K_matrix) : JointMat<N>(c.K.asDiagonal());
-  if (c.robust_mode == RobustMode::boundary_layer) K_eff += (c.rho / c.boundary_layer) * JointMat<N>::Identity();
+  if (c.robust_mode == RobustMode::boundary_layer) K_eff += (c.rho / c.boundary_layer) * JointMat<N>::Identity(n, n);
   const Eigen::Matrix<double, M, M> D = Jp.transpose() * K_eff * Jp;
   c.Kd = D.diagonal();
   c.Kp = c.alpha * c.Kd;
@@ -270,8 +271,11 @@ inline void run_task_scenario(const ChainTaskScenario<N, TaskT>& sc, const TaskS
 template <class F>
 inline void with_task_study_run(const TaskStudySpec& s, const std::atomic<bool>* stop, F&& f) {
   s.validate();
-  if (s.scenario == "panda_payload") run_task_scenario(task_study_scenario(panda_payload_scenario(), s), s, stop, f);
-  else run_task_scenario(task_study_scenario(ur5_pose_scenario(), s), s, stop, f);
+  // the kDynamicJoints loop of every binding (python/src/bind_task.cpp): one instantiation per task
+  if (s.scenario == "panda_payload")
+    run_task_scenario(task_study_scenario(with_dynamic_joints(panda_payload_scenario()), s), s, stop, f);
+  else
+    run_task_scenario(task_study_scenario(with_dynamic_joints(ur5_pose_scenario()), s), s, stop, f);
 }
 
 /// Run one spec and return its metrics (the log is freed on return).

@@ -144,6 +144,11 @@ def test_mujoco_metrics_within_10_percent_of_rac(name, request):
     floors = dict(MUJOCO_METRICS, max_e_after_event_mm=0.0)
     if name == "ur5_pose":
         floors["max_e_deg"] = 0.0  # the Panda's task is position only
+        # the tool is there from t = 0: no payload event, so neither run has a recovery time
+        # or an error after the event
+        for k in ("recovery_s", "max_e_after_event_mm"):
+            assert k not in a and k not in b, k
+            floors.pop(k)
     assert not b["diverged"]
     floors["payload_mass_9s"] = 0.0  # the estimate the result reports (the load identifier's where it runs)
     for k, floor in floors.items():

@@ -173,6 +173,40 @@ struct ChainTaskScenario {
   }
 };
 
+/// The same scenario with the joint count chosen at run time (N = kDynamicJoints): every
+/// field copied, the controller's configuration through its converting constructor. The
+/// bindings run every arm through the kDynamicJoints loop; the shipped factories
+/// (rac/task/scenarios.hpp) build fixed-N scenarios, converted here.
+template <int N, template <class> class TaskT>
+ChainTaskScenario<kDynamicJoints, TaskT> with_dynamic_joints(const ChainTaskScenario<N, TaskT>& s) {
+  ChainTaskScenario<kDynamicJoints, TaskT> d;
+  d.name = s.name;
+  d.arm = s.arm;
+  d.nominal_scale = s.nominal_scale;
+  d.nominal_arm = s.nominal_arm;
+  d.unknown = s.unknown;
+  d.controller = typename ChainTaskScenario<kDynamicJoints, TaskT>::Config(s.controller);
+  d.path = s.path;
+  d.q0 = s.q0;
+  d.qd0 = s.qd0;
+  d.friction.viscous = s.friction.viscous;
+  d.friction.coulomb = s.friction.coulomb;
+  d.friction.eps = s.friction.eps;
+  d.payload_enabled = s.payload_enabled;
+  d.payload_time = s.payload_time;
+  d.payload_release_time = s.payload_release_time;
+  d.payload = s.payload;
+  d.duration = s.duration;
+  d.substeps = s.substeps;
+  d.max_joint_speed = s.max_joint_speed;
+  d.orientation_logged = s.orientation_logged;
+  d.identify = s.identify;
+  d.identifier = s.identifier;
+  d.x_noise_std = s.x_noise_std;
+  d.noise_seed = s.noise_seed;
+  return d;
+}
+
 /// Logged signals of a chain run, row-major, one row per controller period.
 struct ChainTaskLog {
   int dof = 0, num_parameters = 0;
