@@ -76,9 +76,7 @@ inline V identity_or_empty() {
 template <class V>
 inline V uninitialised(Eigen::Index rows, Eigen::Index cols = 1) {
   if constexpr (V::SizeAtCompileTime == Eigen::Dynamic) {
-    V v;
-    v.resize(rows, cols);
-    return v;
+    return V(rows, cols);  // a prvalue: no copy of the bounded storage
   } else {
     (void)rows;
     (void)cols;
