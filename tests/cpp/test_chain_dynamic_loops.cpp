@@ -25,37 +25,6 @@ double volatile g_sink = 0.0;
 
 // ---- the closed loops ----
 
-template <int N, template <class> class TaskT>
-ChainTaskScenario<D, TaskT> dynamic_scenario(const ChainTaskScenario<N, TaskT>& f) {
-  using DS = ChainTaskScenario<D, TaskT>;
-  DS s;
-  s.name = f.name;
-  s.arm = f.arm;
-  s.nominal_scale = f.nominal_scale;
-  s.nominal_arm = f.nominal_arm;
-  s.unknown = f.unknown;
-  s.controller = typename DS::Config(f.controller);
-  s.path = f.path;
-  s.q0 = f.q0;
-  s.qd0 = f.qd0;
-  s.friction.viscous = f.friction.viscous;
-  s.friction.coulomb = f.friction.coulomb;
-  s.friction.eps = f.friction.eps;
-  s.payload_enabled = f.payload_enabled;
-  s.payload_time = f.payload_time;
-  s.payload_release_time = f.payload_release_time;
-  s.payload = f.payload;
-  s.duration = f.duration;
-  s.substeps = f.substeps;
-  s.max_joint_speed = f.max_joint_speed;
-  s.orientation_logged = f.orientation_logged;
-  s.identify = f.identify;
-  s.identifier = f.identifier;
-  s.x_noise_std = f.x_noise_std;
-  s.noise_seed = f.noise_seed;
-  return s;
-}
-
 double vec_rel(const std::vector<double>& a, const std::vector<double>& b, bool& bitwise) {
   if (a.size() != b.size()) {
     bitwise = false;
@@ -74,7 +43,7 @@ template <int N, template <class> class TaskT>
 void compare_closed_loop(const ChainTaskScenario<N, TaskT>& fsc, double duration, const char* name) {
   ChainTaskScenario<N, TaskT> f = fsc;
   f.duration = duration;
-  const ChainTaskScenario<D, TaskT> d = dynamic_scenario(f);
+  const ChainTaskScenario<D, TaskT> d = with_dynamic_joints(f);  // rac/task/chain_simulation.hpp
   ChainTaskSimulation<N, TaskT> fs(f);
   ChainTaskSimulation<D, TaskT> ds(d);
   CHECK_EQ_INT(ds.scenario().substeps, fs.scenario().substeps);
