@@ -140,7 +140,6 @@ def report_task_scenarios(names, out, duration: Optional[float] = None, mujoco: 
     and the figures of :mod:`rac.plots_task` under ``out`` (``rac report --scenarios
     panda_payload,ur5_pose`` calls this). With ``mujoco``, also on MuJoCo's plant."""
     from . import plots_task
-    from .task_scenarios import TaskResult  # noqa: F401  (the runs are TaskResults)
 
     out = Path(out)
     (out / "figures").mkdir(parents=True, exist_ok=True)

@@ -156,6 +156,26 @@ class TaskResult(SimulationResult):
         meta = {k: (v if not isinstance(v, np.ndarray) else v.tolist()) for k, v in d.items() if k not in _ARRAYS}
         return cls(name=name or d["name"], arrays=arrays, meta=meta)
 
+    def to_dataframe(self):
+        """pandas DataFrame view, one row per sample: t, q_i, qd_i, tau_i (i = 1..N), the
+        tip's p, p_d and e_p (x, y, z), e_o for a pose task, P_hat_j, status (needs pandas:
+        the ``study`` extra). The inherited two-link layout (two joints, five parameters)
+        does not fit an N-joint run."""
+        from ._optional import require
+
+        pd = require("pandas", "study", "TaskResult.to_dataframe()")
+        cols = {"t": self.t}
+        for name in ("q", "qd", "tau"):
+            for i in range(self.arrays[name].shape[1]):
+                cols[f"{name}_{i + 1}"] = self.arrays[name][:, i]
+        for name in ("p", "p_d", "e_p") + (("e_o",) if self.meta.get("task") == "pose" else ()):
+            for i, ax in enumerate("xyz"):
+                cols[f"{name}_{ax}"] = self.arrays[name][:, i]
+        for j in range(self.P_hat.shape[1]):
+            cols[f"P_hat_{j + 1}"] = self.P_hat[:, j]
+        cols["status"] = self.status
+        return pd.DataFrame(cols)
+
     def plot(self, kind: str = "errors"):
         """A matplotlib figure of the run: ``"errors"`` (|e_p| and |e_o| on a log scale);
         :func:`rac.plots_task.save_task_figures` writes the path, torque and payload figures too."""

@@ -197,3 +197,12 @@ def test_an_eight_joint_chain_loads_and_runs(tmp_path):
     r = rac.simulate(sc)
     assert not r.diverged and r.tau.shape == (2001, 8)
     assert r.metrics()["max_e_mm"] < 1.0
+
+
+def test_result_of_an_arm_scenario_as_a_dataframe():
+    pd = pytest.importorskip("pandas")
+    r = rac.simulate(rac.scenario("ur5_pose"), duration=0.05)
+    df = r.to_dataframe()
+    assert isinstance(df, pd.DataFrame) and len(df) == len(r.t)
+    assert {"q_6", "tau_6", "e_o_z", "P_hat_10", "status"} <= set(df.columns)
+    assert np.array_equal(df["tau_6"].to_numpy(), r.tau[:, 5])
