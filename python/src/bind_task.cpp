@@ -320,18 +320,10 @@ template <int N, template <class> class TaskT>
 struct PlantOp {
   static py::object run(const py::dict& spec) {
     const ChainTaskScenario<N, TaskT> sc = racpy::scenario_from_dict<N, TaskT>(spec);
-    using D = JointVec<kDynamicJoints>;
+    static_assert(N == kDynamicJoints, "the bindings run every arm on the kDynamicJoints loop");
     try {
-      const SerialChain<kDynamicJoints> truth(sc.arm);
-      ChainPlantConfig cfg;
-      cfg.dt = sc.controller.dt;
-      cfg.substeps = stable_substeps(sc.substeps, sc.controller.dt, friction_stiffness(SerialChain<N>(sc.arm), sc.friction, sc.q0));
-      cfg.coulomb_eps = 0.0;
-      cfg.friction = true;
-      auto plant = std::make_unique<ChainPlant<kDynamicJoints>>(truth, cfg);
-      plant->set_unmodelled_friction(D(sc.friction.viscous), D(sc.friction.coulomb), sc.friction.eps);
-      if (sc.payload_enabled) plant->attach_payload(sc.payload, sc.payload_time, sc.payload_release_time);
-      plant->reset(D(sc.q0), D(sc.qd0), 0.0);
+      auto plant = std::make_unique<ChainPlant<N>>(scenario_plant(sc, SerialChain<N>(sc.arm)));
+      plant->reset(sc.q0, sc.qd0, 0.0);
       return py::cast(std::move(plant));
     } catch (const std::invalid_argument& e) {
       throw py::value_error(e.what());

@@ -221,6 +221,27 @@ struct ChainTaskLog {
   double dt = 0.0;
 };
 
+/// The true arm of scenario `sc` as the plant its closed loop integrates (the one place
+/// it is configured: ChainTaskSimulation and the Python binding scenario_plant call it):
+/// one RK4 step per period at least, raised to keep h lambda_max(M^-1 D) <= 2 for the
+/// friction's boundary layer (ChainTaskSimulation's header comment); the URDF's Coulomb
+/// term as sign (coulomb_eps 0) with the scenario's own friction on top (tanh); the
+/// payload from its time to its release. State: call reset(q0, qd0). Throws
+/// std::invalid_argument on what the plant refuses.
+template <int N, template <class> class TaskT>
+ChainPlant<N> scenario_plant(const ChainTaskScenario<N, TaskT>& sc, const SerialChain<N>& truth) {
+  ChainPlantConfig c;
+  c.dt = sc.controller.dt;
+  c.substeps = stable_substeps(sc.substeps, sc.controller.dt, friction_stiffness(truth, sc.friction, sc.q0));
+  c.coulomb_eps = 0.0;
+  c.friction = true;
+  c.method = ForwardDynamicsMethod::aba;
+  ChainPlant<N> plant(truth, c);
+  plant.set_unmodelled_friction(sc.friction.viscous, sc.friction.coulomb, sc.friction.eps);
+  if (sc.payload_enabled) plant.attach_payload(sc.payload, sc.payload_time, sc.payload_release_time);
+  return plant;
+}
+
 /// The closed loop: construct (validates, allocates the log), then run().
 template <int N, template <class> class TaskT>
 class ChainTaskSimulation {
@@ -233,11 +254,9 @@ class ChainTaskSimulation {
         truth_((sc_.validate(), sc_.arm)),
         data_(truth_),
         ctrl_(ChainModel<N>(sc_.nominal_model(), sc_.unknown), sc_.controller),
-        plant_(truth_, plant_config(sc_, truth_)) {
+        plant_(scenario_plant(sc_, truth_)) {
     const int N_ = truth_.dof();
     sc_.substeps = plant_.config().substeps;
-    plant_.set_unmodelled_friction(sc_.friction.viscous, sc_.friction.coulomb, sc_.friction.eps);
-    if (sc_.payload_enabled) plant_.attach_payload(sc_.payload, sc_.payload_time, sc_.payload_release_time);
     steps_ = sc_.steps();
     const std::size_t rows = steps_ + 1;
     L_.dof = N_;
@@ -361,19 +380,6 @@ class ChainTaskSimulation {
     }
     return payload_;
   }
-  /// The plant's configuration: one RK4 step per period at least, raised to keep
-  /// h lambda_max(M^-1 D) <= 2 for the friction's boundary layer (header comment); the
-  /// URDF's Coulomb term as sign (coulomb_eps 0), the scenario's own on top (tanh).
-  static ChainPlantConfig plant_config(const Scenario& sc, const SerialChain<N>& truth) {
-    ChainPlantConfig c;
-    c.dt = sc.controller.dt;
-    c.substeps = stable_substeps(sc.substeps, sc.controller.dt, friction_stiffness(truth, sc.friction, sc.q0));
-    c.coulomb_eps = 0.0;
-    c.friction = true;
-    c.method = ForwardDynamicsMethod::aba;
-    return c;
-  }
-
   Scenario sc_;
   SerialChain<N> truth_;
   ChainData<N> data_;
