@@ -114,14 +114,25 @@ class Payload:
 
 @dataclass
 class Sensor:
-    """What the controller measures.
+    """What the controller reads of the arm (rac/sensor.hpp has the formulas), and the
+    estimators between the sensor and the controller.
 
-    x_noise_std: a tip-position sensor with white Gaussian noise of this standard
-    deviation per axis [m] (0: the controller computes the tip from the joints);
-    seed: its random source. q_noise_std [rad], qd_noise_std [rad/s],
-    encoder_resolution [rad] and delay_samples [periods] are the joint-side sensor;
-    on chain arms the closed loop does not model them yet, and a non-zero value is
-    refused rather than ignored.
+    The sensor: ``q_noise_std`` [rad] white Gaussian noise on each joint position,
+    ``encoder_resolution`` [rad] its quantisation step (0: none); ``velocity``
+    ``"measured"`` (a velocity sensor with noise ``qd_noise_std`` [rad/s]) or
+    ``"difference"`` (the backward difference of the measured position); ``x_noise_std``
+    [m] a tip-position sensor with that noise per axis (0: none, the controller computes
+    the tip from the joints); ``delay_samples`` [periods] between sensing and the
+    controller; a dropout (NaN samples) of the tip sensor, and with ``dropout_joints`` of
+    the joints, from ``dropout_start`` for ``dropout_duration`` [s]; ``seed`` of the noise.
+
+    The estimators: ``velocity_cutoff`` [Hz] a first-order low-pass on the joint velocity
+    (0: none); ``position_crossover`` [rad/s] a complementary filter on the joint position
+    (the fast part from the filtered velocity, the slow part from the encoder; 0: none);
+    ``x_time_constant`` [s] the complementary tip filter (the tip from the
+    joints through the controller's kinematics, corrected by the low-passed tip-sensor
+    residual; 0: none). None (the default) derives each from the stated noise: no filter
+    for a noiseless signal (the run is then bitwise the unfiltered one).
     """
 
     x_noise_std: float = 0.0
@@ -130,22 +141,46 @@ class Sensor:
     encoder_resolution: float = 0.0
     delay_samples: int = 0
     seed: int = 1
+    velocity: str = "measured"
+    velocity_cutoff: Optional[float] = None
+    position_crossover: Optional[float] = None
+    x_time_constant: Optional[float] = None
+    dropout_start: float = 0.0
+    dropout_duration: float = 0.0
+    dropout_joints: bool = False
 
     def validate(self) -> None:
-        _real(self.x_noise_std, "sensor.x_noise_std", 0.0)
-        for name in ("q_noise_std", "qd_noise_std", "encoder_resolution"):
-            if _real(getattr(self, name), f"sensor.{name}", 0.0) != 0.0:
-                raise ValueError(f"sensor.{name}: the chain closed loop has no joint-sensor model yet "
-                                 "(only x_noise_std); set it to 0")
+        for name in ("x_noise_std", "q_noise_std", "qd_noise_std", "encoder_resolution", "dropout_start",
+                     "dropout_duration"):
+            _real(getattr(self, name), f"sensor.{name}", 0.0)
+        for name in ("velocity_cutoff", "position_crossover", "x_time_constant"):
+            if getattr(self, name) is not None:
+                _real(getattr(self, name), f"sensor.{name}", 0.0)
+        if self.velocity not in ("measured", "difference"):
+            raise ValueError(f"sensor.velocity must be 'measured' or 'difference' (got {self.velocity!r})")
         if isinstance(self.delay_samples, bool) or not isinstance(self.delay_samples, (int, np.integer)):
             raise TypeError("sensor.delay_samples must be an integer")
-        if self.delay_samples != 0:
-            raise ValueError("sensor.delay_samples: the chain closed loop has no delay model yet; set it to 0")
+        if not 0 <= self.delay_samples <= 10000:
+            raise ValueError(f"sensor.delay_samples must be in [0, 10000] (got {self.delay_samples})")
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
             raise TypeError("sensor.seed must be a non-negative integer")
+        if not isinstance(self.dropout_joints, (bool, np.bool_)):
+            raise TypeError("sensor.dropout_joints must be a bool")
 
     def to_dict(self) -> dict:
         return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    def to_spec(self) -> dict:
+        """The C++ form (python/src/chain_spec.hpp sensor_to_dict): None stays None (derived)."""
+        d = self.to_dict()
+        for k in ("x_noise_std", "q_noise_std", "qd_noise_std", "encoder_resolution", "dropout_start",
+                  "dropout_duration"):
+            d[k] = float(d[k])
+        for k in ("velocity_cutoff", "position_crossover", "x_time_constant"):
+            d[k] = None if d[k] is None else float(d[k])
+        d["delay_samples"], d["seed"], d["dropout_joints"] = int(d["delay_samples"]), int(d["seed"]), \
+            bool(d["dropout_joints"])
+        return d
 
 
 @dataclass
@@ -355,7 +390,7 @@ class ArmScenario:
                         "parameters": p.parameters() if p else np.zeros(10)},
             "duration": duration, "substeps": self.substeps, "max_joint_speed": self.max_joint_speed,
             "orientation_logged": self.task == "pose", "identify": bool(self.identify), "identifier": ident,
-            "sensor": {"x_noise_std": float(self.sensor.x_noise_std), "seed": int(self.sensor.seed)},
+            "sensor": self.sensor.to_spec(),
         }
 
     def validate(self) -> "ArmScenario":
@@ -414,7 +449,7 @@ class ArmScenario:
             "friction": {"viscous": _plain(np.broadcast_to(np.asarray(self.friction.viscous, float), (self.arm.dof,))),
                          "coulomb": _plain(np.broadcast_to(np.asarray(self.friction.coulomb, float), (self.arm.dof,))),
                          "eps": float(self.friction.eps)},
-            "sensor": self.sensor.to_dict(),
+            "sensor": {k: v for k, v in self.sensor.to_dict().items() if v is not None},  # None: derived
             "controller": {k: _plain(v) for k, v in self.controller.items()},
             "identifier": {k: _plain(v) for k, v in self.identifier.items()},
         }
@@ -476,7 +511,7 @@ class ArmScenario:
                    q0=np.asarray(spec["q0"]), qd0=np.asarray(spec["qd0"]), nominal_scale=spec["nominal_scale"],
                    payload=payload,
                    friction=Friction(np.asarray(f["viscous"]).tolist(), np.asarray(f["coulomb"]).tolist(), f["eps"]),
-                   sensor=Sensor(x_noise_std=s["x_noise_std"], seed=int(s["seed"])),
+                   sensor=Sensor(**{k: s[k] for k in (f.name for f in fields(Sensor))}),
                    controller={k: v for k, v in spec["controller"].items() if k != "dt"},
                    identify=bool(spec["identify"]),
                    identifier={k: v for k, v in spec["identifier"].items() if k != "dt"},

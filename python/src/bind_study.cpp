@@ -182,8 +182,8 @@ class TaskStudyRun {
   static Scenario with_noise(Scenario sc, double x_noise_std, std::uint64_t seed) {
     if (!(std::isfinite(x_noise_std) && x_noise_std >= 0.0))
       throw std::invalid_argument("TaskStudySpec.x_noise_std must be finite and >= 0 m");
-    sc.x_noise_std = x_noise_std;
-    sc.noise_seed = seed;
+    sc.sensor.x_noise_std = x_noise_std;
+    sc.sensor.seed = seed;
     return sc;
   }
   ChainTaskSimulation<N, TaskT> sim_;

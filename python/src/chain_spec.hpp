@@ -9,6 +9,8 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <cmath>
+#include <limits>
 #include <string>
 
 #include "convert.hpp"
@@ -39,6 +41,10 @@ struct EnumNames<rac::FaultPolicy> {
 template <>
 struct EnumNames<rac::Unknown> {
   static constexpr const char* names[] = {"payload", "all_links", "payload_and_link_scales"};
+};
+template <>
+struct EnumNames<rac::VelocitySource> {
+  static constexpr const char* names[] = {"measured", "difference"};
 };
 
 template <class E>
@@ -254,6 +260,51 @@ inline rac::adaptation::LoadIdentifierConfig identifier_from_dict(const py::dict
   return c;
 }
 
+/// The sensor (rac/sensor.hpp) as a dict: the derived estimator parameters (NaN) as None.
+inline py::dict sensor_to_dict(const rac::JointSensor& s) {
+  using namespace spec_detail;
+  auto derived = [](double v) -> py::object { return std::isnan(v) ? py::object(py::none()) : py::float_(v); };
+  py::dict d;
+  d["q_noise_std"] = s.q_noise_std;
+  d["qd_noise_std"] = s.qd_noise_std;
+  d["encoder_resolution"] = s.encoder_resolution;
+  d["velocity"] = enum_name(s.velocity);
+  d["velocity_cutoff"] = derived(s.velocity_cutoff);
+  d["position_crossover"] = derived(s.position_crossover);
+  d["x_noise_std"] = s.x_noise_std;
+  d["x_time_constant"] = derived(s.x_time_constant);
+  d["delay_samples"] = s.delay_samples;
+  d["seed"] = static_cast<unsigned long long>(s.seed);
+  d["dropout_start"] = s.dropout_start;
+  d["dropout_duration"] = s.dropout_duration;
+  d["dropout_joints"] = s.dropout_joints;
+  return d;
+}
+
+/// The fields of `d` present into `s` (None for velocity_cutoff, position_crossover,
+/// x_time_constant: derived from the noise).
+inline void sensor_from_dict(const py::dict& d, rac::JointSensor& s, const std::string& w) {
+  using namespace spec_detail;
+  auto derived = [&](const char* key, double fallback) {
+    if (!d.contains(key)) return fallback;
+    if (d[key].is_none()) return std::numeric_limits<double>::quiet_NaN();
+    return to_real(d[key], w + "." + key);
+  };
+  s.q_noise_std = get_real(d, "q_noise_std", s.q_noise_std, w);
+  s.qd_noise_std = get_real(d, "qd_noise_std", s.qd_noise_std, w);
+  s.encoder_resolution = get_real(d, "encoder_resolution", s.encoder_resolution, w);
+  s.velocity = enum_of(d, "velocity", s.velocity, w);
+  s.velocity_cutoff = derived("velocity_cutoff", s.velocity_cutoff);
+  s.position_crossover = derived("position_crossover", s.position_crossover);
+  s.x_noise_std = get_real(d, "x_noise_std", s.x_noise_std, w);
+  s.x_time_constant = derived("x_time_constant", s.x_time_constant);
+  s.delay_samples = get_int(d, "delay_samples", s.delay_samples, w);
+  if (d.contains("seed")) s.seed = to_uint64(d["seed"], w + ".seed");
+  s.dropout_start = get_real(d, "dropout_start", s.dropout_start, w);
+  s.dropout_duration = get_real(d, "dropout_duration", s.dropout_duration, w);
+  s.dropout_joints = get_bool(d, "dropout_joints", s.dropout_joints, w);
+}
+
 /// The whole scenario as a dict (the layout rac.Scenario reads).
 template <int N, template <class> class TaskT>
 py::dict scenario_to_dict(const rac::ChainTaskScenario<N, TaskT>& sc) {
@@ -285,10 +336,7 @@ py::dict scenario_to_dict(const rac::ChainTaskScenario<N, TaskT>& sc) {
   d["orientation_logged"] = sc.orientation_logged;
   d["identify"] = sc.identify;
   d["identifier"] = identifier_to_dict(sc.identifier);
-  py::dict s;
-  s["x_noise_std"] = sc.x_noise_std;
-  s["seed"] = static_cast<unsigned long long>(sc.noise_seed);
-  d["sensor"] = s;
+  d["sensor"] = sensor_to_dict(sc.sensor);
   return d;
 }
 
@@ -340,9 +388,7 @@ rac::ChainTaskScenario<N, TaskT> scenario_from_dict(const py::dict& d) {
   sc.orientation_logged = get_bool(d, "orientation_logged", sc.orientation_logged, w);
   sc.identify = get_bool(d, "identify", sc.identify, w);
   sc.identifier = identifier_from_dict(get_dict(d, "identifier", w), w + ".identifier");
-  const py::dict s = get_dict(d, "sensor", w);
-  sc.x_noise_std = get_real(s, "x_noise_std", sc.x_noise_std, w + ".sensor");
-  if (s.contains("seed")) sc.noise_seed = to_uint64(s["seed"], w + ".sensor.seed");
+  sensor_from_dict(get_dict(d, "sensor", w), sc.sensor, w + ".sensor");
   try {
     sc.validate();
     sc.controller.validate(P, n, w + ".controller.");

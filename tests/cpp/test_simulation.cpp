@@ -208,6 +208,56 @@ void test_lyapunov() {
   CHECK_LT(L.V[L.n - 1], L.V[0]);
 }
 
+
+// rac/sensor.hpp: the one random source, the velocity low-pass and its derived cut-off.
+void test_sensor_pieces() {
+  // Gaussian: reproducible from its seed, reseedable, mean 0 and variance 1 to 1 %
+  Gaussian a(42), b(42);
+  double s = 0.0, s2 = 0.0;
+  const int n = 200000;
+  for (int i = 0; i < n; ++i) {
+    const double x = a();
+    CHECK(x == b());
+    s += x;
+    s2 += x * x;
+  }
+  CHECK_LT(std::abs(s / n), 0.01);
+  CHECK_LT(std::abs(s2 / n - 1.0), 0.01);
+  a.seed(42);
+  Gaussian c(42);
+  CHECK(a() == c());
+  // the low-pass: a step of 1 reaches 1 - (1 - a)^k after k samples, a = 1 - exp(-2 pi f dt)
+  VelocityFilter<Vec2> f(50.0, 1e-3);
+  const double al = 1.0 - std::exp(-2.0 * M_PI * 50.0 * 1e-3);
+  Vec2 v(0.0, 0.0);
+  f.apply(v);  // starts from the first sample
+  for (int k = 1; k <= 10; ++k) {
+    v = Vec2(1.0, -2.0);
+    f.apply(v);
+    CHECK_NEAR(v[0], 1.0 - std::pow(1.0 - al, k), 1e-14);
+    CHECK_NEAR(v[1], -2.0 * (1.0 - std::pow(1.0 - al, k)), 1e-14);
+  }
+  Vec2 bad(NAN, 0.0);
+  f.apply(bad);  // a fault passes as it is and leaves the state alone
+  CHECK(std::isnan(bad[0]));
+  v = Vec2(1.0, -2.0);
+  f.apply(v);
+  CHECK_NEAR(v[0], 1.0 - std::pow(1.0 - al, 11), 1e-14);
+  // the derived cut-off: 0 without noise, within [1.5, 5] kappa / (2 pi), falling with the noise
+  CHECK(derived_velocity_cutoff(0.0, 1e-3, 100.0, 1e-4) == 0.0);
+  const double f1 = derived_velocity_cutoff(1e-4, 1e-3, 100.0, 1e-4), f2 = derived_velocity_cutoff(1e-3, 1e-3, 100.0, 1e-4);
+  CHECK_NEAR(f1, 500.0 / (2.0 * M_PI), 1e-9);
+  CHECK_LT(f2, f1);
+  CHECK(f2 >= 150.0 / (2.0 * M_PI) - 1e-9);
+  // the velocity noise of a differentiated encoder: sqrt(2 (s_q^2 + r^2 / 12)) / dt
+  JointSensor js;
+  js.velocity = VelocitySource::difference;
+  js.q_noise_std = 1e-5;
+  CHECK_NEAR(velocity_noise_std(js, 1e-3), std::sqrt(2.0) * 1e-2, 1e-15);
+  js.q_noise_std = -1.0;
+  CHECK_THROWS_WITH(js.validate("S"), "S.q_noise_std");
+}
+
 }  // namespace
 
 int main() {
@@ -218,5 +268,6 @@ int main() {
   test_sliding_surface();
   test_tuned();
   test_lyapunov();
+  test_sensor_pieces();
   return rac_test::finish("test_simulation");
 }

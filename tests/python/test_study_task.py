@@ -137,7 +137,9 @@ def test_conditions_reach_the_run():
                         progress=False)
     pd.testing.assert_frame_equal(a, b)
     assert a["chattering_Nm"].iloc[0] != c["chattering_Nm"].iloc[0]
-    assert a["chattering_Nm"].iloc[0] > 10 * t.loc["nominal", "chattering_Nm"]
+    # the noise reaches the torque (through the derived complementary tip filter of
+    # rac/sensor.hpp, which holds 0.1 mm at about 0.1 N m/sample instead of 2.1)
+    assert a["chattering_Nm"].iloc[0] > 2 * t.loc["nominal", "chattering_Nm"]
 
 
 def test_ur5_pose_orientation_error_and_draws():

@@ -17,6 +17,7 @@
 #include "rac/path.hpp"
 #include "rac/filters.hpp"
 #include "rac/plant.hpp"
+#include "rac/sensor.hpp"
 
 namespace rac {
 
@@ -186,34 +187,7 @@ struct SimulationLog {
   }
 };
 
-/// Deterministic Gaussian source (splitmix64 + Box-Muller), the same on every platform.
-class Gaussian {
- public:
-  explicit Gaussian(std::uint64_t seed) noexcept : s_(seed) {}
-  double operator()() noexcept {
-    if (have_) {
-      have_ = false;
-      return spare_;
-    }
-    const double u1 = (static_cast<double>(next() >> 11) + 0.5) * 0x1.0p-53;
-    const double u2 = static_cast<double>(next() >> 11) * 0x1.0p-53;
-    const double r = std::sqrt(-2.0 * std::log(u1)), a = 6.283185307179586 * u2;
-    spare_ = r * std::sin(a);
-    have_ = true;
-    return r * std::cos(a);
-  }
-
- private:
-  std::uint64_t next() noexcept {
-    std::uint64_t z = (s_ += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  std::uint64_t s_;
-  double spare_ = 0.0;
-  bool have_ = false;
-};
+// The noise: rac::Gaussian (rac/sensor.hpp), the one random source of every closed loop.
 
 /// Measurement the sensor model makes of the plant's true state.
 inline Measurement measure(const Plant& plant, const SensorModel& s, Gaussian& noise) noexcept {

@@ -6,9 +6,13 @@
 // with a payload (10 parameters in the tip frame) added to the last link at
 // `payload_time` without telling the controller; every signal logged into buffers
 // sized once for the run (the loop allocates nothing); divergence detected and
-// reported. Optionally a measured tip position (p_true + N(0, x_noise_std^2 I), seeded)
-// is handed to the controller instead of its own forward kinematics; the logged errors
-// are the true ones. Metrics of the claim (rac::task_metrics) at the end.
+// reported. The controller reads the plant through the sensor of rac/sensor.hpp (joint
+// noise, encoder resolution, velocity measured or differentiated, a tip-position
+// sensor, dropout, delay) and its estimators (the velocity low-pass, the complementary
+// tip filter on the controller's kinematics); the logged q, qd and errors are the true
+// ones. The load identifier reads what the controller reads, and skips samples whose
+// step the controller flagged as a fault (status::is_fault). Metrics of the claim
+// (rac::task_metrics) at the end.
 //
 // RK4 and the friction's boundary layer. Inside |qd_i| < eps the smoothed Coulomb
 // term is a stiff damper: linearised, qdd = -M^-1 D qd with D = diag(damping_i +
@@ -25,7 +29,6 @@
 #include <cstring>
 #include <limits>
 #include <optional>
-#include <random>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -35,6 +38,7 @@
 #include "rac/adaptation/load_identifier.hpp"
 #include "rac/chain/chain.hpp"
 #include "rac/chain/plant.hpp"
+#include "rac/sensor.hpp"
 #include "rac/task/chain_model.hpp"
 #include "rac/task/controller.hpp"
 #include "rac/task/so3.hpp"
@@ -102,10 +106,11 @@ struct ChainTaskScenario {
   /// applied torque, never changes the torque) and log its payload estimate.
   bool identify = false;
   adaptation::LoadIdentifierConfig identifier;
-  /// A tip-position sensor: the controller reads p_true + N(0, x_noise_std^2 I) [m]
-  /// (Measurement::has_position) when > 0; std::mt19937_64 seeded by noise_seed per run.
-  double x_noise_std = 0.0;
-  std::uint64_t noise_seed = 1;
+  /// What the controller reads of the arm (rac/sensor.hpp): perfect by default. A tip
+  /// sensor (x_noise_std > 0) hands the controller a measured tip position
+  /// (Measurement::has_position). NaN velocity_cutoff / x_time_constant: derived at
+  /// construction (ChainTaskSimulation::velocity_cutoff(), x_time_constant()).
+  JointSensor sensor;
 
   /// The controller's (and the identifier's) model of the arm.
   SerialChain<N> nominal_model() const {
@@ -168,7 +173,7 @@ struct ChainTaskScenario {
     }
     need(std::isfinite(duration) && duration > 0.0 && duration <= 1e5, "duration", "must be finite, > 0, <= 1e5 s");
     need(substeps >= 1 && substeps <= 1000, "substeps", "must be in [1, 1000]");
-    need(std::isfinite(x_noise_std) && x_noise_std >= 0.0, "x_noise_std", "must be finite and >= 0 m");
+    sensor.validate("ChainTaskScenario.sensor");
     need(std::isfinite(max_joint_speed) && max_joint_speed > 0.0, "max_joint_speed", "must be finite and > 0");
   }
 };
@@ -202,8 +207,7 @@ ChainTaskScenario<kDynamicJoints, TaskT> with_dynamic_joints(const ChainTaskScen
   d.orientation_logged = s.orientation_logged;
   d.identify = s.identify;
   d.identifier = s.identifier;
-  d.x_noise_std = s.x_noise_std;
-  d.noise_seed = s.noise_seed;
+  d.sensor = s.sensor;
   return d;
 }
 
@@ -277,6 +281,39 @@ class ChainTaskSimulation {
       L_.payload_id.resize(10 * rows);
       L_.load_events.reserve(adaptation::LoadIdentifier<N>::kMaxEvents);
     }
+    // the sensor's estimators, their derived parameters resolved once (rac/sensor.hpp)
+    JointSensor& s = sc_.sensor;
+    if (std::isnan(s.velocity_cutoff))
+      s.velocity_cutoff = derived_velocity_cutoff(velocity_noise_std(s, dt_()), dt_(), loop_bandwidth(), kVelocityStep);
+    if (std::isnan(s.position_crossover)) s.position_crossover = derived_position_crossover(s, dt_());
+    if (std::isnan(s.x_time_constant)) s.x_time_constant = derived_x_time_constant(s.x_noise_std);
+    vf_ = VelocityFilter<JointVec<N>>(s.velocity_cutoff, dt_());
+    pf_ = PositionFilter<JointVec<N>>(s.position_crossover, dt_());
+    x_beta_ = s.x_time_constant > 0.0 ? dt_() / (s.x_time_constant + dt_()) : 1.0;
+    ring_.assign(static_cast<std::size_t>(s.delay_samples) + 1, Sample{});
+    for (Sample& r : ring_) r.q = r.qd = JointVec<N>::Zero(N_);
+    q_prev_ = JointVec<N>::Zero(N_);
+  }
+
+  /// Change per sample of the filtered joint velocity that derived_velocity_cutoff
+  /// aims at [rad/s]: 1e-4 rad/s through K = kappa M (kappa 100 1/s, M about 1 kg m^2) is
+  /// a torque change of about 0.01 N m per sample.
+  static constexpr double kVelocityStep = 1e-4;
+
+  /// The loop's bandwidth kappa [1/s]: max_i K_ii / M_k,ii(q0), the rate at which K
+  /// (K_matrix or diag(K)) pulls each joint of the nominal model at q0 (kappa for
+  /// K = kappa M_k, full or diagonal).
+  double loop_bandwidth() const {
+    const SerialChain<N> nom = sc_.nominal_model();
+    ChainData<N> d(nom);
+    JointMat<N> M;
+    crba(nom, d, sc_.q0, M);
+    double k = 0.0;
+    for (int i = 0; i < nom.dof(); ++i) {
+      const double Kii = sc_.controller.K_full ? sc_.controller.K_matrix(i, i) : sc_.controller.K[i];
+      if (M(i, i) > 0.0) k = std::max(k, Kii / M(i, i));
+    }
+    return k;
   }
 
   /// Run from the initial state; returns the log (rows 0..n-1 written); ends early once
@@ -298,20 +335,60 @@ class ChainTaskSimulation {
     if (id_) id_->reset();
     payload_events_ = -1;  // identifier_payload(): nothing cached
     L.load_events.clear();
-    rng_.seed(sc_.noise_seed);
-    std::normal_distribution<double> gauss(0.0, 1.0);
+    const JointSensor& S = sc_.sensor;
+    noise_.seed(S.seed);
+    vf_.reset();
+    pf_.reset();
+    x_started_ = false;
+    const std::size_t D = ring_.size();
+    std::size_t slot_w = 0, slot_r = D > 1 ? 1 : 0;
+    constexpr double nan = std::numeric_limits<double>::quiet_NaN();
     for (std::size_t k = 0;; ++k) {
       const double t = static_cast<double>(k) * dt;
       const JointVec<N>& q_ = plant_.q();
       const JointVec<N>& qd_ = plant_.qd();
-      m.q = q_;
-      m.qd = qd_;
       forward_kinematics(truth_, data_, q_);
       const Transform X = data_.oMtip;
-      if (sc_.x_noise_std > 0.0) {
-        m.has_position = true;
-        for (int i = 0; i < 3; ++i) m.position[i] = X.p[i] + sc_.x_noise_std * gauss(rng_);
+      // the sensor (rac/sensor.hpp): sample k into slot k mod D, the controller reads
+      // the one of delay_samples periods ago (the first sample before that)
+      {
+        Sample& s = ring_[slot_w];
+        s.q = q_;
+        if (S.encoder_resolution > 0.0)
+          for (int i = 0; i < n; ++i) s.q[i] = S.encoder_resolution * std::round(q_[i] / S.encoder_resolution);
+        if (S.q_noise_std > 0.0)
+          for (int i = 0; i < n; ++i) s.q[i] += S.q_noise_std * noise_();
+        if (S.velocity == VelocitySource::difference) {
+          if (k == 0) s.qd.setZero(n);
+          else s.qd = (s.q - q_prev_) / dt;
+          q_prev_ = s.q;
+        } else {
+          s.qd = qd_;
+          if (S.qd_noise_std > 0.0)
+            for (int i = 0; i < n; ++i) s.qd[i] += S.qd_noise_std * noise_();
+        }
+        s.has_x = S.x_noise_std > 0.0;
+        if (s.has_x)
+          for (int i = 0; i < 3; ++i) s.x[i] = X.p[i] + S.x_noise_std * noise_();
+        if (S.dropout_at(t)) {
+          s.x.setConstant(nan);
+          if (S.dropout_joints) {
+            s.q.setConstant(nan);
+            s.qd.setConstant(nan);
+          }
+        }
+        if (k == 0)
+          for (Sample& r : ring_) r = s;
       }
+      const Sample& sm = ring_[slot_r];
+      slot_w = slot_w + 1 == D ? 0 : slot_w + 1;
+      slot_r = slot_r + 1 == D ? 0 : slot_r + 1;
+      m.q = sm.q;
+      m.qd = sm.qd;
+      vf_.apply(m.qd);
+      pf_.apply(m.q, m.qd);
+      m.has_position = sm.has_x;
+      if (sm.has_x) m.position = fuse_tip(sm);
       const TaskReference ref = sc_.path(t);
       for (int i = 0; i < P; ++i) L.P_hat[P * row + i] = ctrl_.P_hat()[i];  // the estimate used at t
       const auto& out = ctrl_.step(m, ref);
@@ -334,7 +411,9 @@ class ChainTaskSimulation {
       L.status[row] = out.status;
       if (id_) {
         // the identifier sees what a real one would: (q_k, qd_k) and the torque held since t_{k-1}
-        if (id_->update(m.q, m.qd, tau_prev) && L.load_events.size() < L.load_events.capacity())
+        // (a sample the controller flagged as a fault is no evidence of a load)
+        if (!status::is_fault(out.status) && id_->update(m.q, m.qd, tau_prev) &&
+            L.load_events.size() < L.load_events.capacity())
           L.load_events.push_back(t);
         const Params10& pl = identifier_payload();
         for (int i = 0; i < 10; ++i) L.payload_id[10 * row + i] = pl[i];
@@ -365,7 +444,35 @@ class ChainTaskSimulation {
   /// The load identifier (null unless the scenario sets identify).
   const adaptation::LoadIdentifier<N>* identifier() const noexcept { return id_ ? &*id_ : nullptr; }
 
+  /// The estimators' parameters in use (derived where the scenario left NaN).
+  double velocity_cutoff() const noexcept { return sc_.sensor.velocity_cutoff; }
+  double position_crossover() const noexcept { return sc_.sensor.position_crossover; }
+  double x_time_constant() const noexcept { return sc_.sensor.x_time_constant; }
+
  private:
+  /// One sensor sample (header comment of rac/sensor.hpp).
+  struct Sample {
+    JointVec<N> q, qd;
+    Eigen::Vector3d x = Eigen::Vector3d::Zero();
+    bool has_x = false;
+  };
+  double dt_() const noexcept { return sc_.controller.dt; }
+  /// The complementary tip filter: FK(q_m) on the controller's kinematics plus the
+  /// low-passed residual x_m - FK(q_m); x_m as it is without a time constant or when the
+  /// sample is not finite (the controller flags it).
+  Eigen::Vector3d fuse_tip(const Sample& sm) noexcept {
+    if (!(x_beta_ < 1.0) || !sm.x.allFinite() || !sm.q.allFinite()) return sm.x;
+    forward_kinematics(ctrl_.model().chain(), nominal_data_, sm.q);
+    const Eigen::Vector3d fk = nominal_data_.oMtip.p;
+    const Eigen::Vector3d r = sm.x - fk;
+    if (!x_started_) {
+      x_res_ = r;
+      x_started_ = true;
+    } else {
+      x_res_ += x_beta_ * (r - x_res_);
+    }
+    return fk + x_res_;
+  }
   /// id_->payload() (a projection onto the prior's consistent set), computed again only
   /// when what it reads changed: the raw payload block of the estimate (bit for bit) and
   /// whether the block is open (!start_unloaded or an event seen, i.e. the event count).
@@ -386,7 +493,15 @@ class ChainTaskSimulation {
   Controller ctrl_;
   std::optional<adaptation::LoadIdentifier<N>> id_;
   ChainPlant<N> plant_;  ///< the true arm (rac/chain/plant.hpp: the one chain plant)
-  std::mt19937_64 rng_;
+  Gaussian noise_;                    ///< the sensor's noise (rac/sensor.hpp)
+  std::vector<Sample> ring_;          ///< the delay line, delay_samples + 1 slots
+  JointVec<N> q_prev_;                ///< the previous q sample (velocity = difference)
+  VelocityFilter<JointVec<N>> vf_;
+  PositionFilter<JointVec<N>> pf_;
+  ChainData<N> nominal_data_{ctrl_.model().chain()};  ///< the complementary filter's FK
+  double x_beta_ = 1.0;
+  Eigen::Vector3d x_res_ = Eigen::Vector3d::Zero();
+  bool x_started_ = false;
   Params10 payload_ = Params10::Zero(), payload_raw_ = Params10::Zero();  ///< identifier_payload()'s cache
   int payload_events_ = -1;                                              ///< its event count (-1: empty)
   std::size_t steps_ = 0;

@@ -38,6 +38,25 @@
 
 namespace rac {
 
+/// The largest loop gain g per period that a sampled first-order loop x[k+1] = x[k] -
+/// g x[k-d] with d periods of measurement delay survives: 2 sin(pi / (2 (2 d + 1))) (2 at
+/// d = 0, 1 at d = 1, 0.618 at d = 2: the two-link arm's condition). The stability budget
+/// dt (kappa + alpha + rho/eps lambda_max(M^-1)) below is held to a fraction of it: the
+/// default 0.4 is at most 0.8 of it up to two samples of delay.
+inline double delay_stability_limit(int delay_samples) {
+  return 2.0 * std::sin(3.141592653589793 / (2.0 * (2.0 * delay_samples + 1.0)));
+}
+
+/// The boundary layer eps [rad/s] that spends what dt (kappa + alpha) leaves of `budget`
+/// on the robust term: dt rho / eps lambda_max(M^-1) = budget - dt (kappa + alpha), with
+/// lambda_max(M^-1) = 1 / lam_min (the nominal mass matrix's smallest eigenvalue).
+inline double boundary_layer_for(double rho, double lam_min, double dt, double kappa, double alpha, double budget) {
+  const double left = budget - dt * (kappa + alpha);
+  if (!(left > 0.0) || !(lam_min > 0.0))
+    throw std::invalid_argument("boundary_layer_for: dt (kappa + alpha) leaves nothing of the stability budget");
+  return rho * (1.0 / lam_min) * dt / left;
+}
+
 /// The stated priors and the rule's constants (header comment).
 struct DefaultGainsOptions {
   double dt = 1e-3;              ///< controller period [s]
@@ -85,11 +104,10 @@ DefaultGains default_gains(const SerialChain<N>& nominal, const JointVec<N>& q0,
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(M, Eigen::EigenvaluesOnly);
   const double lam_min = es.eigenvalues().minCoeff();
   if (!(lam_min > 0.0)) throw std::invalid_argument("default_gains: the nominal mass matrix is not positive definite at q0");
-  const double budget = o.stability_budget - o.dt * (o.kappa + o.alpha);
   DefaultGains g;
   g.alpha = o.alpha;
   g.rho = o.rho;
-  g.boundary_layer = o.rho * (1.0 / lam_min) * o.dt / budget;
+  g.boundary_layer = boundary_layer_for(o.rho, lam_min, o.dt, o.kappa, o.alpha, o.stability_budget);
   g.K_matrix = o.kappa * M;
   g.K = o.kappa * M.diagonal();
   // regressor columns at rest (gravity only): the tip block and the link scales

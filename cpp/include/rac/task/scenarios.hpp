@@ -40,6 +40,7 @@
 #include <string>
 
 #include "rac/task/chain_simulation.hpp"
+#include "rac/task/default_gains.hpp"
 #include "rac/task/inverse_kinematics.hpp"
 #include "rac/task/pose.hpp"
 #include "rac/task/position3.hpp"
@@ -227,7 +228,19 @@ inline Ur5PoseScenario ur5_pose_scenario() {
   c.rho_mode = RhoMode::constant;
   c.rho = 0.5;
   c.robust_mode = RobustMode::boundary_layer;
-  c.boundary_layer = 0.05;
+  // eps from the stability budget at two samples of measurement delay, 0.9 x 0.618
+  // (default_gains.hpp: delay_stability_limit): 0.05 before rac 0.3 spent 0.93 of the
+  // 0.618 and rang under a two-sample delay (0.114 N m/sample on the wrist).
+  {
+    const SerialChain<6> nom = truth.scaled(sc.nominal_scale);
+    ChainData<6> d(nom);
+    JointMat<6> M;
+    crba(nom, d, sc.q0, M);
+    const double lam_min = Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>>(M, Eigen::EigenvaluesOnly)
+                               .eigenvalues()
+                               .minCoeff();
+    c.boundary_layer = boundary_layer_for(c.rho, lam_min, c.dt, 150.0, c.alpha, 0.9 * delay_stability_limit(2));
+  }
   c.Gamma.setZero();
   c.Gamma.diagonal() << 20.0, 0.5, 0.5, 0.5, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01;
   c.P_hat0.setZero();

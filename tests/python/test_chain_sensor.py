@@ -1,0 +1,135 @@
+"""The sensor pipeline of the N-joint closed loop (rac/sensor.hpp): encoder resolution,
+velocity by differentiation, delay, the velocity low-pass, joint and tip noise, dropout,
+checked against an independent Python implementation of the same formulas around
+rac.TaskController and the scenario's plant, and the outcomes of the noisy runs."""
+
+import math
+
+import numpy as np
+import pytest
+
+import rac
+
+
+def _short(name, duration=1.0, **sensor):
+    sc = rac.scenario(name)
+    sc.duration = duration
+    for k, v in sensor.items():
+        setattr(sc.sensor, k, v)
+    return sc
+
+
+def _python_loop(sc):
+    """The sensor of rac/sensor.hpp written again in numpy (no noise: quantisation,
+    velocity difference, delay, low-pass), around TaskController and the plant."""
+    s = sc.sensor
+    ctrl, plant = rac.TaskController(sc), sc.make_plant()
+    n, dt = sc.steps(), sc.dt
+    a = 1.0 - math.exp(-2.0 * math.pi * s.velocity_cutoff * dt) if s.velocity_cutoff else 1.0
+    w = s.position_crossover
+    if w is None:  # derived: sigma_v / sigma_q within [2 pi, 0.5 / dt]; none without position noise
+        sq = math.hypot(s.q_noise_std, s.encoder_resolution / math.sqrt(12.0))
+        w = 0.0 if sq == 0 or s.velocity == "difference" else min(0.5 / dt, max(2 * math.pi, s.qd_noise_std / sq))
+    b = 1.0 - math.exp(-w * dt) if w else 1.0
+    ring, q_prev, y, z = [], None, None, None
+    tau = np.empty((n + 1, sc.arm.dof))
+    for k in range(n + 1):
+        q = plant.q.copy()
+        if s.encoder_resolution > 0:
+            q = s.encoder_resolution * np.round(q / s.encoder_resolution)
+        if s.velocity == "difference":
+            qd = np.zeros_like(q) if q_prev is None else (q - q_prev) / dt
+            q_prev = q
+        else:
+            qd = plant.qd.copy()
+        ring.append((q, qd))
+        qm, qdm = ring[max(0, len(ring) - 1 - s.delay_samples)]
+        y = qdm.copy() if y is None else y + a * (qdm - y)
+        if z is None:
+            z = qm.copy()
+        else:
+            z = z + dt * y
+            z = z + b * (qm - z)
+        tau[k] = ctrl.step(z, y, k * dt)
+        if k < n:
+            plant.step(tau[k])
+    return tau
+
+
+@pytest.mark.parametrize("name", ["panda_payload", "ur5_pose"])
+@pytest.mark.parametrize("sensor", [
+    dict(delay_samples=2),
+    dict(encoder_resolution=2 * math.pi / 2**16),
+    dict(velocity="difference", encoder_resolution=2 * math.pi / 2**20, velocity_cutoff=80.0),
+    dict(velocity_cutoff=40.0, delay_samples=1),
+])
+def test_noiseless_sensor_equals_an_independent_python_pipeline(name, sensor):
+    sc = _short(name, 0.6, **sensor)
+    r = rac.simulate(sc)
+    tau = _python_loop(sc)
+    assert np.abs(tau - r.tau).max() <= 1e-9 * np.abs(r.tau).max()
+
+
+def test_a_perfect_sensor_leaves_the_run_bitwise_unchanged():
+    """Every estimator parameter left to be derived (None) gives no filter for a
+    noiseless sensor: the run equals the one with the estimators off, bitwise."""
+    a = rac.simulate(_short("panda_payload", 0.5))
+    b = rac.simulate(_short("panda_payload", 0.5, velocity_cutoff=0.0, x_time_constant=0.0))
+    assert np.array_equal(a.tau, b.tau) and np.array_equal(a.q, b.q)
+
+
+def test_the_delay_holds_the_first_sample():
+    """With d samples of delay the controller reads the first sample d + 1 times: its
+    first d + 1 steps see the same measurement (the arm moves under the first torque,
+    the torques differ only through the reference and the estimate)."""
+    d = 3
+    sc = _short("ur5_pose", 0.05, delay_samples=d)
+    r = rac.simulate(sc)
+    ctrl, plant = rac.TaskController(_short("ur5_pose", 0.05)), sc.make_plant()
+    q0, qd0 = plant.q.copy(), plant.qd.copy()
+    for k in range(d + 1):
+        assert np.array_equal(r.tau[k], ctrl.step(q0, qd0, k * sc.dt)), k
+    assert not np.array_equal(r.tau[d + 1], ctrl.step(q0, qd0, (d + 1) * sc.dt))
+
+
+def test_noise_is_seeded_and_reproducible():
+    a = rac.simulate(_short("panda_payload", 0.3, q_noise_std=1e-5, qd_noise_std=1e-3, seed=7))
+    b = rac.simulate(_short("panda_payload", 0.3, q_noise_std=1e-5, qd_noise_std=1e-3, seed=7))
+    c = rac.simulate(_short("panda_payload", 0.3, q_noise_std=1e-5, qd_noise_std=1e-3, seed=8))
+    assert np.array_equal(a.tau, b.tau)
+    assert not np.array_equal(a.tau, c.tau)
+
+
+def test_the_velocity_filter_cuts_the_torque_noise_of_a_noisy_velocity():
+    """qd noise 1e-3 rad/s: the derived low-pass (default) against none (0 Hz)."""
+    raw = rac.simulate(_short("panda_payload", 1.0, qd_noise_std=1e-3, velocity_cutoff=0.0)).metrics()
+    filt = rac.simulate(_short("panda_payload", 1.0, qd_noise_std=1e-3)).metrics()
+    assert filt["chattering"] < 0.5 * raw["chattering"]
+
+
+def test_a_joint_dropout_gives_a_safe_torque_and_the_fault_status():
+    sc = _short("panda_payload", 1.0, dropout_start=0.5, dropout_duration=0.02, dropout_joints=True)
+    r = rac.simulate(sc)
+    assert np.isfinite(r.tau).all() and not r.diverged
+    k = np.searchsorted(r.t, 0.505)
+    assert r.status[k] & rac._core.status.FAULT_NONFINITE
+    assert not r.status[np.searchsorted(r.t, 0.6)] & rac._core.status.FAULT_MASK  # and back after it
+
+
+@pytest.mark.parametrize("field,value", [("q_noise_std", -1.0), ("qd_noise_std", math.nan),
+                                         ("encoder_resolution", math.inf), ("delay_samples", -1),
+                                         ("velocity", "guess"), ("velocity_cutoff", -3.0)])
+def test_bad_sensor_fields_are_refused_naming_the_field(field, value):
+    sc = _short("panda_payload")
+    setattr(sc.sensor, field, value)
+    with pytest.raises((ValueError, TypeError), match=field):
+        sc.validate()
+
+
+def test_sensor_round_trips_through_toml(tmp_path):
+    sc = _short("ur5_pose", 0.3, q_noise_std=1e-5, qd_noise_std=1e-3, encoder_resolution=2 * math.pi / 2**20,
+                delay_samples=1, velocity_cutoff=55.0)
+    rac.save_scenario(sc, tmp_path / "s.toml")
+    back = rac.load_scenario(tmp_path / "s.toml")
+    assert back.sensor == sc.sensor
+    assert np.array_equal(rac.simulate(back).tau, rac.simulate(sc).tau)
