@@ -143,8 +143,10 @@ NOT_ON_TASK: dict[str, str] = {
     "payload": "it scales the two-link masses m1, m2 (on a chain use payload_mass [kg] and payload_time [s], "
                "e.g. the presets payload_none, payload_3kg, payload_4kg)",
     "disturbance": "the chain plant has no external joint torque T_d",
-    "encoder_resolution": "the chain loop measures q without quantisation (no encoder model)",
-    "delay_samples": "the chain loop has no measurement delay line",
+    "encoder_resolution": "the study's task runs vary the tip sensor only; the chain loop's encoder model is "
+                          "rac.Sensor(encoder_resolution=...) of a rac.Scenario, run with rac.simulate",
+    "delay_samples": "the study's task runs vary the tip sensor only; the chain loop's delay line is "
+                     "rac.Sensor(delay_samples=...) of a rac.Scenario, run with rac.simulate",
     "x_filter": "the X filters (rac/filters.hpp) complement a two-link camera with the FK of two link lengths",
 }
 

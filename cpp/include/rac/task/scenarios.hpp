@@ -20,7 +20,8 @@
 // Gains come from the nominal model and stated priors only, never from the truth:
 //   K_i = kappa * M_k,ii(q0) (UR5), or the full K = kappa * M_k(q0) (Panda: M far from
 //   diagonal), time constant 1/kappa
-//   payload prior: m in [0, 3 kg] (the Panda's rated payload; UR5: 5 kg), |c| box 0.15 m,
+//   payload prior: m in [-e m_N, rated + e m_N] (rated: the Panda's 3 kg, the UR5's 5 kg; the
+//   tip block carries the last link's own error too; default_gains.hpp), |c| box 0.15 m,
 //   inertia box; P_hat(0) = 0 (no payload assumed).
 //   load identifier priors (panda_payload): link scale errors std 0.5 (the stated 20 %,
 //   x 2.5), friction std 1 N m s/rad and 1 N m, payload mass std 3 kg with the same
@@ -73,6 +74,18 @@ inline JointVec<N> effort_or_default(const SerialChain<N>& c) {
   for (int i = 0; i < c.dof(); ++i)
     if (!std::isfinite(e[i])) e[i] = kDefaultEffort;
   return e;
+}
+
+/// The tip block's mass interval of rac/task/default_gains.hpp (the one rule): the block
+/// carries the payload and the last link's own error, so [-e m_N, rated + e m_N] with e =
+/// |1/nominal_scale - 1| and m_N the nominal last link's mass (a bound at the rated
+/// payload alone saturated inside the rated range: 3 kg on the Panda reached 1.013 mm).
+template <int N>
+inline void tip_block_mass_prior(double rated, const SerialChain<N>& nominal, double nominal_scale,
+                                 Eigen::Ref<Eigen::VectorXd> lo, Eigen::Ref<Eigen::VectorXd> hi) {
+  const double e = std::abs(1.0 / nominal_scale - 1.0), mN = nominal.parameters()[10 * (nominal.dof() - 1)];
+  lo[0] = -e * mN;
+  hi[0] = rated + e * mN;
 }
 
 /// Payload box prior: m in [0, m_max], h = m c with |c_i| <= c_max, I_ii in [0, I_max],
@@ -170,6 +183,7 @@ inline PandaPayloadScenario panda_payload_scenario() {
   c.P_hat0.setZero();
   c.projection = true;
   payload_box(3.0, 0.15, 0.1, c.P_min, c.P_max);
+  tip_block_mass_prior(3.0, truth.scaled(sc.nominal_scale), sc.nominal_scale, c.P_min, c.P_max);
   c.torque_limit = true;
   c.tau_max = effort_or_default(truth);
   c.singular_threshold = 0.005;
@@ -246,6 +260,7 @@ inline Ur5PoseScenario ur5_pose_scenario() {
   c.P_hat0.setZero();
   c.projection = true;
   payload_box(5.0, 0.15, 0.1, c.P_min, c.P_max);
+  tip_block_mass_prior(5.0, truth.scaled(sc.nominal_scale), sc.nominal_scale, c.P_min, c.P_max);
   c.torque_limit = true;
   c.tau_max = effort_or_default(truth);
   c.singular_threshold = 1e-4;
