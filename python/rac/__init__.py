@@ -62,6 +62,7 @@ from .arm_scenario import Friction, Payload, Sensor, TaskPath  # noqa: F401
 from .task_controller import TaskController  # noqa: F401
 from ._paths import cmake_dir, include_dir  # noqa: F401
 from .arm import Arm  # noqa: F401  (an N-joint arm from a URDF: rac.Arm.panda(), .ur5(), .two_link())
+from .urdf import InertiaWarning  # noqa: F401  (a URDF link loaded with a slightly non-physical inertia)
 from ._version import __version__  # noqa: F401
 from ._wrappers import (  # noqa: F401  (batched model functions, status as an IntFlag)
     coriolis_matrix,

@@ -43,6 +43,27 @@ ROBOTS_DIR = Path(__file__).resolve().parent / "data" / "robots"
 TWO_LINK_GRAVITY = (0.0, -9.8, 0.0)
 
 
+def _arg(x, name: str, kind: str = "real"):
+    """An argument converted in Python before it reaches a binding (whose own refusal is
+    pybind11's "incompatible function arguments"): ``kind`` "real" (int or float, not a
+    bool), "int" (an integer, not a bool) or "bool"; TypeError naming `name`."""
+    if isinstance(x, np.ndarray) and x.ndim == 0:
+        x = x[()]  # a 0-d array: its scalar
+    if kind == "bool":
+        if not isinstance(x, (bool, np.bool_)):
+            raise TypeError(f"{name} must be True or False (got {type(x).__name__} {x!r})")
+        return bool(x)
+    if isinstance(x, (bool, np.bool_)):
+        raise TypeError(f"{name} must be {'an integer' if kind == 'int' else 'a real number'}, not a bool")
+    if kind == "int":
+        if not isinstance(x, (int, np.integer)):
+            raise TypeError(f"{name} must be an integer (got {type(x).__name__} {x!r})")
+        return int(x)
+    if not isinstance(x, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name} must be a real number (got {type(x).__name__} {x!r})")
+    return float(x)
+
+
 def _skew(c: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -c[2], c[1]], [c[2], 0.0, -c[0]], [-c[1], c[0], 0.0]])
 
@@ -61,7 +82,7 @@ def payload_parameters(mass: float, com: Sequence[float] = (0.0, 0.0, 0.0),
     semi-definite. Returns ``[m, m c, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz]`` with
     I = inertia + m S(c)^T S(c).
     """
-    m = float(mass)
+    m = _arg(mass, "mass")
     if not (math.isfinite(m) and m > 0.0):
         raise ValueError(f"mass must be finite and > 0 (got {mass})")
     c = np.asarray(com, dtype=float)
@@ -161,18 +182,26 @@ class Arm:
 
     @classmethod
     def from_urdf(cls, path, base_link: str, tip_link: str, locked_joints: Optional[Mapping[str, float]] = None,
-                  gravity: Sequence[float] = (0.0, 0.0, -9.81)) -> "Arm":
+                  gravity: Sequence[float] = (0.0, 0.0, -9.81), fix_inertia: bool = False) -> "Arm":
         """The chain from `base_link` to `tip_link` of a URDF file (rules: :mod:`rac.urdf`).
 
         locked_joints: {joint name: position [rad or m]} of movable joints held fixed (in
         the chain, or on a branch such as a gripper's fingers); gravity [m/s^2] in the
         base_link frame. Defaults the URDF left open (missing effort or velocity limits:
         +inf; continuous joints: no position limits) are listed in :attr:`notes`.
+        A link whose principal moments break the triangle inequality by at most
+        ``rac.urdf.INERTIA_TOLERANCE`` (5 %) of the largest is loaded as given with a
+        :class:`rac.urdf.InertiaWarning` (and a note); ``fix_inertia=True`` loads the
+        nearest physical inertia instead (:func:`rac.urdf.nearest_physical_inertia`).
         """
-        arm = cls(load_urdf(path, base_link, tip_link, locked_joints, gravity))
+        if not isinstance(fix_inertia, (bool, np.bool_)):
+            raise TypeError(f"fix_inertia must be True or False (got {fix_inertia!r})")
+        arm = cls(load_urdf(path, base_link, tip_link, locked_joints, gravity, fix_inertia=bool(fix_inertia)))
         arm._source = {"urdf": str(path), "base": str(base_link), "tip": str(tip_link),
                        "locked": {str(k): float(v) for k, v in dict(locked_joints or {}).items()},
                        "gravity": [float(g) for g in gravity]}
+        if fix_inertia:
+            arm._source["fix_inertia"] = True
         return arm
 
     @classmethod
@@ -277,7 +306,8 @@ class Arm:
 
     @property
     def notes(self) -> tuple:
-        """Defaults the loader used (missing limits and the like), one sentence each."""
+        """Defaults the loader used (missing limits and the like) and links loaded with a
+        near-physical inertia (:class:`rac.urdf.InertiaWarning`), one sentence each."""
         return self._notes
 
     def description(self) -> dict:
@@ -352,7 +382,7 @@ class Arm:
     def friction_torque(self, qd, eps: float = 0.0) -> np.ndarray:
         """-damping qd - friction sgn(qd) (N,) [N m or N]; sgn smoothed as tanh(qd/eps) when
         eps > 0 [rad/s or m/s] (rac/chain/friction.hpp)."""
-        return self._chain.friction_torque(qd, eps)
+        return self._chain.friction_torque(qd, _arg(eps, "eps"))
 
     def limit_violations(self, q, qd=None, tau=None) -> List[str]:
         """The joints outside their position, velocity or effort limits, one sentence each
@@ -386,7 +416,9 @@ class Arm:
         """The identifiable (base) parameters: numeric column-pivoted QR of Y_sl stacked on
         `samples` seeded random states (rac/chain/base_parameters.hpp; computed once per
         argument set and cached). Panda: 43 of 70, UR5: 36 of 60."""
-        key = (int(samples), int(seed), float(tol))
+        key = (_arg(samples, "samples", "int"), _arg(seed, "seed", "int"), _arg(tol, "tol"))
+        if key[0] < 1 or not 0 <= key[1] < 2**32:
+            raise ValueError(f"samples must be >= 1 and seed in [0, 2^32) (got {samples}, {seed})")
         cache = self.__dict__.setdefault("_base_cache", {})
         if key not in cache:
             cache[key] = BaseParameterMap(self._chain.base_parameters(*key))
@@ -400,7 +432,10 @@ class Arm:
         dynamics by 'aba' or 'crba'. ``reset(q, qd)``, ``step(tau, tau_ext=None)`` -> status
         word (limits reported, never clamped), ``attach_payload(payload_parameters(...),
         t_attach)``, ``q``, ``qd``, ``qdd``, ``t``."""
-        return self._chain.plant(dt, substeps, coulomb_eps, friction, method)
+        if not isinstance(method, str):
+            raise TypeError(f"method must be 'aba' or 'crba' (got {type(method).__name__})")
+        return self._chain.plant(_arg(dt, "dt"), _arg(substeps, "substeps", "int"), _arg(coulomb_eps, "coulomb_eps"),
+                                 _arg(friction, "friction", "bool"), method)
 
     # --- copies with other parameters -----------------------------------------------------
 
@@ -428,8 +463,8 @@ class Arm:
         """A nominal copy: every link's mass times `mass` (centres of mass kept) and its
         rotational inertia about the centre of mass times `inertia` (default: `mass`, so
         that all 10 parameters scale together). Both factors finite and > 0."""
-        s_m = float(mass)
-        s_i = s_m if inertia is None else float(inertia)
+        s_m = _arg(mass, "mass")
+        s_i = s_m if inertia is None else _arg(inertia, "inertia")
         for name, s in (("mass", s_m), ("inertia", s_i)):
             if not (math.isfinite(s) and s > 0.0):
                 raise ValueError(f"{name} factor must be finite and > 0 (got {s})")

@@ -52,10 +52,13 @@ and the kinematic tree is walked with the rules below, producing a
   naming a missing link, a link with two parent joints or a cycle (a kinematic
   loop), ``base_link``/``tip_link`` missing or ``tip_link`` not below
   ``base_link``, a floating/planar/mimic/zero-axis joint in the chain, an unlocked
-  movable joint on a branch, a negative or non-finite mass, a rotational inertia
-  about the centre of mass that is not symmetric positive semi-definite or breaks
-  the triangle inequality (I_a + I_b >= I_c of the principal moments), a link with
-  zero mass but a non-zero inertia, limits with lower > upper, negative velocity,
+  movable joint on a branch, a non-finite ``<origin>`` (naming the joint), a negative
+  or non-finite mass, a rotational inertia about the centre of mass that is not
+  symmetric positive semi-definite or breaks the triangle inequality (I_a + I_b >= I_c
+  of the principal moments) by more than ``INERTIA_TOLERANCE`` (5 %) of its largest
+  moment, a link with zero mass but a non-zero inertia, a locked value that is not a
+  real number (``True`` included: a TypeError), outside the joint's limits, or that
+  puts a mimic joint following it outside that joint's limits, limits with lower > upper, negative velocity,
   effort, damping or friction, and a joint count outside 1..7 (the sizes the
   bindings instantiate). A URDF link of mass exactly zero and inertia exactly zero
   (a pure frame, such as ``panda_link8`` or ``tool0``) is allowed where it is merged
@@ -63,6 +66,17 @@ and the kinematic tree is walked with the rules below, producing a
   (``SerialChain`` needs m > 0 per link; Pinocchio would accept it). A point mass
   (zero rotational inertia) is allowed; whether the assembled mass matrix is
   positive definite is checked by :class:`rac.Arm`.
+* Near-physical inertias. Makers' URDFs are often slightly off: a link whose principal
+  moments break the triangle inequality by at most ``INERTIA_TOLERANCE`` (5 %) of the
+  largest moment (Pinocchio loads such files) is loaded as given, with an
+  :class:`InertiaWarning` naming the link and the margin, the same sentence in
+  ``ChainDescription.notes``, and ``ChainDescription.inertia_tolerance`` set so that
+  the C++ model accepts it (``rac::ChainDescription::inertia_tolerance``; 0, strict, by
+  default for C++ users). With ``fix_inertia=True`` such a link gets the nearest
+  physical inertia instead: its principal moments (I_1, I_2, I_3), I_3 the largest,
+  projected onto the plane I_1 + I_2 = I_3 (each of I_1, I_2 raised and I_3 lowered by
+  v / 3, v = I_3 - I_1 - I_2: the closest point in the Frobenius norm), the principal
+  axes, the mass and the centre of mass kept; the note then states the change.
 * Cost. The tree walk (loop check, path, merged bodies) is linear in the number of
   links and uses no recursion: thousands of fixed joints in a row (in the chain or
   below ``tip_link``) load.
@@ -75,15 +89,27 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from dataclasses import dataclass, field
 from typing import Dict, List, Mapping, Optional, Sequence
 
 import numpy as np
 
-__all__ = ["JointDescription", "ChainDescription", "load_urdf", "MAX_DOF", "MIN_DOF"]
+__all__ = ["JointDescription", "ChainDescription", "load_urdf", "MAX_DOF", "MIN_DOF", "INERTIA_TOLERANCE",
+           "InertiaWarning", "nearest_physical_inertia"]
 
 MIN_DOF = 1
 MAX_DOF = 12  # rac::kMaxJoints (cpp/include/rac/joint_count.hpp): one binding for 1 to 12 joints
+
+#: Largest violation of the triangle inequality of a link's principal moments that is loaded
+#: (with an InertiaWarning), as a fraction of the largest moment; more is refused.
+INERTIA_TOLERANCE = 0.05
+
+
+class InertiaWarning(RuntimeWarning):
+    """A link's inertia breaks the triangle inequality by a little (at most
+    ``INERTIA_TOLERANCE``): loaded as given, or corrected with ``fix_inertia=True``."""
+
 
 _MOVABLE = ("revolute", "continuous", "prismatic")
 _KNOWN = _MOVABLE + ("fixed", "floating", "planar")
@@ -127,6 +153,7 @@ class ChainDescription:
     tip: np.ndarray = field(default_factory=lambda: np.eye(4))  # (4, 4) tip frame in F_N
     gravity: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, -9.81]))  # [m/s^2], base frame
     notes: List[str] = field(default_factory=list)  # defaults the loader used
+    inertia_tolerance: float = 0.0  # triangle-inequality slack the C++ model accepts (module docstring)
 
     @property
     def dof(self) -> int:
@@ -137,7 +164,7 @@ class ChainDescription:
         return {
             "name": self.name, "base_link": self.base_link, "tip_link": self.tip_link,
             "joints": [j.to_dict() for j in self.joints], "tip": np.array(self.tip, dtype=float),
-            "gravity": np.array(self.gravity, dtype=float),
+            "gravity": np.array(self.gravity, dtype=float), "inertia_tolerance": float(self.inertia_tolerance),
         }
 
 
@@ -184,11 +211,28 @@ def _link_parameters(T: np.ndarray, mass: float, com: np.ndarray, I_c: np.ndarra
     return np.array([mass, h[0], h[1], h[2], I[0, 0], I[0, 1], I[1, 1], I[0, 2], I[1, 2], I[2, 2]])
 
 
-def _check_link_inertia(link) -> tuple:
-    """(mass, com 4x4, I_c 3x3) of a link, validated; ValueError naming the link."""
+def nearest_physical_inertia(I_c) -> np.ndarray:
+    """The rotational inertia nearest to the symmetric positive semi-definite (3, 3) `I_c`
+    (Frobenius norm) whose principal moments obey the triangle inequality, with the same
+    principal axes: the largest moment lowered and the two others raised by a third of
+    the violation each (module docstring). `I_c` itself when it obeys it."""
+    I_c = np.asarray(I_c, dtype=float)
+    eig, V = np.linalg.eigh(0.5 * (I_c + I_c.T))
+    v = eig[2] - eig[0] - eig[1]
+    if not v > 0.0:
+        return I_c.copy()
+    eig = eig + (v / 3.0) * np.array([1.0, 1.0, -1.0])
+    out = (V * eig) @ V.T
+    return 0.5 * (out + out.T)
+
+
+def _check_link_inertia(link, fix: bool = False) -> tuple:
+    """(mass, com 4x4, I_c 3x3, note or None) of a link, validated; ValueError naming the link.
+    A triangle inequality broken by at most INERTIA_TOLERANCE of the largest moment gives a
+    note (and, with `fix`, the nearest physical inertia)."""
     inertial = link.inertial
     if inertial is None:
-        return 0.0, np.eye(4), np.zeros((3, 3))
+        return 0.0, np.eye(4), np.zeros((3, 3)), None
     mass = 0.0 if inertial.mass is None else float(inertial.mass)
     com = np.eye(4) if inertial.origin is None else np.asarray(inertial.origin, dtype=float)
     I_c = np.zeros((3, 3)) if inertial.inertia is None else np.asarray(inertial.inertia, dtype=float)
@@ -201,17 +245,29 @@ def _check_link_inertia(link) -> tuple:
         if np.any(I_c != 0.0):
             raise ValueError(f"{where}: mass is 0 but the rotational inertia is not (a massless link "
                              "must have zero inertia)")
-        return mass, com, I_c
+        return mass, com, I_c, None
     eig = np.linalg.eigvalsh(I_c)
     scale = max(float(np.abs(eig).max()), 1e-300)
     tol = 1e-12 * scale
     if eig[0] < -tol:
         raise ValueError(f"{where}: rotational inertia is not positive semi-definite "
                          f"(principal moments {eig.tolist()})")
-    if eig[0] + eig[1] < eig[2] - tol:
-        raise ValueError(f"{where}: rotational inertia breaks the triangle inequality "
-                         f"I1 + I2 >= I3 (principal moments {eig.tolist()}): not a physical body")
-    return mass, com, I_c
+    if eig[0] + eig[1] >= eig[2] - tol:
+        return mass, com, I_c, None
+    margin = (eig[2] - eig[0] - eig[1]) / eig[2]
+    text = (f"{where}: principal moments {eig.tolist()} break the triangle inequality I1 + I2 >= I3 by "
+            f"{100 * margin:.3g} % of I3")
+    if margin > INERTIA_TOLERANCE:
+        raise ValueError(f"{text}, more than the {100 * INERTIA_TOLERANCE:g} % rac.urdf.INERTIA_TOLERANCE "
+                         "accepts: not a physical body")
+    if not fix:
+        return mass, com, I_c, (f"{text} (at most {100 * INERTIA_TOLERANCE:g} % is accepted): loaded as given; "
+                                "fix_inertia=True loads the nearest physical inertia")
+    fixed = nearest_physical_inertia(I_c)
+    new = np.linalg.eigvalsh(fixed)
+    return mass, com, fixed, (f"{text}: fix_inertia=True replaced them by the nearest physical moments "
+                              f"{new.tolist()} (principal axes, mass and centre of mass kept; change "
+                              f"{np.linalg.norm(fixed - I_c):.3g} kg m^2, Frobenius)")
 
 
 def _float_or(value, default: float) -> float:
@@ -419,6 +475,8 @@ def _origin(el: Optional[_Element]) -> Optional[np.ndarray]:
         return None
     xyz = _vector3(el, "xyz", "0 0 0")
     rpy = _vector3(el, "rpy", "0 0 0")
+    if not (np.all(np.isfinite(xyz)) and np.all(np.isfinite(rpy))):
+        return np.full((4, 4), math.nan)  # refused by the caller, which names the joint or link
     T = _I4.copy()
     T[:3, 3] = xyz[:3]
     M = np.dot(_I4, T)
@@ -491,7 +549,11 @@ class _Joint:
             if r is None:
                 raise _Bad(el, f"joint '{self.name}' has no <{role}>")
             setattr(self, role, _required(r, "link"))
-        self.origin = _origin(el.find("origin"))
+        o = el.find("origin")
+        self.origin = _origin(o)
+        if self.origin is not None and not np.all(np.isfinite(self.origin)):
+            raise _Bad(o, f"joint '{self.name}': <origin xyz=\"{o.get('xyz', '0 0 0')}\" "
+                          f"rpy=\"{o.get('rpy', '0 0 0')}\"> is not finite")
         a = el.find("axis")
         self.axis = np.array([1.0, 0, 0]) if a is None else _vector3(a, "xyz", "1 0 0")
         sub = {t: el.find(t) for t in ("limit", "dynamics", "mimic")}
@@ -517,13 +579,17 @@ class _Robot:
 
 
 def load_urdf(path, base_link: str, tip_link: str, locked_joints: Optional[Mapping[str, float]] = None,
-              gravity: Sequence[float] = (0.0, 0.0, -9.81)) -> ChainDescription:
+              gravity: Sequence[float] = (0.0, 0.0, -9.81), fix_inertia: bool = False) -> ChainDescription:
     """Read the serial chain from `base_link` to `tip_link` of the URDF at `path`.
 
     locked_joints: {joint name: position [rad or m]} of movable joints to treat as fixed
     (inside the chain or on a branch). gravity: the gravitational acceleration in the
-    frame of `base_link` [m/s^2]. Returns a :class:`ChainDescription`; raises ValueError
-    naming the offending element (module docstring), FileNotFoundError for a missing file.
+    frame of `base_link` [m/s^2]. fix_inertia: give a link whose inertia breaks the
+    triangle inequality by at most ``INERTIA_TOLERANCE`` the nearest physical inertia
+    instead of loading it as given (either way an :class:`InertiaWarning` and a note).
+    Returns a :class:`ChainDescription`; raises ValueError naming the offending element
+    (module docstring), TypeError for locked_joints that is not a mapping or a locked
+    value that is not a real number, FileNotFoundError for a missing file.
     """
     path = os.fspath(path)
     if not os.path.isfile(path):
@@ -532,7 +598,7 @@ def load_urdf(path, base_link: str, tip_link: str, locked_joints: Optional[Mappi
     g = np.asarray(gravity, dtype=float)
     if g.shape != (3,) or not np.all(np.isfinite(g)):
         raise ValueError(f"gravity must be 3 finite numbers (got {gravity!r})")
-    locked: Dict[str, float] = {} if locked_joints is None else {str(k): v for k, v in dict(locked_joints).items()}
+    locked = _locked_mapping(locked_joints)
 
     # --- the tree: names, references, one parent per link, no cycle ---------------------
     links: Dict[str, object] = {}
@@ -587,6 +653,8 @@ def load_urdf(path, base_link: str, tip_link: str, locked_joints: Optional[Mappi
         if j.type not in _MOVABLE:
             raise ValueError(f"locked_joints: joint '{name}' is {j.type}; only revolute, continuous and "
                              "prismatic joints can be locked")
+        if isinstance(value, (bool, np.bool_)):
+            raise TypeError(f"locked_joints['{name}'] must be a position in rad or m, not a bool (got {value!r})")
         try:
             value = float(value)
         except (TypeError, ValueError):
@@ -599,7 +667,12 @@ def load_urdf(path, base_link: str, tip_link: str, locked_joints: Optional[Mappi
         if j.mimic is not None and j.name not in locked and j.mimic.joint in locked and j.type in _MOVABLE:
             mult = _float_or(j.mimic.multiplier, 1.0)
             off = _float_or(j.mimic.offset, 0.0)
-            locked[j.name] = mult * locked[j.mimic.joint] + off
+            value = mult * locked[j.mimic.joint] + off
+            lo, hi = limits_of(j)
+            if not math.isfinite(value) or not (lo <= value <= hi):
+                raise ValueError(f"locked_joints['{j.mimic.joint}'] = {locked[j.mimic.joint]} puts mimic joint "
+                                 f"'{j.name}' ({mult:g} x + {off:g}) at {value}, outside its limits [{lo}, {hi}]")
+            locked[j.name] = value
 
     def axis_of(j) -> np.ndarray:
         a = np.asarray(j.axis if j.axis is not None else (1.0, 0.0, 0.0), dtype=float)
@@ -646,6 +719,7 @@ def load_urdf(path, base_link: str, tip_link: str, locked_joints: Optional[Mappi
     moving_names = {j.name for j in moving}
 
     notes: List[str] = []
+    inertia_notes: Dict[str, str] = {}  # link -> note of a near-physical inertia (each link once)
 
     # --- bodies rigidly attached to each moving link --------------------------------------
     def collect(link_name: str) -> np.ndarray:
@@ -657,7 +731,9 @@ def load_urdf(path, base_link: str, tip_link: str, locked_joints: Optional[Mappi
         while stack:
             item, T = stack.pop()
             if isinstance(item, str):
-                mass, com, I_c = _check_link_inertia(links[item])
+                mass, com, I_c, note = _check_link_inertia(links[item], fix_inertia)
+                if note is not None:
+                    inertia_notes.setdefault(item, note)
                 if mass != 0.0:
                     acc = acc + _link_parameters(T, mass, com, I_c)
                 stack.extend((cj, T) for cj in reversed(children[item]))
@@ -743,6 +819,24 @@ def load_urdf(path, base_link: str, tip_link: str, locked_joints: Optional[Mappi
         for name in off_path:
             if joints[name].parent not in below_first:
                 notes.append(f"locked joint '{name}' moves no body of the chain (it hangs on the base)")
+    for note in inertia_notes.values():
+        warnings.warn(f"{path}: {note}", InertiaWarning, stacklevel=3)
+    notes.extend(inertia_notes.values())
+    kept = bool(inertia_notes) and not fix_inertia  # near-physical links loaded as given
     return ChainDescription(name=robot.name, base_link=base_link, tip_link=tip_link, joints=descs, tip=tip,
-                            gravity=g, notes=notes)
+                            gravity=g, notes=notes, inertia_tolerance=INERTIA_TOLERANCE if kept else 0.0)
+
+
+def _locked_mapping(locked_joints) -> Dict[str, object]:
+    """{name: value} of `locked_joints` (None: none); TypeError for anything but a mapping
+    (a list of names, or one name, would otherwise be read pair by pair, character by character)."""
+    if locked_joints is None:
+        return {}
+    if not isinstance(locked_joints, Mapping):
+        raise TypeError(f"locked_joints must be a mapping {{joint name: position}}, e.g. {{'j2': 0.0}} (got "
+                        f"{type(locked_joints).__name__} {locked_joints!r})")
+    for k in locked_joints:
+        if not isinstance(k, str):
+            raise TypeError(f"locked_joints: joint names must be strings (got {k!r})")
+    return dict(locked_joints)
 

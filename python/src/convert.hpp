@@ -69,10 +69,11 @@ inline rac::Transform read_transform(py::handle obj, const std::string& name) {
     for (int j = 0; j < 3; ++j) T.R(i, j) = d[4 * i + j];
     T.p[i] = d[4 * i + 3];
   }
+  for (int k = 0; k < 16; ++k)  // a NaN anywhere is named as such, not as a bad last row
+    if (!std::isfinite(d[k])) throw py::value_error(name + " must be finite (entry [" + std::to_string(k / 4) + ", " +
+                                                    std::to_string(k % 4) + "] is " + std::to_string(d[k]) + ")");
   if (!(d[12] == 0.0 && d[13] == 0.0 && d[14] == 0.0 && d[15] == 1.0))
     throw py::value_error(name + " must be homogeneous (last row 0 0 0 1)");
-  check_finite(T.R, name);
-  check_finite(T.p, name);
   return T;
 }
 
@@ -115,6 +116,7 @@ inline rac::ChainDescription description_from_dict(const py::dict& d) {
   c.tip_link = get_or<std::string>(d, "tip_link", "", w);
   if (d.contains("tip")) c.tip = read_transform(d["tip"], w + ".tip");
   if (d.contains("gravity")) c.gravity = read_vec<3>(d["gravity"], w + ".gravity");
+  c.inertia_tolerance = get_num(d, "inertia_tolerance", c.inertia_tolerance, w);
   if (!d.contains("joints")) throw py::value_error(w + ".joints is missing");
   py::list joints;
   try {
@@ -177,6 +179,7 @@ inline py::dict description_to_dict(const rac::ChainDescription& c) {
   d["joints"] = joints;
   d["tip"] = transform_array(c.tip);
   d["gravity"] = out(c.gravity);
+  d["inertia_tolerance"] = c.inertia_tolerance;
   return d;
 }
 

@@ -61,6 +61,13 @@ struct ChainDescription {
   std::vector<JointDescription> joints;        ///< base to tip, moving joints only
   Transform tip;                               ///< tip frame in F_N
   Eigen::Vector3d gravity = Eigen::Vector3d(0.0, 0.0, -9.81);
+  /// Slack of the physical-consistency check of every link (rac/chain/model.hpp): a body
+  /// whose principal moments about its centre of mass break the triangle inequality
+  /// I_a + I_b >= I_c by at most this fraction of its largest moment is accepted. 0
+  /// (default): strict. Makers' URDFs are often off by a fraction of a percent (Python's
+  /// rac.Arm.from_urdf accepts up to 5 % with a warning, or corrects with fix_inertia=True);
+  /// in [0, 1). A negative mass or a moment below 0 is refused whatever its value.
+  double inertia_tolerance = 0.0;
 };
 
 }  // namespace rac

@@ -16,11 +16,14 @@
 //   the rotational inertia about the CoM, I_c = I_o - m S(c)^T S(c), positive
 //   semidefinite, and the pseudo-inertia positive semidefinite (the triangle
 //   inequalities I_c,xx <= I_c,yy + I_c,zz, ... : physical consistency), each to a
-//   tolerance of 1e-12 (1 + tr I_o); semidefinite rather than definite so that point
+//   tolerance of 1e-12 (1 + tr I_o), the triangle inequalities also to
+//   ChainDescription.inertia_tolerance x the largest principal moment (default 0; in [0, 1));
+//   semidefinite rather than definite so that point
 //   masses (the paper's two-link arm) are admitted; lower <= upper (not NaN);
 //   velocity > 0, effort > 0; damping, friction finite >= 0; gravity finite.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <sstream>
@@ -60,7 +63,9 @@ inline void check_transform(const Transform& T, const std::string& where) {
 }
 
 /// Physical consistency of 10 parameters (see the header comment); throws naming `where`.
-inline void check_inertia(const Params10& pi, const std::string& where) {
+/// `triangle_slack`: the triangle inequalities of the principal moments about the centre
+/// of mass may fail by this fraction of the largest moment (ChainDescription.inertia_tolerance).
+inline void check_inertia(const Params10& pi, const std::string& where, double triangle_slack = 0.0) {
   if (!pi.allFinite()) throw std::invalid_argument(where + ": inertia parameters must be finite");
   if (!(pi[0] > 0.0)) throw std::invalid_argument(where + ": mass must be > 0 (got " + num(pi[0]) + ")");
   const spatial::Inertia I = spatial::from_parameters(pi);
@@ -74,10 +79,16 @@ inline void check_inertia(const Params10& pi, const std::string& where) {
                                 "semidefinite (smallest eigenvalue " + num(es.eigenvalues().minCoeff()) + ")");
   const Eigen::Matrix3d Sigma = 0.5 * Ic.trace() * Eigen::Matrix3d::Identity() - Ic;
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> ps(Sigma, Eigen::EigenvaluesOnly);
-  if (!(ps.eigenvalues().minCoeff() >= -tol))
+  // lambda_min(Sigma) = (I_a + I_b - I_c) / 2 for the largest principal moment I_c
+  const double slack = 0.5 * triangle_slack * std::max(es.eigenvalues().maxCoeff(), 0.0);
+  if (!(ps.eigenvalues().minCoeff() >= -tol - slack))
     throw std::invalid_argument(where + ": pseudo-inertia must be positive semidefinite (the principal moments "
                                 "about the centre of mass violate the triangle inequality by " +
-                                num(-ps.eigenvalues().minCoeff()) + ")");
+                                num(-2.0 * ps.eigenvalues().minCoeff()) + " kg m^2, " +
+                                num(-200.0 * ps.eigenvalues().minCoeff() /
+                                    std::max(es.eigenvalues().maxCoeff(), 1e-300)) +
+                                " % of the largest moment; accepted: " + num(100.0 * triangle_slack) +
+                                " %, ChainDescription.inertia_tolerance)");
 }
 
 }  // namespace chain_detail
@@ -105,6 +116,9 @@ inline ChainDescription validated(const ChainDescription& d, int n_expected) {
   if (static_cast<int>(d.joints.size()) != n_expected)
     throw std::invalid_argument("ChainDescription '" + d.name + "' has " + std::to_string(d.joints.size()) +
                                 " moving joints, the chain type expects N = " + std::to_string(n_expected));
+  if (!std::isfinite(d.inertia_tolerance) || !(d.inertia_tolerance >= 0.0) || !(d.inertia_tolerance < 1.0))
+    throw std::invalid_argument("ChainDescription.inertia_tolerance must be in [0, 1) (got " +
+                                num(d.inertia_tolerance) + ")");
   ChainDescription out = d;
   for (std::size_t i = 0; i < d.joints.size(); ++i) {
     const JointDescription& j = d.joints[i];
@@ -115,7 +129,7 @@ inline ChainDescription validated(const ChainDescription& d, int n_expected) {
     if (!j.axis.allFinite() || !(std::abs(j.axis.norm() - 1.0) <= 1e-6))
       throw std::invalid_argument(w + ".axis must be a finite unit vector (|axis| = " + num(j.axis.norm()) + ")");
     out.joints[i].axis = j.axis.normalized();
-    check_inertia(j.inertia, w + ".inertia");
+    check_inertia(j.inertia, w + ".inertia", d.inertia_tolerance);
     if (std::isnan(j.lower) || std::isnan(j.upper) || !(j.lower <= j.upper))
       throw std::invalid_argument(w + ": position limits need lower <= upper (got " + num(j.lower) + ", " +
                                   num(j.upper) + ")");
