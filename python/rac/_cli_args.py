@@ -136,10 +136,20 @@ def log_bytes(rows: int, joints: int = 2, task: int = 2, params: int = 5) -> int
 
 
 def check_run_size(sc, option: str = "--duration") -> str | None:
-    """None if the scenario's run fits `LOG_BUDGET_BYTES`, else one line saying why not."""
+    """None if the scenario's run fits its log budget (`LOG_BUDGET_BYTES` for a two-link
+    run; an N-joint arm's ``max_log_bytes``, counted by its ``log_bytes()``), else one line
+    saying why not."""
+    from .arm_scenario import ArmScenario
+
     try:
         rows = sc.log_rows()
-    except (ValueError, OverflowError) as exc:
+        if isinstance(sc, ArmScenario):
+            need, budget = sc.log_bytes(), float(sc.max_log_bytes)
+            if need > budget:
+                return (f"{option} {sc.duration:g} s needs a {need / 2**30:.1f} GiB log on {sc.arm.name} "
+                        f"(budget {budget / 2**30:.3g} GiB, the scenario's max_log_bytes): shorten the run")
+            return None
+    except (ValueError, TypeError, OverflowError) as exc:
         return f"{option}: {exc}"
     need = log_bytes(rows, len(sc.q0))
     if need > LOG_BUDGET_BYTES:

@@ -224,7 +224,7 @@ def _arm_from_source(src: dict, base_dir: Optional[_FsPath] = None):
             if k not in src:
                 raise ValueError(f"arm.{k} is missing (the URDF link names of the chain's base and tip)")
         return Arm.from_urdf(p, src["base"], src["tip"], src.get("locked") or None,
-                             tuple(src.get("gravity", (0.0, 0.0, -9.81))))
+                             tuple(src.get("gravity", (0.0, 0.0, -9.81))), fix_inertia=src.get("fix_inertia", False))
     if "description" in src:
         return Arm(src["description"])
     raise ValueError("arm must name a shipped robot (robot = \"panda\"), a URDF (urdf, base, tip) or give a description")
@@ -278,8 +278,14 @@ class ArmScenario:
         self.max_joint_speed = max_joint_speed
         self.unknown = unknown
 
-    #: Every period is logged on an N-joint arm (the two-link loop can decimate).
+    #: Every period is logged on an N-joint arm (the two-link loop can decimate): any other
+    #: value is refused by :meth:`validate` rather than ignored.
     log_every = 1
+    #: Memory budget of the run's log [bytes] (4 GiB, as the two-link ``Scenario.max_log_bytes``):
+    #: :meth:`validate` refuses a run whose :meth:`log_bytes` is larger, before anything is
+    #: allocated; raise it on the scenario (``sc.max_log_bytes = 16 * 2**30``) for a longer run
+    #: (not saved in scenario files).
+    max_log_bytes = float(4 << 30)
 
     def steps(self) -> int:
         """Controller periods of the run."""
@@ -291,11 +297,25 @@ class ArmScenario:
         return self.steps() + 1
 
     def log_bytes(self) -> int:
-        """Bytes of the run's log: t, status, q, qd, tau (N each), the tip's p, p_d, e_p, e_o
-        (3 each), the estimate and the identifier's payload."""
+        """Bytes of the run's log (the C++ ChainTaskLog): per row t, q, qd, tau (N each), the
+        tip's p, p_d, e_p, e_o (3 each), the estimate and the identifier's payload as doubles,
+        and the status word (4 bytes)."""
         n = self.arm.dof
         p = 10 if self.unknown == "payload" else (10 * n if self.unknown == "all_links" else 10 + n - 1)
-        return self.log_rows() * 8 * (2 + 3 * n + 12 + p + (10 if self.identify else 0))
+        return self.log_rows() * (8 * (1 + 3 * n + 12 + p + (10 if self.identify else 0)) + 4)
+
+    def check_log_budget(self, hint: str = "shorten the run, or raise max_log_bytes") -> None:
+        """ValueError unless the run's log fits :attr:`max_log_bytes` (and :attr:`log_every` is 1):
+        the one rule of every scenario, checked before anything is allocated."""
+        if isinstance(self.log_every, bool) or self.log_every != 1:
+            raise ValueError(f"log_every: a run on an N-joint arm logs every period (got {self.log_every!r}); "
+                             "set it to 1 and shorten the duration (or raise max_log_bytes) instead")
+        budget = _real(self.max_log_bytes, "max_log_bytes", 0.0, lo_open=True)
+        need, rows = self.log_bytes(), self.log_rows()
+        if need > budget:
+            raise ValueError(f"duration {self.duration:g} s at dt {self.dt:g} s asks for a log of {rows:.6g} rows x "
+                             f"{need // rows} B = {need / 2**30:.3g} GiB, above the scenario's max_log_bytes = "
+                             f"{budget / 2**30:.3g} GiB ({hint})")
 
     # ---- what the C++ loop reads ---------------------------------------------------------
 
@@ -335,11 +355,7 @@ class ArmScenario:
         duration = _real(self.duration, "duration", 0.0, lo_open=True)
         if duration < dt:
             raise ValueError(f"duration must be at least one period dt = {dt:g} s (got {duration:g})")
-        from ._cli_args import LOG_BUDGET_BYTES
-
-        if self.log_bytes() > LOG_BUDGET_BYTES:
-            raise ValueError(f"duration {duration:g} s at dt {dt:g} s needs a {self.log_bytes() / 2**30:.1f} GiB log "
-                             f"(budget {LOG_BUDGET_BYTES / 2**30:.0f} GiB): shorten the run")
+        self.check_log_budget()
         ctrl = dict(self.controller)
         ctrl["dt"] = dt
         ident = dict(self.identifier)

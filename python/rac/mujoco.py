@@ -764,6 +764,9 @@ def simulate_task_mujoco(name="panda_payload", duration: float | None = None,
     if not isinstance(sc, ArmScenario):
         raise TypeError(f"simulate_task_mujoco takes a scenario on an N-joint arm (got {type(sc).__name__})")
     name = sc.name
+    if duration is not None:  # through the scenario, so that its validation (the log budget) sees it
+        sc = sc.copy()
+        sc.duration = duration
     loop = _core.task_loop(sc.to_spec())
     plant = MujocoChainPlant(loop, friction_in_stages=friction_in_stages, urdf=_urdf_of(sc.arm))
     n, dt = plant.n, float(loop.dt)

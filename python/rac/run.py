@@ -142,7 +142,7 @@ def report_task_scenarios(names, out, duration: Optional[float] = None, mujoco: 
     from . import plots_task
 
     out = Path(out)
-    (out / "figures").mkdir(parents=True, exist_ok=True)
+    (out / "figures" if figures else out).mkdir(parents=True, exist_ok=True)
     rows = {}
     for n in names:
         runs = [simulate(n, duration=duration)]

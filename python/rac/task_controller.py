@@ -14,6 +14,7 @@ from typing import Optional
 import numpy as np
 
 from . import _core
+from .arm import _arg
 from .arm_scenario import ArmScenario
 
 __all__ = ["TaskController"]
@@ -73,19 +74,19 @@ class TaskController:
         if p_d is None:
             if t is None:
                 raise ValueError("step needs the time t [s] (the scenario's reference) or p_d, p_d_dot, p_d_ddot")
-            return self._loop.step(q, qd, float(t), x)
+            return self._loop.step(q, qd, _arg(t, "t"), x)
         if p_d_dot is None or p_d_ddot is None:
             raise ValueError("an explicit reference needs p_d, p_d_dot and p_d_ddot")
         return self._loop.step_reference(q, qd, p_d, p_d_dot, p_d_ddot, R_d, omega_d, omega_d_dot, x,
-                                         0.0 if t is None else float(t))
+                                         0.0 if t is None else _arg(t, "t"))
 
     def step_into(self, tau_out: np.ndarray, q, qd, t: float, x=None) -> int:
         """:meth:`step` writing tau into ``tau_out`` (float64, shape (N,)); returns the status word."""
-        return self._loop.step_into(tau_out, q, qd, float(t), x)
+        return self._loop.step_into(tau_out, q, qd, _arg(t, "t"), x)
 
     def reference(self, t: float) -> dict:
         """The scenario's reference at t: p, p_dot, p_ddot [m, m/s, m/s^2], R, omega, omega_dot."""
-        return self._loop.reference(float(t))
+        return self._loop.reference(_arg(t, "t"))
 
     def output(self) -> dict:
         """Diagnostics of the last step: tau, status, e, e_dot, Z_x, Z_q, q_dot_p, q_ddot_p, u_a, u_r, rho, ..."""

@@ -323,17 +323,27 @@ def simulate_task(name: str = "panda_payload", duration: Optional[float] = None,
         raise ValueError(f"scenario must be one of {', '.join(TASK_SCENARIOS)} (got {name!r})")
     from .scenarios import scenario
 
+    from .arm import _arg
+
     sc = scenario(name)  # the registry's rac.Scenario; the overrides below are edits of it
+    # each override converted here (TypeError naming it), not by a binding
     if duration is not None:
-        sc.duration = duration
+        sc.duration = _arg(duration, "duration")
     if identify is not None:
-        sc.identify = bool(identify)
+        sc.identify = _arg(identify, "identify", "bool")
     if law is not None:
+        if not isinstance(law, str):
+            raise TypeError(f"law must be a law's name, a str (got {type(law).__name__} {law!r})")
         sc.controller["law"] = law
     if nominal_scale is not None:
-        sc.nominal_scale = nominal_scale
+        sc.nominal_scale = nominal_scale if np.ndim(nominal_scale) else _arg(nominal_scale, "nominal_scale")
+    if label is not None and not isinstance(label, str):
+        raise TypeError(f"label must be a str (got {type(label).__name__})")
+    if payload_time is not None:
+        payload_time = _arg(payload_time, "payload_time")
     if payload_mass is not None:
-        if not (isinstance(payload_mass, (int, float)) and math.isfinite(payload_mass) and payload_mass >= 0.0):
+        payload_mass = _arg(payload_mass, "payload_mass")
+        if not (math.isfinite(payload_mass) and payload_mass >= 0.0):
             raise ValueError(f"payload_mass must be finite and >= 0 kg (got {payload_mass!r})")
         if payload_mass == 0.0:
             sc.payload = None

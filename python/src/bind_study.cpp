@@ -21,6 +21,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <exception>
 #include <limits>
@@ -118,6 +119,25 @@ inline void pd_gains_matched(ChainTaskScenario<N, TaskT>& sc) {
   c.Kp = c.alpha * c.Kd;
 }
 
+/// The one budget of a run's log (rac::Scenario::max_log_bytes' default, 4 GiB; Python's
+/// ArmScenario.max_log_bytes): the ChainTaskLog of a run of `duration` at `dt` on `dof`
+/// joints (t, q, qd, tau, p, p_d, e_p, e_o, P_hat, the identifier's payload, the status
+/// word per row) must fit it; refused before anything is allocated (std::invalid_argument).
+inline void check_task_log_budget(double duration, double dt, int dof, Unknown unknown, bool identify) {
+  const double budget = Scenario{}.max_log_bytes;
+  const int P = unknown == Unknown::payload ? 10 : unknown == Unknown::all_links ? 10 * dof : 10 + dof - 1;
+  const double row = 8.0 * (1 + 3 * dof + 12 + P + (identify ? 10 : 0)) + 4.0;
+  const double rows = std::round(duration / dt) + 1.0;
+  if (!(rows * row <= budget)) {
+    char b[320];
+    std::snprintf(b, sizeof b,
+                  "TaskStudySpec.duration %.6g s at dt %.6g s asks for a log of %.6g rows x %.0f B = %.3g GiB, "
+                  "above the %.3g GiB budget of a run's log (shorten the duration)",
+                  duration, dt, rows, row, rows * row / 1073741824.0, budget / 1073741824.0);
+    throw std::invalid_argument(b);
+  }
+}
+
 /// The scenario `s.scenario` with the spec applied (validates the spec). The law's
 /// gains: proposed, computed_torque, adaptive and robust keep every gain of the
 /// scenario (set from the nominal model and the stated priors, scenarios.hpp);
@@ -161,6 +181,7 @@ inline Sc task_study_scenario(Sc sc, const TaskStudySpec& s) {
   if (std::isfinite(s.alpha)) c.alpha = s.alpha;
   if (std::isfinite(s.boundary_layer)) c.boundary_layer = s.boundary_layer;
   sc.validate();
+  check_task_log_budget(sc.duration, c.dt, sc.dof(), sc.unknown, sc.identify);
   return sc;
 }
 

@@ -105,6 +105,10 @@ struct Scenario {
     // What the run asks for, counted in double before any integer conversion (steps()
     // would overflow for dt = 1e-300).
     const double steps_d = std::round(duration / controller.dt);
+    if (!(steps_d >= 1.0))  // a run of no period is one logged row and every metric NaN: refused
+      throw std::invalid_argument("Scenario.duration " + fmt_g(duration) +
+                                  " s must be at least one controller period (controller.dt = " +
+                                  fmt_g(controller.dt) + " s)");
     if (!(steps_d <= kMaxSteps))
       throw std::invalid_argument("Scenario.duration / controller.dt = " + fmt_g(duration) + " s / " +
                                   fmt_g(controller.dt) + " s = " + fmt_g(steps_d) +

@@ -47,8 +47,8 @@ from __future__ import annotations
 from .laws import LAW_LABELS, LAWS, METRIC_COLUMNS, law_label, law_scenario, pd_gains_matched
 from .conditions import (CONDITION_LABELS, CONDITIONS, NOT_ON_TASK, REMEDY, TASK_FIELDS, TASK_ONLY, TRANSFORMS,
                          Condition, condition, condition_label)
-from .runs import (TASK_COLUMNS, build_scenario, draw_parameters, draw_task_parameters, is_task_base, make_specs,
-                   run_chunk, run_specs, task_spec)
+from .runs import (MAX_RUNS, TASK_COLUMNS, StudySizeError, build_scenario, check_study_size, draw_parameters,
+                   draw_task_parameters, is_task_base, make_specs, run_chunk, run_specs, task_spec)
 from .tables import summarize, to_markdown
 from .compare import compare, noise_tradeoff, tradeoff_specs
 from .figures import (FAMILY_LABELS, plot_box_rms, plot_error_overlays, plot_success, plot_task_metrics,
@@ -62,7 +62,7 @@ __all__ = [
     "CONDITIONS", "CONDITION_LABELS", "NOT_ON_TASK", "REMEDY", "TASK_FIELDS", "TASK_ONLY", "TRANSFORMS", "Condition",
     "condition", "condition_label",
     "TASK_COLUMNS", "build_scenario", "draw_parameters", "draw_task_parameters", "is_task_base", "make_specs",
-    "run_chunk", "run_specs", "task_spec",
+    "run_chunk", "run_specs", "task_spec", "MAX_RUNS", "StudySizeError", "check_study_size",
     "summarize", "to_markdown", "compare", "noise_tradeoff", "tradeoff_specs",
     "FAMILY_LABELS", "plot_box_rms", "plot_error_overlays", "plot_success", "plot_task_metrics", "plot_tradeoff",
     "DEFAULT_COMPARE_CONDITIONS", "DEFAULT_TASK_CONDITIONS", "cli_compare", "cli_sweep",

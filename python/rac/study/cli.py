@@ -15,7 +15,7 @@ from .compare import compare, noise_tradeoff
 from .conditions import CONDITIONS
 from .figures import plot_box_rms, plot_error_overlays, plot_success, plot_task_metrics, plot_tradeoff
 from .laws import LAWS
-from .runs import is_task_base, make_specs, run_specs
+from .runs import StudySizeError, is_task_base, make_specs, run_specs
 from .tables import summarize, to_markdown
 
 from .. import _cli_args  # (argument checks shared by every rac command)
@@ -67,9 +67,12 @@ DEFAULT_TASK_CONDITIONS = ("nominal", "model_x0.5", "model_x2", "payload_none", 
 
 
 def _specs_or_exit(p, *args, **kw):
-    """make_specs, with a condition that does not apply reported as a usage error (exit 2)."""
+    """make_specs, with a condition that does not apply, too many runs or a run above the
+    log budget reported as a usage error naming the option (exit 2)."""
     try:
         return make_specs(*args, **kw)
+    except StudySizeError as exc:
+        p.error(f"argument --{exc.field}: {exc}")
     except ValueError as exc:
         p.error(f"argument --conditions: {exc}")
 
@@ -154,6 +157,9 @@ def cli_sweep(argv: list[str]) -> int:
     a = p.parse_args(argv)
     if not 0.0 <= a.spread < 1.0:
         p.error(f"argument --spread: must be in [0, 1), got {a.spread}")
+    if a.preset != "noise_tradeoff":  # every argument checked before anything is written
+        specs = _specs_or_exit(p, a.laws, a.conditions, runs=a.runs, seed=a.seed, spread=a.spread, base=a.base,
+                               duration=a.duration)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
 
@@ -171,8 +177,6 @@ def cli_sweep(argv: list[str]) -> int:
         print(f"{len(df)} runs in {wall:.1f} s; wrote " + ", ".join(str(x) for x in paths))
         return 0
 
-    specs = _specs_or_exit(p, a.laws, a.conditions, runs=a.runs, seed=a.seed, spread=a.spread, base=a.base,
-                           duration=a.duration)
     client = cluster = ex = None
     try:
         if a.executor == "threads":

@@ -63,6 +63,52 @@ def _draws(spec: Mapping) -> dict:
     return f(spec.get("seed", 0), spec.get("spread", 0.0))
 
 
+#: Most runs one study may ask for (draws x laws x conditions): its table holds one row per
+#: run and its specs one dict each (10^6 runs of 10 s are days of CPU).
+MAX_RUNS = 1_000_000
+
+
+class StudySizeError(ValueError):
+    """A study that asks for more than it may: ``field`` is "runs" (more than
+    :data:`MAX_RUNS`) or "duration" (a run's log above the budget of every scenario)."""
+
+    def __init__(self, field: str, message: str):
+        super().__init__(message)
+        self.field = field
+
+
+def check_study_size(laws: Sequence[str], conditions: Sequence, runs: int, base: str = "tuned",
+                     duration: float | None = None) -> None:
+    """StudySizeError when the study asks for more than :data:`MAX_RUNS` runs, or (task
+    scenarios) when one of its runs asks for a log above the scenario's ``max_log_bytes``
+    (4 GiB, the rule of every scenario; the rate of a condition counts), before any spec
+    is built or any run allocated. Two-link runs are checked by their ``Scenario.validate``."""
+    if isinstance(runs, bool) or not isinstance(runs, (int, np.integer)) or runs < 0:
+        raise TypeError(f"runs must be a non-negative integer (got {runs!r})")
+    total = int(runs) * len(laws) * len(conditions)
+    if total > MAX_RUNS:
+        raise StudySizeError("runs", f"{runs} draws x {len(laws)} laws x {len(conditions)} conditions = {total} runs, "
+                                     f"above the {MAX_RUNS} one study may take")
+    if not is_task_base(base):
+        return
+    from ..scenarios import scenario
+
+    sc = scenario(base)
+    sc.identify = False  # as task_study_scenario: the study's runs do not log the identifier
+    if duration is not None:
+        sc.duration = duration
+    for cond in conditions:
+        c = condition(cond)
+        rate = c.task_fields(base).get("rate_hz")
+        run = sc.copy()
+        if rate is not None:
+            run.dt = 1.0 / float(rate)
+        try:
+            run.check_log_budget(hint="shorten --duration")
+        except ValueError as exc:
+            raise StudySizeError("duration", f"condition '{c.name}': {exc}") from None
+
+
 def make_specs(laws: Sequence[str] = LAWS, conditions: Sequence[str | Condition] = ("nominal",),
                runs: int = 1, seed: int = 0, spread: float = 0.0, base: str = "tuned",
                duration: float | None = None) -> list[dict]:
@@ -71,8 +117,15 @@ def make_specs(laws: Sequence[str] = LAWS, conditions: Sequence[str | Condition]
 
     ``base`` a two-link scenario name (``tuned`` ...) or a task scenario
     (``panda_payload``, ``ur5_pose``); on a task scenario a condition parameter that
-    does not apply raises ValueError naming it (:data:`~rac.study.NOT_ON_TASK`).
+    does not apply raises ValueError naming it (:data:`~rac.study.NOT_ON_TASK`). A study
+    above :data:`MAX_RUNS` runs, or a task-scenario run above the log budget, raises
+    :class:`StudySizeError` (:func:`check_study_size`).
     """
+    for cond in conditions:  # a condition that does not apply is named before the sizes are counted
+        c = condition(cond)
+        if is_task_base(base):
+            c.task_fields(base)
+    check_study_size(laws, conditions, runs, base, duration)
     specs = []
     for cond in conditions:
         c = condition(cond)
