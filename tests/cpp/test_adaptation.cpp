@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <vector>
 
 #include <Eigen/Eigenvalues>
 
@@ -19,6 +20,7 @@
 #include "rac/adaptation/filtered_regressor.hpp"
 #include "rac/adaptation/gradient.hpp"
 #include "rac/rac.hpp"
+#include "reference/composite_law_v0.hpp"
 
 using namespace rac;
 using namespace rac::adaptation;
@@ -375,11 +377,116 @@ void test_no_allocation() {
 
 }  // namespace
 
+// Issue 24: the composite update written for its fixed sizes equals the update before it
+// (tests/cpp/reference/composite_law_v0.hpp, Eigen's default products and LDLT::solve).
+// (1) symmetric_solve_in_place (N = 2 written out) against Eigen's LDLT on random
+// symmetric positive definite systems, either pivot order, 1 + 11 right-hand sides;
+// (2) CompositeLaw<2, 11> against the old update over 3000 random periods for every
+// branch (bounded forgetting with zero gain rows as in `tuned`, constant gain, kappa = 0,
+// dead zone, sigma leakage, normalisation, box, freeze): P_hat, Gamma, Gram matrix and
+// prediction error to 1e-12 relative (the closed loops of the shipped scenarios replay
+// the old law in tests/cpp/test_task_two_link.cpp).
+void test_composite_matches_reference() {
+  using Rhs = Eigen::Matrix<double, 2, 12>;
+  double worst_solve = 0.0;
+  bool solve_bitwise = true;
+  int swapped = 0;
+  for (int t = 0; t < 2000; ++t) {
+    Eigen::Matrix2d A = Eigen::Matrix2d::Random();
+    Eigen::Matrix2d S = std::pow(10.0, uni(-3.0, 3.0)) * (A * A.transpose());
+    S.diagonal().array() += 1.0;
+    swapped += S(1, 1) > S(0, 0);
+    Rhs B = Rhs::Random();
+    Rhs X = B;
+    symmetric_solve_in_place(S, X);
+    const Rhs Y = Eigen::LDLT<Eigen::Matrix2d>(S).solve(B);
+    solve_bitwise &= X == Y;
+    worst_solve = std::max(worst_solve, (X - Y).cwiseAbs().maxCoeff() / (1.0 + Y.cwiseAbs().maxCoeff()));
+  }
+  std::printf("  symmetric_solve_in_place<2> vs Eigen LDLT: %s (worst %.3g; %d of 2000 with the pivots swapped)\n",
+              solve_bitwise ? "bitwise" : "not bitwise", worst_solve, swapped);
+  CHECK_LE(worst_solve, 1e-15);
+  CHECK(swapped > 100);
+  {  // N = 3 takes Eigen's LDLT
+    Eigen::Matrix3d A = Eigen::Matrix3d::Random();
+    Eigen::Matrix3d S = A * A.transpose() + Eigen::Matrix3d::Identity();
+    Eigen::Matrix<double, 3, 4> B = Eigen::Matrix<double, 3, 4>::Random(), X = B;
+    symmetric_solve_in_place(S, X);
+    CHECK_LE((S * X - B).cwiseAbs().maxCoeff(), 1e-12);
+  }
+
+  using Law = CompositeLaw<2, 11>;
+  using Mat211 = Eigen::Matrix<double, 2, 11>;
+  using Vec11 = Eigen::Matrix<double, 11, 1>;
+  struct Case {
+    const char* name;
+    Law::Config c;
+  };
+  std::vector<Case> cases;
+  Law::Config base;
+  base.Gamma.setZero();
+  {
+    Eigen::Matrix<double, 5, 5> A = Eigen::Matrix<double, 5, 5>::Random();
+    base.Gamma.topLeftCorner<5, 5>() = 0.05 * A * A.transpose() + 0.01 * Eigen::Matrix<double, 5, 5>::Identity();
+  }
+  base.Gamma.diagonal().tail<6>() << 8.0, 8.0, 0.0, 0.0, 2.0, 2.0;  // no gain on F_v (rows 7, 8), as in tuned
+  base.prediction_gain = 100.0;
+  base.gain_update = GainUpdate::bounded_forgetting;
+  base.forgetting = 0.2;
+  base.gain_bound = 1e3;
+  base.box.enabled = true;
+  base.box.lo = Vec11::Constant(-2.0);
+  base.box.hi = Vec11::Constant(2.0);
+  cases.push_back({"bounded forgetting, box, zero gain rows", base});
+  Law::Config c = base;
+  c.gain_update = GainUpdate::constant;
+  cases.push_back({"constant gain", c});
+  c = base;
+  c.prediction_gain = 0.0;
+  cases.push_back({"kappa = 0 (gradient)", c});
+  c = base;
+  c.modification.dead_zone = 0.05;
+  c.modification.leakage = Leakage::sigma;
+  c.modification.leakage_gain = 0.3;
+  c.normalisation = 0.5;
+  c.center = Vec11::Constant(0.1);
+  cases.push_back({"dead zone, sigma leakage, normalised", c});
+  c = base;
+  c.Gamma.diagonal().tail<6>().setConstant(3.0);
+  c.gain_bound = 40.0;  // forgetting switches off near the bound
+  cases.push_back({"every row with gain, near the gain bound", c});
+  for (const Case& k : cases) {
+    Law now(k.c);
+    rac_reference::CompositeLawV0<2, 11> ref(k.c);
+    Vec11 Pn = Vec11::Zero(), Pr = Vec11::Zero();
+    double worst = 0.0;
+    bool bitwise = true;
+    for (int t = 0; t < 3000; ++t) {
+      const Mat211 W = 3.0 * Mat211::Random(), W_f = 3.0 * Mat211::Random();
+      const Vec2 s = 0.2 * Vec2::Random(), y_f = 5.0 * Vec2::Random();
+      const bool freeze = t % 97 == 13;
+      const UpdateInfo a = now.update(Pn, W, s, W_f, y_f, 1e-3, freeze);
+      const UpdateInfo b = ref.update(Pr, W, s, W_f, y_f, 1e-3, freeze);
+      CHECK(a.projected == b.projected && a.frozen == b.frozen && a.dead == b.dead);
+      bitwise &= Pn == Pr && now.gain() == ref.gain() && now.gram() == ref.gram() &&
+                 now.prediction_error() == ref.prediction_error();
+      auto rel = [](const auto& x, const auto& y) { return (x - y).cwiseAbs().maxCoeff() / (1.0 + y.cwiseAbs().maxCoeff()); };
+      worst = std::max({worst, rel(Pn, Pr), rel(now.gain(), ref.gain()), rel(now.gram(), ref.gram()),
+                        rel(now.prediction_error(), ref.prediction_error())});
+    }
+    std::printf("  composite update vs the update before issue 24, %s: %s (worst relative %.3g)\n", k.name,
+                bitwise ? "bitwise" : "not bitwise", worst);
+    CHECK_LE(worst, 1e-12);
+    CHECK(now.gain().allFinite() && Pn.allFinite());
+  }
+}
+
 int main() {
   test_two_link_regressors();
   test_filtered_identity();
   test_gradient_law();
   test_composite_law();
+  test_composite_matches_reference();
   test_bounds();
   test_pseudo_inertia();
   test_consistent_identification();

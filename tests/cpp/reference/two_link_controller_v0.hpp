@@ -2,7 +2,8 @@
 // became an interface to the generic TaskController (commit fb0f5db, rac/controller.hpp),
 // kept as the computed reference that tests/cpp/test_task_two_link.cpp replays the new
 // class against (every law, regressor form, estimator, joint terms, measured X_dot, V,
-// faults). Test-only; not installed.
+// faults). Its composite law is the update before issue 24 (composite_law_v0.hpp), so that
+// the new update is replayed against the old one too. Test-only; not installed.
 #pragma once
 
 #include <algorithm>
@@ -14,6 +15,7 @@
 #include <Eigen/Cholesky>
 
 #include "rac/adaptation/composite.hpp"
+#include "reference/composite_law_v0.hpp"  // the composite law before issue 24
 #include "rac/adaptation/filtered_regressor.hpp"
 #include "rac/arm_parameters.hpp"
 #include "rac/controller_config.hpp"
@@ -265,7 +267,7 @@ class ControllerV0 {
   /// The adaptive law of the extended parameter vector [P_hat; joint terms] (gain, Gram
   /// matrix of the filtered regressor, last prediction error); in use when
   /// uses_adaptive_law() (composite, joint terms, dead zone or leakage configured).
-  const adaptation::CompositeLaw<2, 11>& adaptive_law() const noexcept { return law_; }
+  const CompositeLawV0<2, 11>& adaptive_law() const noexcept { return law_; }
   bool uses_adaptive_law() const noexcept { return extended_; }
   /// Filtered regressor W_f and filtered torque of the composite law (2 x 11, [N m]).
   const adaptation::FilteredRegressor<2, 11>& filtered_model() const noexcept { return filt_; }
@@ -435,7 +437,7 @@ class ControllerV0 {
   FaultResponse<2> fault_;
   ControlOutputV0 out_;
   bool extended_ = false, composite_ = false, joint_terms_ = false;
-  adaptation::CompositeLaw<2, 11> law_;
+  CompositeLawV0<2, 11> law_;
   adaptation::FilteredRegressor<2, 11> filt_;
   Mat2P Wext_ = Mat2P::Zero();
   Vec2 y_f_ = Vec2::Zero();

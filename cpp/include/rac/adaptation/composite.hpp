@@ -33,6 +33,7 @@
 #include <algorithm>
 #include <Eigen/Cholesky>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -46,6 +47,43 @@ enum class GainUpdate : int {
   constant = 0,            ///< Gamma fixed at its configured value
   bounded_forgetting = 1,  ///< least-squares gain with bounded-gain forgetting
 };
+
+/// X <- S^-1 X for a symmetric positive definite N x N matrix S (its lower triangle is
+/// read), by Eigen's pivoted LDLT. For N = 2 the factorisation and the solve are written
+/// out with the operations of Eigen's LDLT (pivot on the larger diagonal, L10 = S10 / D0,
+/// D1 = S11 - L10 (D0 L10); x = P^T L^-T D^+ L^-1 P b, D^+ zeroing a pivot below the
+/// smallest normal double), in the same order, so the result is Eigen's to the last bit
+/// (tests/cpp/test_adaptation.cpp): Eigen solves a matrix right-hand side with its
+/// blocked triangular solver, ~1 k instructions for 2 x 12. A zero or non-finite pivot
+/// takes Eigen's own path.
+template <int N, int C>
+inline void symmetric_solve_in_place(const Eigen::Matrix<double, N, N>& S, Eigen::Matrix<double, N, C>& X) noexcept {
+  if constexpr (N == 2) {
+    double d0 = S(0, 0), d1 = S(1, 1);
+    const bool swap = std::abs(d1) > std::abs(d0);
+    if (swap) std::swap(d0, d1);
+    if (std::abs(d0) > 0.0 && std::isfinite(d0)) {
+      const double l10 = S(1, 0) / d0;
+      d1 -= l10 * (d0 * l10);
+      constexpr double tiny = std::numeric_limits<double>::min();
+      const bool z0 = !(std::abs(d0) > tiny), z1 = !(std::abs(d1) > tiny);
+      for (int c = 0; c < X.cols(); ++c) {
+        double x0 = X(0, c), x1 = X(1, c);
+        if (swap) std::swap(x0, x1);
+        x1 -= l10 * x0;
+        x0 = z0 ? 0.0 : x0 / d0;
+        x1 = z1 ? 0.0 : x1 / d1;
+        x0 -= l10 * x1;
+        if (swap) std::swap(x0, x1);
+        X(0, c) = x0;
+        X(1, c) = x1;
+      }
+      return;
+    }
+  }
+  const Eigen::LDLT<Eigen::Matrix<double, N, N>> ldlt(S);
+  ldlt.solveInPlace(X);
+}
 
 template <int N, int P>
 class CompositeLaw {
@@ -94,6 +132,11 @@ class CompositeLaw {
   /// Gain back to its configured value, Gram matrix cleared.
   void reset() noexcept {
     Gamma_ = cfg_.Gamma;
+    // The parameters with gain: row or column of Gamma not zero. The others keep a zero
+    // row and column under every update (their terms are exact zeros) and are skipped.
+    n_gain_ = 0;
+    for (int i = 0; i < P; ++i)
+      if (!(Gamma_.row(i).array() == 0.0).all() || !(Gamma_.col(i).array() == 0.0).all()) gain_rows_[n_gain_++] = i;
     gram_.setZero();
     gram_time_ = 0.0;
     last_eps_.setZero();
@@ -101,10 +144,20 @@ class CompositeLaw {
 
   /// One period. W, s: tracking regressor and variable; W_f, y_f: filtered regressor and
   /// the filtered torque less the known model's part. `freeze` skips everything.
+  ///
+  /// Cost (issue 24): every product is written for the fixed N x P sizes it has. Eigen
+  /// sends a fixed-size product whose rows + cols + depth exceed 20 (here 11 + 11 + 2)
+  /// to its blocked GEMM/GEMV kernels (packing, blocking), which cost ~10 k instructions
+  /// per update at P = 11; here Gamma [r, W_f^T] is one pass over Gamma's columns, the
+  /// N x N system is factored and solved in place (symmetric_solve_2 for N = 2: the
+  /// operations of Eigen's LDLT, in the same order), and the symmetric Gamma and Gram
+  /// matrix are updated on their upper triangle and mirrored. Rows of Gamma that are
+  /// zero (parameters with no gain, e.g. viscous friction in `tuned`) stay zero under
+  /// the update and are skipped: gain_rows_ lists the others.
   UpdateInfo update(VecP& P_hat, const MatNP& W, const VecN& s, const MatNP& W_f, const VecN& y_f, double dt,
                     bool freeze = false) noexcept {
     UpdateInfo info;
-    last_eps_ = y_f - W_f * P_hat;
+    last_eps_.noalias() = y_f - W_f * P_hat;
     if (freeze) {
       info.frozen = true;
       return info;
@@ -118,28 +171,48 @@ class CompositeLaw {
     if (d != 1.0) r *= d;
     const double l = cfg_.modification.leak(n);
     if (l != 0.0) r -= l * (P_hat - cfg_.center);
-    P_hat += dt * (Gamma_ * r);
-    if (k != 0.0) {
+    if (k == 0.0) {
+      P_hat.noalias() += dt * gamma_times(r);
+    } else {
+      // Gamma r and Gamma W_f^T in one pass over Gamma's columns with gain.
+      Eigen::Matrix<double, P, N + 1> GR;
+      gamma_times_cols(r, W_f, GR);
+      P_hat.noalias() += dt * GR.col(0);
       // Prediction part by backward Euler (it is linear in P_hat and stiff when Gamma
       // W_f^T W_f dt is large): P+ = P + dt k Gamma W_f^T S^-1 eps, S = 1 + dt k W_f Gamma W_f^T.
-      const Eigen::Matrix<double, P, N> GWt = Gamma_ * W_f.transpose();
+      const Eigen::Matrix<double, P, N> GWt = GR.template rightCols<N>();
       Eigen::Matrix<double, N, N> S = (dt * k) * (W_f * GWt);
       S.diagonal().array() += 1.0;
-      const Eigen::LDLT<Eigen::Matrix<double, N, N>> ldlt(S);
-      const VecN eps_now = y_f - W_f * P_hat;
-      P_hat.noalias() += (dt * k) * (GWt * ldlt.solve(eps_now));
+      // X = S^-1 [eps_now, GWt^T] (N x (1 + P)), one factorisation.
+      Eigen::Matrix<double, N, 1 + P> X;
+      X.col(0).noalias() = y_f - W_f * P_hat;
+      X.template rightCols<P>() = GWt.transpose();
+      symmetric_solve_in_place(S, X);
+      const VecN x0 = X.col(0);
+      P_hat.noalias() += (dt * k) * (GWt * x0);
       if (cfg_.gain_update == GainUpdate::bounded_forgetting) {
         // Information update Gamma+ = (Gamma^-1 + dt k W_f^T W_f)^-1 (matrix inversion
-        // lemma: stays positive definite), then forgetting (1 + dt lambda(t)).
-        Gamma_.noalias() -= (dt * k) * (GWt * ldlt.solve(GWt.transpose()));
-        const double lam = cfg_.forgetting * std::max(0.0, 1.0 - Gamma_.norm() / cfg_.gain_bound);
-        Gamma_ *= 1.0 + dt * lam;
-        Gamma_ = (0.5 * (Gamma_ + Gamma_.transpose())).eval();
+        // lemma: stays positive definite), then forgetting (1 + dt lambda(t)), then the
+        // symmetric part (rounding).
+        // T is formed whole: its norm is Eigen's reduction over all P x P entries, as
+        // before; the symmetric part 0.5 (f T + f T^T) is formed on the upper triangle
+        // and mirrored (the same sums: addition commutes).
+        const MatP T = Gamma_ - (dt * k) * GWt.lazyProduct(X.template rightCols<P>());
+        const double lam = cfg_.forgetting * std::max(0.0, 1.0 - T.norm() / cfg_.gain_bound);
+        const double f = 1.0 + dt * lam;
+        for (int j = 0; j < P; ++j) {
+          for (int i = 0; i < j; ++i) Gamma_(j, i) = Gamma_(i, j) = 0.5 * (T(i, j) * f + T(j, i) * f);
+          Gamma_(j, j) = 0.5 * (T(j, j) * f + T(j, j) * f);
+        }
       }
     }
     info.projected = cfg_.box.clamp(P_hat);
 
-    gram_.noalias() += dt * (W_f.transpose() * W_f);
+    // Gram matrix: upper triangle, each entry dt (sum_n W_f(n, i) W_f(n, j)), mirrored.
+    for (int j = 0; j < P; ++j) {
+      for (int i = 0; i < j; ++i) gram_(j, i) = gram_(i, j) += dt * W_f.col(i).dot(W_f.col(j));
+      gram_(j, j) += dt * W_f.col(j).squaredNorm();
+    }
     gram_time_ += dt;
     return info;
   }
@@ -151,7 +224,29 @@ class CompositeLaw {
   const Config& config() const noexcept { return cfg_; }
 
  private:
+  // Gamma v, over the columns with gain (Gamma's column j times v_j).
+  VecP gamma_times(const VecP& v) const noexcept {
+    VecP out = VecP::Zero();
+    for (int b = 0; b < n_gain_; ++b) {
+      const int j = gain_rows_[b];
+      out.noalias() += Gamma_.col(j) * v[j];
+    }
+    return out;
+  }
+  // [Gamma r, Gamma W_f^T] (P x (1 + N)) in one pass over the columns with gain.
+  void gamma_times_cols(const VecP& r, const MatNP& W_f, Eigen::Matrix<double, P, N + 1>& out) const noexcept {
+    out.setZero();
+    for (int b = 0; b < n_gain_; ++b) {
+      const int j = gain_rows_[b];
+      Eigen::Matrix<double, 1, N + 1> w;
+      w << r[j], W_f.col(j).transpose();
+      out.noalias() += Gamma_.col(j) * w;
+    }
+  }
+
   Config cfg_;
+  int gain_rows_[P] = {};
+  int n_gain_ = 0;
   MatP Gamma_ = MatP::Identity();
   MatP gram_ = MatP::Zero();
   double gram_time_ = 0.0;
