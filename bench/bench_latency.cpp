@@ -37,9 +37,8 @@ struct Inputs {
   std::vector<PlantState> x;
 };
 
-// Inputs sampled along a real 10 s closed loop of the paper scenario.
-Inputs make_inputs() {
-  const Scenario sc = paper_scenario();
+// Inputs sampled along a real 10 s closed loop of a scenario (the paper's by default).
+Inputs make_inputs(const Scenario& sc = paper_scenario()) {
   const SimulationLog L = simulate(sc);
   Inputs in;
   const std::size_t stride = (L.n - 1) / kInputs;
@@ -98,7 +97,8 @@ std::vector<ControllerCase> controller_cases() {
   add("full Gamma", "non-diagonal Gamma: 5x5 product in the update", [](ControllerConfig& c) {
     c.Gamma(0, 1) = c.Gamma(1, 0) = 0.3;
   });
-  add("tuned", "tuned scenario: boundary layer + projection + saturation + diagonal Gamma",
+  add("tuned", "tuned scenario's controller on the paper's inputs: saturated on every one, so its estimator is "
+      "frozen (the adapting step: the interleaved row below)",
       [](ControllerConfig& c) { c = tuned_scenario().controller; });
   add("law computed_torque", "baseline: no adaptation, no robust term",
       [](ControllerConfig& c) { c.law = Law::computed_torque; });
@@ -142,6 +142,49 @@ int main(int argc, char** argv) {
       ++i;
     };
     rs.push_back(h.run("controller_step", c.name, f, calls, warmup, c.note));
+  }
+
+  // ---- tuned adapting, interleaved with paper (issue 24) -------------------------------------
+  // On the paper's inputs (the rows above) `tuned` saturates its torque on every sample
+  // and freezes its estimator (freeze_adaptation_when_saturated): that row times the law
+  // without its update. Here `tuned` runs on inputs sampled from its own closed loop
+  // (saturated only in the first ~0.15 s, i.e. on ~2 % of them), so the composite update
+  // runs on nearly every call; paper on its own, in A B A B ... rounds for the ratio.
+  {
+    const Inputs tin = make_inputs(tuned_scenario());
+    Controller cp(paper_scenario().controller), ct(tuned_scenario().controller);
+    std::size_t ip = 0, it = 0;
+    double fbp = 0.0, fbt = 0.0;
+    long saturated = 0;
+    auto fp = [&] {
+      if ((ip & mask) == 0) cp.reset();
+      Measurement m = in.m[ip & mask];
+      m.qd[0] += 0.0 * fbp;
+      const ControlOutput& o = cp.step(m, in.r[ip & mask]);
+      fbp = o.tau[0] + o.tau[1];
+      do_not_optimize(o);
+      ++ip;
+    };
+    auto ft = [&] {
+      if ((it & mask) == 0) ct.reset();
+      Measurement m = tin.m[it & mask];
+      m.qd[0] += 0.0 * fbt;
+      const ControlOutput& o = ct.step(m, tin.r[it & mask]);
+      fbt = o.tau[0] + o.tau[1];
+      saturated += o.saturated;
+      do_not_optimize(o);
+      ++it;
+    };
+    const std::vector<Result> pair = h.run_interleaved(
+        {{"controller_step", "paper (interleaved with tuned, adapting)"},
+         {"controller_step", "tuned, adapting (inputs of its own loop, interleaved)"}},
+        opt.rounds, calls, warmup,
+        {"paper, V diagnostic on, its own inputs", "tuned scenario's controller on inputs of its own 10 s loop: composite "
+                                                    "update with bounded forgetting and joint terms on ~98 % of calls"},
+        fp, ft);
+    rs.insert(rs.end(), pair.begin(), pair.end());
+    std::printf("  tuned, adapting: torque saturated (estimator frozen) on %.1f %% of %zu calls\n",
+                100.0 * static_cast<double>(saturated) / static_cast<double>(it), it);
   }
 
   // ---- Plant::step (RK4, Table 1 friction and disturbance) --------------------------------

@@ -274,6 +274,21 @@ def targets(default: dict, pin: dict | None, py: dict | None) -> str:
                 key=lambda r: r["single"]["p99_9"])
     out.append(f"| controller step p99.9 <= 1 µs | worst option: {_ns(worst['single']['p99_9'])} ({worst['name']}) | "
                f"{_verdict(worst['single']['p99_9'] <= 1000)} | {at} |")
+    tp = _find(default, "controller_step", "paper (interleaved with tuned, adapting)")
+    ta = _find(default, "controller_step", "tuned, adapting (inputs of its own loop, interleaved)")
+    if tp and ta:
+        r = _ratio(ta, tp)
+        how = (f"median of {len(ta['round_medians'])} interleaved round ratios" if _interleaved(ta, tp)
+               else "ratio of medians")
+        out.append(f"| `tuned` step (adapting) <= 1.3x the paper configuration's step (issue 24) | "
+                   f"{r:.2f}x ({_ns(ta['batch']['median'])} vs {_ns(tp['batch']['median'])}; {how}) | "
+                   f"{_verdict(r <= 1.3)} | {at} |")
+    lp = _find(default, "closed_loop_10s", "Simulation::run paper")
+    lt = _find(default, "closed_loop_10s", "Simulation::run tuned")
+    if lp and lt:
+        r = lt["batch"]["median"] / lp["batch"]["median"]
+        out.append(f"| `Simulation::run` tuned <= 1.3x paper (issue 24) | {r:.2f}x ({_ns(lt['batch']['median'])} vs "
+                   f"{_ns(lp['batch']['median'])}; ratio of medians) | {_verdict(r <= 1.3)} | {at} |")
     rk4 = _find(default, "plant_step", "rk4 1 substep")
     out.append(f"| RK4 plant step <= 170 ns | {_ns(rk4['batch']['median'])} | {_verdict(rk4['batch']['median'] <= 170)} "
                f"| {at} |")
@@ -285,6 +300,17 @@ def targets(default: dict, pin: dict | None, py: dict | None) -> str:
         ats = sorted({_at(py, sim), _at(py, rac10)})
         out.append(f"| 10 s closed loop via simulate() <= 3 ms | {sim['value']:.2f} ms tuned, {rac10['value']:.2f} ms paper "
                    f"(medians) | {_verdict(max(sim['value'], rac10['value']) <= 3.0)} | {', '.join(ats)} |")
+        pr = _py(py, "simulate tuned / paper (10 s, interleaved)")
+        if pr:
+            a, b = _py(py, "simulate('tuned', 10 s) (interleaved with paper)"), _py(py, "simulate('paper', 10 s) (interleaved with tuned)")
+            out.append(f"| rac.simulate('tuned') <= 1.3x rac.simulate('paper') (issue 24) | {pr['value']:.2f}x "
+                       f"({a['value']:.2f} vs {b['value']:.2f} ms; {pr['note'].split(';')[0]}) | "
+                       f"{_verdict(pr['value'] <= 1.3)} | {_at(py, pr)} |")
+        elif sim and rac10 and sim["value"] and rac10["value"]:
+            r = sim["value"] / rac10["value"]
+            out.append(f"| rac.simulate('tuned') <= 1.3x rac.simulate('paper') (issue 24) | {r:.2f}x "
+                       f"({sim['value']:.2f} vs {rac10['value']:.2f} ms; ratio of medians) | {_verdict(r <= 1.3)} | "
+                       f"{', '.join(ats)} |")
         npr = _py(py, "NumPy / rac (closed loop)")
         out.append(f"| >= 300x the NumPy implementation | {npr['value']:.0f}x | {_verdict(npr['value'] >= 300)} | "
                    f"{_at(py, npr)} |")

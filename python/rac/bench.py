@@ -262,6 +262,28 @@ def _have_psutil() -> bool:
     return True
 
 
+def bench_simulate_pair(rounds: int = 21, duration: float = 10.0) -> list[dict]:
+    """rac.simulate('paper') and rac.simulate('tuned') interleaved (paper, tuned, paper, ...),
+    the ratio the median of the per-round ratios (issue 24: the composite estimator's cost)."""
+    from .run import simulate
+
+    tp, tt = [], []
+    for _ in range(rounds):
+        for name, ts in (("paper", tp), ("tuned", tt)):
+            gc.collect()
+            t0 = time.perf_counter()
+            r = simulate(name, duration=duration)
+            ts.append(time.perf_counter() - t0)
+            del r
+    ratio = _median([b / a for a, b in zip(tp, tt)])
+    return [_row("simulate", f"simulate('paper', {duration:g} s) (interleaved with tuned)", _median(tp) * 1e3, "ms",
+                 f"min {min(tp) * 1e3:.3g} ms of {rounds}", round_ms=[x * 1e3 for x in tp]),
+            _row("simulate", f"simulate('tuned', {duration:g} s) (interleaved with paper)", _median(tt) * 1e3, "ms",
+                 f"min {min(tt) * 1e3:.3g} ms of {rounds}", round_ms=[x * 1e3 for x in tt]),
+            _row("simulate", f"simulate tuned / paper ({duration:g} s, interleaved)", ratio, "ratio",
+                 f"median of {rounds} per-round ratios; target <= 1.3 (issue 24)")]
+
+
 def bench_simulate(durations=(1.0, 10.0, 100.0, 1000.0), log_every_long: int = 100, repeat: int = 21,
                    scenario: str = "tuned", progress: Callable[[], None] | None = None) -> list[dict]:
     """Wall time and memory of rac.simulate() per duration, full log and decimated."""
@@ -548,6 +570,7 @@ def run(quick: bool = False, only: tuple[str, ...] = GROUPS, bench_dir: str | No
             tick and tick()
         if "simulate" in only:
             rows += bench_simulate(durations, repeat=2 if quick else 21, progress=tick)
+            rows += bench_simulate_pair(rounds=2 if quick else 21)
         if "batch" in only:
             rows += bench_batch(*((4, 1.0, 1) if quick else (16, 10.0, 15)))
             tick and tick()
