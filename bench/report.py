@@ -306,11 +306,9 @@ def targets(default: dict, pin: dict | None, py: dict | None) -> str:
             out.append(f"| rac.simulate('tuned') <= 1.3x rac.simulate('paper') (issue 24) | {pr['value']:.2f}x "
                        f"({a['value']:.2f} vs {b['value']:.2f} ms; {pr['note'].split(';')[0]}) | "
                        f"{_verdict(pr['value'] <= 1.3)} | {_at(py, pr)} |")
-        elif sim and rac10 and sim["value"] and rac10["value"]:
-            r = sim["value"] / rac10["value"]
-            out.append(f"| rac.simulate('tuned') <= 1.3x rac.simulate('paper') (issue 24) | {r:.2f}x "
-                       f"({sim['value']:.2f} vs {rac10['value']:.2f} ms; ratio of medians) | {_verdict(r <= 1.3)} | "
-                       f"{', '.join(ats)} |")
+        else:  # a python.json from before the pair: its simulate rows are of another tuned
+            out.append("| rac.simulate('tuned') <= 1.3x rac.simulate('paper') (issue 24) | not measured: python.json "
+                       "has no interleaved pair (`rac bench --only simulate`) | n/a | - |")
         npr = _py(py, "NumPy / rac (closed loop)")
         out.append(f"| >= 300x the NumPy implementation | {npr['value']:.0f}x | {_verdict(npr['value'] >= 300)} | "
                    f"{_at(py, npr)} |")
