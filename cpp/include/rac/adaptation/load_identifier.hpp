@@ -80,8 +80,8 @@ struct LoadIdentifierConfig {
   /// residual's power ratio |r|^2 / (N sigma^2) exceeds 30 with probability below 1e-30
   /// per sample at N >= 6 joints (and detect_samples of them in a row are asked for); the
   /// margin is for the model error's non-Gaussian peaks. On the shipped paths no false
-  /// event; the Panda's smallest payload weighed is 0.3 kg (0.297 kg; at 100, the default
-  /// before rac 0.3, 0.6 kg was the smallest), docs/sensors.md.
+  /// event; the Panda's smallest payload weighed is 0.3 kg (0.297 kg; at 100, the earlier default
+  /// 0.6 kg was the smallest), docs/sensors.md.
   double detect_factor = 30.0;
   int detect_samples = 10;       ///< suspect samples in a row that make a load event
   double noise_time = 0.5;       ///< time constant of the running mean of the residual power [s]

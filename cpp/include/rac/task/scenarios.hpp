@@ -243,7 +243,7 @@ inline Ur5PoseScenario ur5_pose_scenario() {
   c.rho = 0.5;
   c.robust_mode = RobustMode::boundary_layer;
   // eps from the stability budget at two samples of measurement delay, 0.9 x 0.618
-  // (default_gains.hpp: delay_stability_limit): 0.05 before rac 0.3 spent 0.93 of the
+  // (default_gains.hpp: delay_stability_limit): the earlier 0.05 spent 0.93 of the
   // 0.618 and rang under a two-sample delay (0.114 N m/sample on the wrist).
   {
     const SerialChain<6> nom = truth.scaled(sc.nominal_scale);
