@@ -10,7 +10,8 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
 endif()
 
 if(NOT TARGET rac::rac)
-  find_package(rac CONFIG REQUIRED)
+  # urdf: the optional component rac::urdf (the C++ URDF loader over urdfdom) for urdf_loop
+  find_package(rac CONFIG REQUIRED OPTIONAL_COMPONENTS urdf)
 endif()
 
 add_executable(rt_loop rt_loop.cpp)
@@ -20,3 +21,13 @@ target_compile_features(rt_loop PRIVATE cxx_std_17)
 add_executable(panda_loop panda_loop.cpp)
 target_link_libraries(panda_loop PRIVATE rac::rac)
 target_compile_features(panda_loop PRIVATE cxx_std_17)
+
+# urdf_loop: an arm read from a URDF at run time; needs the optional component rac::urdf
+# (urdfdom: Debian liburdfdom-dev, or PyPI cmeel-urdfdom + cmeel-urdfdom-headers).
+if(TARGET rac::urdf)
+  add_executable(urdf_loop urdf_loop.cpp)
+  target_link_libraries(urdf_loop PRIVATE rac::urdf)
+  target_compile_features(urdf_loop PRIVATE cxx_std_17)
+else()
+  message(STATUS "rac examples: urdfdom not found, urdf_loop not built (pip install cmeel-urdfdom cmeel-urdfdom-headers)")
+endif()

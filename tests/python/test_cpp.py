@@ -50,18 +50,87 @@ def test_ctest_passes(cpp_build):
     assert "100% tests passed" in p.stdout
 
 
-def test_example_builds_against_installed_wheel(tmp_path):
-    """find_package(rac) from the pip-installed package (rac.cmake_dir()), as a C++ user would."""
+@pytest.fixture(scope="module")
+def installed_examples(tmp_path_factory):
+    """examples/ configured and built against the pip-installed package (rac.cmake_dir()),
+    as a C++ user would: find_package(rac) with the optional component urdf."""
     if not (ROOT / "examples" / "CMakeLists.txt").is_file():
         pytest.skip("not run from a source checkout")
+    build = tmp_path_factory.mktemp("examples")
     gen = ["-G", "Ninja"] if shutil.which("ninja") else []
-    _run([_cmake(), "-S", ROOT / "examples", "-B", tmp_path, *gen, f"-Drac_DIR={rac.cmake_dir()}",
-          f"-DPython_EXECUTABLE={sys.executable}", "-DCMAKE_BUILD_TYPE=Release"])
-    _run([_cmake(), "--build", tmp_path], timeout=900)
-    exe = tmp_path / "rt_loop"
+    cfg = _run([_cmake(), "-S", ROOT / "examples", "-B", build, *gen, f"-Drac_DIR={rac.cmake_dir()}",
+                f"-DPython_EXECUTABLE={sys.executable}", "-DCMAKE_BUILD_TYPE=Release"])
+    _run([_cmake(), "--build", build], timeout=1800)
+    return build, cfg.stdout
+
+
+def test_example_builds_against_installed_wheel(installed_examples):
+    """find_package(rac) from the pip-installed package (rac.cmake_dir()), as a C++ user would."""
+    build, _ = installed_examples
+    exe = build / "rt_loop"
     p = _run([exe, "200"], timeout=120)
     assert "jitter" in p.stdout and "overruns" in p.stdout, p.stdout
-    _check_panda_loop(tmp_path / "panda_loop")
+    _check_panda_loop(build / "panda_loop")
+
+
+def _tutorial_blocks():
+    from test_docs import code_blocks
+
+    return code_blocks((ROOT / "docs" / "tutorials" / "your_own_arm.md").read_text())
+
+
+def test_urdf_loop_runs_the_tutorial_command(installed_examples, tmp_path):
+    """examples/urdf_loop.cpp, the C++ part of docs/tutorials/your_own_arm.md: the page's
+    URDF and the page's command (the block under "In C++"), run as the page shows it, 10 s
+    at 1 kHz with the payload at 4 s; the outcome the page states (position error below
+    1 mm, orientation below 0.5 degree, no fault, nothing allocated in the loop); a tip name
+    the URDF does not have is refused with exit 3 and the loader's reason, bad arguments
+    with exit 2. Every excerpt of the program that the page quotes is in the program."""
+    build, configure_log = installed_examples
+    exe = build / "urdf_loop"
+    if not exe.is_file():
+        assert "urdf_loop not built" in configure_log, configure_log
+        pytest.skip("urdfdom not found: pip install cmeel-urdfdom cmeel-urdfdom-headers (or liburdfdom-dev)")
+    blocks = _tutorial_blocks()
+    files = {v: c for _, c, k, v, _ in blocks if k == "test-file"}
+    (tmp_path / "my_arm.urdf").write_text(files["my_arm.urdf"])
+    source = (ROOT / "examples" / "urdf_loop.cpp").read_text()
+    excerpts = [c for lang, c, k, v, _ in blocks if lang == "cpp"]
+    assert excerpts, "the tutorial quotes no C++"
+    for c in excerpts:  # the page quotes the program, it does not paraphrase it
+        for line in c.strip().splitlines():
+            assert line.strip() in source, f"tutorial line not in examples/urdf_loop.cpp: {line!r}"
+    cmds = [cmd for lang, c, k, v, _ in blocks if lang == "bash" and "urdf_loop " in c
+            for cmd in c.splitlines() if cmd.strip().startswith("./build/urdf_loop ")]
+    assert len(cmds) == 1, cmds
+    argv = cmds[0].split("#")[0].split()[1:]
+    p = subprocess.run([exe, *argv], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    out = p.stdout
+    print(out)
+    assert p.returncode == 0, (p.returncode, out, p.stderr)
+    assert "iiwa_like, 7 joints (base .. flange), pose task, 10000 periods" in out, out
+    e_p = float(re.search(r"max \|e_p\| from 1 s on, outside 0.5 s after the payload: ([0-9.]+) mm", out).group(1))
+    e_o = float(re.search(r"max \|e_o\|: ([0-9.]+) deg", out).group(1))
+    assert e_p < 1.0 and e_o < 0.5, out
+    assert re.search(r"payload ([0-9.]+) kg at 4.0 s", out), out
+    assert "heap allocations in the loop: 0" in out, out
+    assert "(no fault)" in out, out
+    m = re.search(r"step compute time \[us\]: median ([0-9.]+)\s+p99 ([0-9.]+)\s+max ([0-9.]+)", out)
+    assert m and 0.0 < float(m.group(1)) <= float(m.group(2)) <= float(m.group(3)), out
+    # a tip the URDF does not have: the loader's reason, exit 3
+    bad = subprocess.run([exe, "my_arm.urdf", "base", "no_such_link"], cwd=tmp_path, capture_output=True, text=True,
+                         timeout=60)
+    assert bad.returncode == 3, (bad.returncode, bad.stdout, bad.stderr)
+    assert "tip_link 'no_such_link' is not a link of robot 'iiwa_like'" in bad.stderr, bad.stderr
+    # a file that is not there: urdfdom refuses it, exit 3
+    gone = subprocess.run([exe, "missing.urdf", "base", "flange"], cwd=tmp_path, capture_output=True, text=True,
+                          timeout=60)
+    assert gone.returncode == 3 and "could not read or parse 'missing.urdf'" in gone.stderr, gone.stderr
+    # bad arguments: usage, exit 2
+    for args in (["my_arm.urdf", "base"], ["my_arm.urdf", "base", "flange", "--seconds", "abc"],
+                 ["my_arm.urdf", "base", "flange", "--frobnicate"]):
+        u = subprocess.run([exe, *args], cwd=tmp_path, capture_output=True, text=True, timeout=60)
+        assert u.returncode == 2 and "usage:" in u.stderr, (args, u.returncode, u.stderr)
 
 
 def _check_panda_loop(exe):

@@ -1,7 +1,8 @@
 // rac/task/default_gains.hpp: gains and priors of the task-space controller for an arm
 // rac has never seen, from its nominal model at the start configuration q0 and stated
 // priors only (never from the true arm). rac.Scenario.for_arm (Python) calls it; a C++
-// user calls it the same way (examples/urdf_loop.cpp). Configuration time: allocates.
+// user calls it the same way and writes the result into the controller's configuration
+// with apply_default_gains (examples/urdf_loop.cpp). Configuration time: allocates.
 //
 // What adapts (rac/task/chain_model.hpp, Unknown::payload_and_link_scales): the tip
 // block (the payload plus the last link's own error, 10 parameters in the tip frame)
@@ -35,6 +36,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "rac/chain/chain.hpp"
+#include "rac/law.hpp"
 
 namespace rac {
 
@@ -139,6 +141,36 @@ DefaultGains default_gains(const SerialChain<N>& nominal, const JointVec<N>& q0,
   g.posture_gain = n > o.task_dim ? 2.0 : 0.0;
   g.q_posture = q0;
   return g;
+}
+
+/// Write `g` into a TaskControllerConfig sized for the arm (Config(10 + N - 1, N) for
+/// Unknown::payload_and_link_scales) with the choices that go with the rule (those of
+/// rac.arm_scenario.default_gains in Python): the proposed law, the full K = K_matrix,
+/// a constant rho with its boundary layer, P_hat(0) = 0 inside the box, projection and
+/// the torque limit on. Every other field keeps its value (dt among them: set it to the
+/// options' dt). A template on the configuration so that this header needs no controller.
+template <class Config>
+void apply_default_gains(const DefaultGains& g, Config& c) {
+  c.law = Law::proposed;
+  c.alpha = g.alpha;
+  c.K = g.K;
+  c.K_matrix = g.K_matrix;
+  c.K_full = true;
+  c.rho_mode = RhoMode::constant;
+  c.rho = g.rho;
+  c.robust_mode = RobustMode::boundary_layer;
+  c.boundary_layer = g.boundary_layer;
+  c.Gamma = g.Gamma;
+  c.P_hat0.setZero(g.P_min.size());
+  c.projection = true;
+  c.P_min = g.P_min;
+  c.P_max = g.P_max;
+  c.torque_limit = true;
+  c.tau_max = g.tau_max;
+  c.singular_threshold = g.singular_threshold;
+  c.damping = g.damping;
+  c.posture_gain = g.posture_gain;
+  c.q_posture = g.q_posture;
 }
 
 }  // namespace rac
