@@ -46,6 +46,7 @@
 
 #include "rac/chain/urdf_loader.hpp"
 #include "rac/task/chain_simulation.hpp"
+#include "rac/task/damped_inverse.hpp"
 #include "rac/task/default_gains.hpp"
 #include "rac/task/pose.hpp"
 #include "rac/task/position3.hpp"
@@ -152,14 +153,17 @@ double quantile(const std::vector<double>& sorted, double q) {
 
 // ---- the start and the path: the rule of rac.Scenario.for_arm (rac/arm_scenario.py) ----
 
-/// Manipulability of the task Jacobian, weighted by the distance to the joint limits and
-/// by the tip's distance from the base axis (a tip over the base is singular for most arms).
-double start_score(const rac::SerialChain<N>& arm, const Vec& q, int task_dim, double reach) {
+/// Manipulability of the task Jacobian (M rows), weighted by the distance to the joint
+/// limits and by the tip's distance from the base axis (a tip over the base is singular
+/// for most arms). The manipulability is the controller's own (rac::DampedInverse).
+template <int M>
+double start_score(const rac::SerialChain<N>& arm, const Vec& q, double reach) {
   rac::ChainData<N> d(arm);
   rac::ChainJacobian<N> J;
   rac::tip_jacobian(arm, d, q, J);
-  const Eigen::MatrixXd Jt = Eigen::MatrixXd(J).topRows(task_dim);
-  const double w = std::sqrt(std::max((Jt * Jt.transpose()).determinant(), 0.0));
+  rac::DampedInverse<M, N> inv;
+  inv.compute(rac::JointColsMat<M, N>(J.template topRows<M>()), 1.0, 0.02);
+  const double w = inv.w;
   double margin = INFINITY;
   for (int i = 0; i < arm.dof(); ++i) {
     const double lo = arm.lower()[i], hi = arm.upper()[i];
@@ -171,9 +175,11 @@ double start_score(const rac::SerialChain<N>& arm, const Vec& q, int task_dim, d
 }
 
 /// The start q0 and the path (throws std::invalid_argument when no candidate reaches it).
-void reachable_start(const rac::SerialChain<N>& arm, bool pose, const std::vector<double>& q_start,
-                     rac::TaskPath& path, Vec& q0) {
-  const int n = arm.dof(), task_dim = pose ? 6 : 3;
+template <int M>
+void reachable_start(const rac::SerialChain<N>& arm, const std::vector<double>& q_start, rac::TaskPath& path,
+                     Vec& q0) {
+  const bool pose = M == 6;
+  const int n = arm.dof();
   double reach = arm.tip().p.norm();  // sum of the joint offsets and the tip offset
   for (int i = 1; i < n; ++i) reach += arm.placement(i).p.norm();
   const double r = std::min(0.1, 0.15 * reach);
@@ -200,7 +206,7 @@ void reachable_start(const rac::SerialChain<N>& arm, bool pose, const std::vecto
     cands.push_back(mid);
   }
   std::vector<std::pair<double, std::size_t>> order;
-  for (std::size_t k = 0; k < cands.size(); ++k) order.emplace_back(-start_score(arm, cands[k], task_dim, reach), k);
+  for (std::size_t k = 0; k < cands.size(); ++k) order.emplace_back(-start_score<M>(arm, cands[k], reach), k);
   std::stable_sort(order.begin(), order.end());
   std::string last;
   for (std::size_t c = 0; c < std::min<std::size_t>(8, order.size()); ++c) {
@@ -215,7 +221,7 @@ void reachable_start(const rac::SerialChain<N>& arm, bool pose, const std::vecto
     p.amplitude = pose ? 10.0 * M_PI / 180.0 : 0.0;
     try {
       const Vec q = rac::initial_configuration(arm, p, e0, qs, pose, "urdf_loop");
-      if (start_score(arm, q, task_dim, reach) < 0.2 * start_score(arm, qs, task_dim, reach)) {
+      if (start_score<M>(arm, q, reach) < 0.2 * start_score<M>(arm, qs, reach)) {
         last = "urdf_loop.path: the start configuration is close to a singularity";
         continue;
       }
@@ -243,7 +249,7 @@ int run(const Options& o, const rac::ChainDescription& urdf) {
   const rac::SerialChain<N> truth(sc.arm);
   const rac::SerialChain<N> nominal = sc.nominal_model();  // the URDF x nominal_scale
   const int n = truth.dof();
-  reachable_start(truth, o.pose, o.q_start, sc.path, sc.q0);
+  reachable_start<TaskT<rac::ChainModel<N>>::M>(truth, o.q_start, sc.path, sc.q0);
   sc.qd0 = Vec::Zero(n);
   sc.friction.viscous = Vec::Zero(n);
   sc.friction.coulomb = Vec::Zero(n);

@@ -52,21 +52,26 @@ def test_ctest_passes(cpp_build):
 
 @pytest.fixture(scope="module")
 def installed_examples(tmp_path_factory):
-    """examples/ configured and built against the pip-installed package (rac.cmake_dir()),
-    as a C++ user would: find_package(rac) with the optional component urdf."""
+    """examples/ configured against the pip-installed package (rac.cmake_dir()), as a C++
+    user would: find_package(rac) with the optional component urdf. Returns (build folder,
+    configure output, build(target)); each test builds the programs it runs."""
     if not (ROOT / "examples" / "CMakeLists.txt").is_file():
         pytest.skip("not run from a source checkout")
     build = tmp_path_factory.mktemp("examples")
     gen = ["-G", "Ninja"] if shutil.which("ninja") else []
     cfg = _run([_cmake(), "-S", ROOT / "examples", "-B", build, *gen, f"-Drac_DIR={rac.cmake_dir()}",
                 f"-DPython_EXECUTABLE={sys.executable}", "-DCMAKE_BUILD_TYPE=Release"])
-    _run([_cmake(), "--build", build], timeout=1800)
-    return build, cfg.stdout
+
+    def make(*targets):
+        _run([_cmake(), "--build", build, "--target", *targets], timeout=1800)
+
+    return build, cfg.stdout, make
 
 
 def test_example_builds_against_installed_wheel(installed_examples):
     """find_package(rac) from the pip-installed package (rac.cmake_dir()), as a C++ user would."""
-    build, _ = installed_examples
+    build, _, make = installed_examples
+    make("rt_loop", "panda_loop")
     exe = build / "rt_loop"
     p = _run([exe, "200"], timeout=120)
     assert "jitter" in p.stdout and "overruns" in p.stdout, p.stdout
@@ -86,11 +91,11 @@ def test_urdf_loop_runs_the_tutorial_command(installed_examples, tmp_path):
     1 mm, orientation below 0.5 degree, no fault, nothing allocated in the loop); a tip name
     the URDF does not have is refused with exit 3 and the loader's reason, bad arguments
     with exit 2. Every excerpt of the program that the page quotes is in the program."""
-    build, configure_log = installed_examples
-    exe = build / "urdf_loop"
-    if not exe.is_file():
-        assert "urdf_loop not built" in configure_log, configure_log
+    build, configure_log, make = installed_examples
+    if "urdf_loop not built" in configure_log:
         pytest.skip("urdfdom not found: pip install cmeel-urdfdom cmeel-urdfdom-headers (or liburdfdom-dev)")
+    make("urdf_loop")
+    exe = build / "urdf_loop"
     blocks = _tutorial_blocks()
     files = {v: c for _, c, k, v, _ in blocks if k == "test-file"}
     (tmp_path / "my_arm.urdf").write_text(files["my_arm.urdf"])

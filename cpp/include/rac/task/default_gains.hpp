@@ -31,6 +31,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -83,8 +84,11 @@ DefaultGains default_gains(const SerialChain<N>& nominal, const JointVec<N>& q0,
   ChainData<N> d(nominal);
   JointMat<N> Mq;
   crba(nominal, d, q0, Mq);
-  const Eigen::MatrixXd M = Mq;
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(M, Eigen::EigenvaluesOnly);
+  // The decompositions run on the joint-sized types the controller itself instantiates
+  // (LLT<JointMat<N>> validates K_matrix), not on MatrixXd: a consumer compiles one LLT,
+  // not two (the compile cost of a consumer, issue 23).
+  const JointMat<N>& M = Mq;
+  Eigen::SelfAdjointEigenSolver<JointMat<N>> es(M, Eigen::EigenvaluesOnly);
   const double lam_min = es.eigenvalues().minCoeff();
   if (!(lam_min > 0.0)) throw std::invalid_argument("default_gains: the nominal mass matrix is not positive definite at q0");
   const double budget = o.stability_budget - o.dt * (o.kappa + o.alpha);
@@ -100,20 +104,20 @@ DefaultGains default_gains(const SerialChain<N>& nominal, const JointVec<N>& q0,
   regressor_slotine_li(nominal, d, q0, z, z, z, Y);
   Eigen::Matrix<double, 10, 10> T;
   for (int k = 0; k < 10; ++k) T.col(k) = nominal.payload_in_last_frame(Params10::Unit(k));
-  const Eigen::MatrixXd W = Eigen::MatrixXd(Y.rightCols(10)) * T;
+  const JointRowsMat<N, 10> W = Y.template rightCols<10>() * T;
   const ChainParams<N>& th = nominal.parameters();
   const int P = 10 + n - 1;
   Eigen::VectorXd gam(P);
   gam << 20.0, 0.5, 0.5, 0.5, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, Eigen::VectorXd::Constant(n - 1, 10.0);
-  const Eigen::LLT<Eigen::MatrixXd> llt(M);
-  auto cap = [&](const Eigen::VectorXd& w, double base) {
+  const Eigen::LLT<JointMat<N>> llt(M);
+  auto cap = [&](const JointVec<N>& w, double base) {
     const double k = w.dot(llt.solve(w)) * base;
     return base * std::min(1.0, o.adaptive_stiffness / std::max(k, 1e-300));
   };
   for (int j = 0; j < 4; ++j) gam[j] = cap(W.col(j), gam[j]);
   for (int j = 4; j < 10; ++j) gam[j] *= std::min(1.0, lam_min / 0.005);
   for (int i = 0; i < n - 1; ++i) {
-    const Eigen::VectorXd s = Eigen::MatrixXd(Y.middleCols(10 * i, 10)) * th.template segment<10>(10 * i);
+    const JointVec<N> s = Y.template middleCols<10>(10 * i) * th.template segment<10>(10 * i);
     gam[10 + i] = cap(s, gam[10 + i]);
   }
   g.Gamma = gam.asDiagonal();
@@ -135,8 +139,18 @@ DefaultGains default_gains(const SerialChain<N>& nominal, const JointVec<N>& q0,
     if (!std::isfinite(g.tau_max[i])) g.tau_max[i] = 1e3;
   ChainJacobian<N> J;
   tip_jacobian(nominal, d, q0, J);
-  const Eigen::MatrixXd Jt = Eigen::MatrixXd(J).topRows(o.task_dim);
-  const double w0 = std::sqrt(std::max((Jt * Jt.transpose()).determinant(), 0.0));
+  // manipulability sqrt(det(J J^T)) of the task rows, det from the Cholesky factor as
+  // rac/task/damped_inverse.hpp forms it (0 where J J^T is not positive definite)
+  using MatT = std::conditional_t<N == kDynamicJoints, JointMat<N>, Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>>;
+  const MatT JJt = J.topRows(o.task_dim) * J.topRows(o.task_dim).transpose();
+  const Eigen::LLT<MatT> jl(JJt);
+  double det = 0.0;
+  if (jl.info() == Eigen::Success) {
+    det = 1.0;
+    for (int i = 0; i < o.task_dim; ++i) det *= jl.matrixLLT()(i, i);
+    det *= det;
+  }
+  const double w0 = std::sqrt(std::max(det, 0.0));
   g.singular_threshold = std::max(0.05 * w0, 1e-6);
   g.posture_gain = n > o.task_dim ? 2.0 : 0.0;
   g.q_posture = q0;
