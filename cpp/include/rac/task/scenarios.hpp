@@ -20,7 +20,8 @@
 // Gains come from the nominal model and stated priors only, never from the truth:
 //   K_i = kappa * M_k,ii(q0) (UR5), or the full K = kappa * M_k(q0) (Panda: M far from
 //   diagonal), time constant 1/kappa
-//   payload prior: m in [0, 3 kg] (the Panda's rated payload; UR5: 5 kg), |c| box 0.15 m,
+//   payload prior: m in [-e m_N, rated + e m_N] (rated: the Panda's 3 kg, the UR5's 5 kg; the
+//   tip block carries the last link's own error too; default_gains.hpp), |c| box 0.15 m,
 //   inertia box; P_hat(0) = 0 (no payload assumed).
 //   load identifier priors (panda_payload): link scale errors std 0.5 (the stated 20 %,
 //   x 2.5), friction std 1 N m s/rad and 1 N m, payload mass std 3 kg with the same
@@ -40,6 +41,7 @@
 #include <string>
 
 #include "rac/task/chain_simulation.hpp"
+#include "rac/task/default_gains.hpp"
 #include "rac/task/setup.hpp"
 #include "rac/task/pose.hpp"
 #include "rac/task/position3.hpp"
@@ -47,6 +49,18 @@
 #include "rac/task/robots/ur5.hpp"
 
 namespace rac {
+
+/// The tip block's mass interval of rac/task/default_gains.hpp (the one rule): the block
+/// carries the payload and the last link's own error, so [-e m_N, rated + e m_N] with e =
+/// |1/nominal_scale - 1| and m_N the nominal last link's mass (a bound at the rated
+/// payload alone saturated inside the rated range: 3 kg on the Panda reached 1.013 mm).
+template <int N>
+inline void tip_block_mass_prior(double rated, const SerialChain<N>& nominal, double nominal_scale,
+                                 Eigen::Ref<Eigen::VectorXd> lo, Eigen::Ref<Eigen::VectorXd> hi) {
+  const double e = std::abs(1.0 / nominal_scale - 1.0), mN = nominal.parameters()[10 * (nominal.dof() - 1)];
+  lo[0] = -e * mN;
+  hi[0] = rated + e * mN;
+}
 
 /// Payload box prior: m in [0, m_max], h = m c with |c_i| <= c_max, I_ii in [0, I_max],
 /// |I_ij| <= I_max / 2.
@@ -110,6 +124,7 @@ inline PandaPayloadScenario panda_payload_scenario() {
   c.P_hat0.setZero();
   c.projection = true;
   payload_box(3.0, 0.15, 0.1, c.P_min, c.P_max);
+  tip_block_mass_prior(3.0, truth.scaled(sc.nominal_scale), sc.nominal_scale, c.P_min, c.P_max);
   c.torque_limit = true;
   c.tau_max = effort_or_default(truth);
   c.singular_threshold = 0.005;
@@ -168,12 +183,25 @@ inline Ur5PoseScenario ur5_pose_scenario() {
   c.rho_mode = RhoMode::constant;
   c.rho = 0.5;
   c.robust_mode = RobustMode::boundary_layer;
-  c.boundary_layer = 0.05;
+  // eps from the stability budget at two samples of measurement delay, 0.9 x 0.618
+  // (default_gains.hpp: delay_stability_limit): 0.05 before rac 0.3 spent 0.93 of the
+  // 0.618 and rang under a two-sample delay (0.114 N m/sample on the wrist).
+  {
+    const SerialChain<6> nom = truth.scaled(sc.nominal_scale);
+    ChainData<6> d(nom);
+    JointMat<6> M;
+    crba(nom, d, sc.q0, M);
+    const double lam_min = Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>>(M, Eigen::EigenvaluesOnly)
+                               .eigenvalues()
+                               .minCoeff();
+    c.boundary_layer = boundary_layer_for(c.rho, lam_min, c.dt, 150.0, c.alpha, 0.9 * delay_stability_limit(2));
+  }
   c.Gamma.setZero();
   c.Gamma.diagonal() << 20.0, 0.5, 0.5, 0.5, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01;
   c.P_hat0.setZero();
   c.projection = true;
   payload_box(5.0, 0.15, 0.1, c.P_min, c.P_max);
+  tip_block_mass_prior(5.0, truth.scaled(sc.nominal_scale), sc.nominal_scale, c.P_min, c.P_max);
   c.torque_limit = true;
   c.tau_max = effort_or_default(truth);
   c.singular_threshold = 1e-4;
