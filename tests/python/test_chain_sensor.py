@@ -133,3 +133,14 @@ def test_sensor_round_trips_through_toml(tmp_path):
     back = rac.load_scenario(tmp_path / "s.toml")
     assert back.sensor == sc.sensor
     assert np.array_equal(rac.simulate(back).tau, rac.simulate(sc).tau)
+
+
+def test_tip_noise_reaches_the_torque_unfiltered_and_the_derived_filter_holds_it():
+    """0.1 mm of tip noise without the complementary filter chatters more than 10x the
+    noiseless run (the study's noise_0.1mm condition asked this before the filter became
+    the default); the derived filter brings it below a fifth of the unfiltered figure."""
+    nominal = rac.simulate(_short("panda_payload", 1.0)).metrics()["chattering"]
+    raw = rac.simulate(_short("panda_payload", 1.0, x_noise_std=1e-4, x_time_constant=0.0)).metrics()["chattering"]
+    filt = rac.simulate(_short("panda_payload", 1.0, x_noise_std=1e-4)).metrics()["chattering"]
+    assert raw > 10 * nominal
+    assert filt < 0.2 * raw
