@@ -2,7 +2,8 @@
 
 Commands: ``report`` (the paper reproduction: every shipped scenario, figures,
 summary table), ``simulate`` (one scenario, by name or from a TOML file), ``animate``
-(a GIF of the arm following its path), ``scenarios`` (list, or print one as TOML),
+(a GIF of the arm following its path: in the plane for the two-link arm, in 3-D for an
+N-joint arm), ``scenarios`` (list, or print one as TOML),
 ``bench`` (timing benchmarks), ``compare`` and ``sweep`` (the comparison study).
 
 Every command checks all of its arguments before it runs or writes anything: a bad
@@ -273,13 +274,13 @@ def cmd_report(args) -> int:
 
 def cmd_animate(args) -> int:
     from . import simulate
-    from .results import ResultFileError, SimulationResult
+    from .results import ResultFileError
 
     if args.result:
         if args.config or args.scenario_given:
             return _fail("rac animate", "--result cannot be combined with --scenario or --config")
         try:
-            r = SimulationResult.load(args.result)
+            r = _load_result(args.result)
         except (ResultFileError, FileNotFoundError) as exc:
             return _fail("rac animate", f"--result: {exc}")
     else:
@@ -295,9 +296,43 @@ def cmd_animate(args) -> int:
     frames = len(frame_indices(r, args.fps, args.speed))
     if frames > 3000:
         return _fail("rac animate", f"{frames} frames is too many (at most 3000): lower --fps or raise --speed")
-    p = animate(r, args.out, fps=args.fps, speed=args.speed)
-    print(f"wrote {p} ({frames} frames at {args.fps:g} fps)")
+    arm = None
+    if _is_task_result(r):  # the arm in 3-D: rebuilt (and checked) before anything is written
+        from .animate import arm_of_result
+
+        try:
+            arm = arm_of_result(r)
+        except ValueError as exc:
+            return _fail("rac animate", f"{'--result: ' if args.result else ''}{exc}")
+    p = animate(r, args.out, fps=args.fps, speed=args.speed, arm=arm)
+    view = f", {arm.name} in 3-D" if arm is not None else ""
+    print(f"wrote {p} ({frames} frames at {args.fps:g} fps{view})")
     return 0
+
+
+def _is_task_result(r) -> bool:
+    from .task_scenarios import TaskResult
+
+    return isinstance(r, TaskResult)
+
+
+def _load_result(path):
+    """A saved result: a run on an N-joint arm (TaskResult.save writes ``__meta__``) or a
+    two-link run (SimulationResult.save)."""
+    import zipfile
+
+    from .results import SimulationResult
+
+    try:
+        with zipfile.ZipFile(path) as z:
+            task = "__meta__.npy" in z.namelist()
+    except (OSError, zipfile.BadZipFile):
+        task = False  # SimulationResult.load names what is wrong with the file
+    if task:
+        from .task_scenarios import TaskResult
+
+        return TaskResult.load(path)
+    return SimulationResult.load(path)
 
 
 def _delegate(module: str, func: str, argv: list[str]) -> int:
@@ -358,7 +393,10 @@ def build_parser() -> _Parser:
     s.set_defaults(func=cmd_simulate)
 
     a = sub.add_parser("animate", help="GIF (or MP4 with ffmpeg) of the arm following its path",
-                       description="Animate one run: a scenario, a TOML file or a saved result.")
+                       description="Animate one run: a scenario, a TOML file or a saved result. The two-link arm "
+                                   "is drawn in the plane; an N-joint arm (panda_payload, ur5_pose, a URDF arm) in "
+                                   "3-D: its links between the joint frames, the desired tip path and the tip's "
+                                   "trace.")
     _add_source(a, None)
     a.add_argument("--result", type=A.in_file, metavar="FILE.npz", help="animate a saved result instead")
     a.add_argument("--out", type=A.out_file_of(".gif", ".mp4"), default="results/animation.gif",

@@ -39,7 +39,9 @@ def simulate_arm(sc: ArmScenario, duration: float | None = None, name: str | Non
         return r
     d = _core.simulate_chain(sc.to_spec())
     r = TaskResult.from_core(d, name=label)
-    r.meta["scenario"] = sc.to_dict()
+    r.meta["scenario"] = recorded = sc.to_dict()
+    if "urdf" in recorded["arm"]:  # absolute: a saved result finds its arm from any folder (rac animate --result)
+        recorded["arm"]["urdf"] = str(Path(recorded["arm"]["urdf"]).resolve())
     return r
 
 
