@@ -50,9 +50,39 @@ def _base_arg(p):
     from ..task_scenarios import TASK_SCENARIOS
 
     names = list(scenario_names()) + [n for n in TASK_SCENARIOS if n not in scenario_names()]
-    p.add_argument("--base", "--scenario", dest="base", default="tuned", choices=names, metavar="SCENARIO",
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--base", "--scenario", dest="base", default="tuned", choices=names, metavar="SCENARIO",
                    help="base scenario whose gains every law shares (default tuned): a two-link scenario or a "
                         "task scenario on a chain (%s)" % ", ".join(TASK_SCENARIOS))
+    g.add_argument("--config", type=_cli_args.in_file, metavar="FILE.toml",
+                   help="a scenario file: refused with the reason (the study's runs start from a shipped "
+                        "scenario; see docs/study.md)")
+
+
+def _refuse_config(p, a) -> None:
+    """--config: the study cannot start from a scenario file (one line naming the option, exit 2).
+
+    Its runs are plain-dict specs naming a shipped base: on an N-joint arm the C++
+    ``TaskStudySpec`` (python/src/bind_study.cpp) builds ``panda_payload`` or ``ur5_pose``
+    and nothing else, so a URDF arm cannot be studied without a C++ change; a two-link
+    file has no name ``law_scenario`` can rebuild on a worker."""
+    if not getattr(a, "config", None):
+        return
+    from ..arm_scenario import ArmScenario
+    from ..config import load_scenario_named
+    from ..task_scenarios import TASK_SCENARIOS
+
+    try:
+        sc, _ = load_scenario_named(a.config)
+    except ValueError as exc:
+        p.error(f"argument --config: {exc}")
+    if isinstance(sc, ArmScenario):
+        p.error(f"argument --config: the study runs on an N-joint arm only for the shipped "
+                f"{' and '.join(TASK_SCENARIOS)} (its runs are C++ TaskStudySpec of those scenarios), not "
+                f"on the {sc.arm.name} arm of '{a.config}'; use --scenario "
+                f"{'|'.join(TASK_SCENARIOS)}, or `rac simulate --config` for this arm")
+    p.error(f"argument --config: the study's two-link runs start from a shipped scenario (--base NAME, see "
+            f"`rac scenarios`), not from '{a.config}'")
 
 
 DEFAULT_COMPARE_CONDITIONS = ("nominal", "model_x0.5", "model_x2", "payload_x1.5", "payload_x2", "friction_x3",
@@ -101,6 +131,7 @@ def cli_compare(argv: list[str]) -> int:
     p.add_argument("--out", type=_cli_args.out_dir, default="results/compare", help="output folder (default results/compare)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     a = p.parse_args(argv)
+    _refuse_config(p, a)
     task = is_task_base(a.base)
     if a.conditions is None:
         a.conditions = list(DEFAULT_TASK_CONDITIONS if task else DEFAULT_COMPARE_CONDITIONS)
@@ -155,18 +186,19 @@ def cli_sweep(argv: list[str]) -> int:
     p.add_argument("--out", type=_cli_args.out_dir, default="results/sweep", help="output folder (default results/sweep)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     a = p.parse_args(argv)
+    _refuse_config(p, a)
     if not 0.0 <= a.spread < 1.0:
         p.error(f"argument --spread: must be in [0, 1), got {a.spread}")
     if a.preset != "noise_tradeoff":  # every argument checked before anything is written
         specs = _specs_or_exit(p, a.laws, a.conditions, runs=a.runs, seed=a.seed, spread=a.spread, base=a.base,
                                duration=a.duration)
+    if a.preset == "noise_tradeoff" and is_task_base(a.base):  # refused before --out is created
+        p.error(f"argument --preset: noise_tradeoff runs on the two-link scenarios only (got --base {a.base}): "
+                "its remedies are X filters and gains of the two-link camera loop")
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
 
     if a.preset == "noise_tradeoff":
-        if is_task_base(a.base):
-            p.error(f"argument --preset: noise_tradeoff runs on the two-link scenarios only (got --base {a.base}): "
-                    "its remedies are X filters and gains of the two-link camera loop")
         t0 = time.perf_counter()
         df, agg = noise_tradeoff(a.noise, a.seeds, a.base, a.duration, a.workers, not a.quiet)
         wall = time.perf_counter() - t0
