@@ -276,6 +276,7 @@ def cmd_animate(args) -> int:
     from . import simulate
     from .results import ResultFileError
 
+    sc = None
     if args.result:
         if args.config or args.scenario_given:
             return _fail("rac animate", "--result cannot be combined with --scenario or --config")
@@ -297,7 +298,9 @@ def cmd_animate(args) -> int:
     if frames > 3000:
         return _fail("rac animate", f"{frames} frames is too many (at most 3000): lower --fps or raise --speed")
     arm = None
-    if _is_task_result(r):  # the arm in 3-D: rebuilt (and checked) before anything is written
+    if sc is not None and _is_task_result(r):  # the arm in 3-D: the scenario's own
+        arm = sc.arm
+    elif _is_task_result(r):  # a saved run: its arm rebuilt (and checked) before anything is written
         from .animate import arm_of_result
 
         try:

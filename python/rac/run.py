@@ -36,9 +36,9 @@ def simulate_arm(sc: ArmScenario, duration: float | None = None, name: str | Non
         r = simulate_task_mujoco(sc)
         if name:
             r.name = name
-        return r
-    d = _core.simulate_chain(sc.to_spec())
-    r = TaskResult.from_core(d, name=label)
+    else:
+        d = _core.simulate_chain(sc.to_spec())
+        r = TaskResult.from_core(d, name=label)
     r.meta["scenario"] = recorded = sc.to_dict()
     if "urdf" in recorded["arm"]:  # absolute: a saved result finds its arm from any folder (rac animate --result)
         recorded["arm"]["urdf"] = str(Path(recorded["arm"]["urdf"]).resolve())

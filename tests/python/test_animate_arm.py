@@ -113,6 +113,18 @@ def test_a_result_that_does_not_record_its_arm_is_refused(tmp_path, capsys):
     assert len(err.strip().splitlines()) == 1 and not out.exists()
 
 
+def test_a_saved_mujoco_run_is_drawn_on_its_arm(tmp_path, capsys):
+    pytest.importorskip("mujoco")
+    sc = rac.scenario("panda_payload")
+    sc.duration, sc.plant = 0.2, "mujoco"
+    r = rac.simulate(sc)
+    assert r.meta["scenario"]["plant"] == "mujoco"
+    p = r.save(tmp_path / "mj.npz")
+    out = tmp_path / "mj.gif"
+    assert main(["animate", "--result", str(p), "--out", str(out)]) == 0  # MuJoCo's tip is the arm's FK
+    assert "panda in 3-D" in capsys.readouterr().out and out.is_file()
+
+
 def test_a_urdf_arm_from_config_and_its_saved_result(tmp_path, capsys):
     urdf = write(tmp_path, "iiwa_like")
     arm = rac.Arm.from_urdf(urdf, *CHAINS["iiwa_like"])
