@@ -130,9 +130,12 @@ class _MujocoArm:
         wrong shape or a non-finite entry."""
         n = self.model.nq
         q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
-        if q.shape != (n,) or qd.shape != (n,) or not (np.isfinite(q).all() and np.isfinite(qd).all()
-                                                      and math.isfinite(float(t))):
-            raise ValueError(f"set_state: q and qd must be {n} finite numbers and t finite")
+        for arg, v in (("q", q), ("qd", qd)):  # checked before anything is written: a refusal leaves the state
+            if v.shape != (n,) or not np.isfinite(v).all():
+                raise ValueError(f"set_state: {arg} must be {n} finite numbers (got shape {v.shape}"
+                                 f"{', non-finite entries' if v.shape == (n,) else ''}); the state is left as it was")
+        if not math.isfinite(float(t)):
+            raise ValueError(f"set_state: t must be finite (got {t!r}); the state is left as it was")
         self.data.qpos[:] = q
         self.data.qvel[:] = qd
         self.data.time = float(t)
@@ -554,9 +557,12 @@ class MujocoChainPlant(_MujocoArm):
     (``dof_damping``), the controller torque held in ``qfrc_applied`` over the period,
     and the friction of rac's plant (the scenario's viscous + Coulomb tanh, the URDF's
     Coulomb sign) added to ``qfrc_passive`` at every RK4 stage by a ``mjcb_passive``
-    callback, installed only while :meth:`step` runs (MuJoCo's callback is
-    process-wide: do not step two plants from two threads at once). The payload is
-    given to the tip body (:meth:`attach_payload`).
+    callback, installed only while a plant's :meth:`step` runs. MuJoCo's callback is
+    process-wide: the plants share one dispatcher (a C function pointer) that adds the
+    friction only to the data of a plant inside its step, so plants step from several
+    threads at once, and any other MuJoCo model (stepped or compiled meanwhile, in any
+    thread) is untouched; one plant is stepped by one thread at a time (RuntimeError
+    otherwise). The payload is given to the tip body (:meth:`attach_payload`).
 
     Parameters
     ----------
@@ -600,6 +606,7 @@ class MujocoChainPlant(_MujocoArm):
         self._eps = float(loop.friction_eps)
         self.friction_in_stages = bool(friction_in_stages)
         self._addr = (m._address, self.data._address)
+        self._passive_error = None
 
     def friction(self, qd) -> np.ndarray:
         """rac's plant friction at qd (a torque on the joints, without the URDF damping
@@ -653,30 +660,34 @@ class MujocoChainPlant(_MujocoArm):
         m.body_inertia[b] = w
         mj.mj_setConst(m, mj.MjData(m))  # subtree masses etc.; a scratch MjData keeps the state
 
-    def _passive(self, m, d) -> None:
+    def _passive(self, m, d) -> None:  # a Python mjcb_passive of its own (kept for callers of the former API)
         if (m._address, d._address) == self._addr:
             d.qfrc_passive[:] += self.friction(d.qvel)
 
     def step(self, tau, n_steps: int) -> None:
-        """``n_steps`` MuJoCo RK4 steps with ``tau`` [N m] held."""
+        """``n_steps`` MuJoCo RK4 steps with ``tau`` [N m] held. ValueError for a wrong
+        shape or a non-finite torque (the state is left as it was); RuntimeError when
+        another thread is stepping this same plant."""
         mj, m, d = self._mj, self.model, self.data
         tau = np.asarray(tau, dtype=float)
         if tau.shape != (self.n,) or not np.isfinite(tau).all():
             raise ValueError(f"step: tau must be {self.n} finite torques [N m] (the state is left as it was)")
+        n_steps = int(n_steps)
+        if n_steps < 0:
+            raise ValueError(f"step: n_steps must be >= 0 (got {n_steps})")
         if not self.friction_in_stages:
             for _ in range(n_steps):
                 d.qfrc_applied[:] = tau + self.friction(d.qvel)
                 mj.mj_step(m, d)
             return
         d.qfrc_applied[:] = tau
-        with _PASSIVE_LOCK:  # MuJoCo's callback is process-wide: one plant at a time installs it
-            previous = mj.get_mjcb_passive()
-            mj.set_mjcb_passive(self._passive)
-            try:
-                for _ in range(n_steps):
-                    mj.mj_step(m, d)
-            finally:
-                mj.set_mjcb_passive(previous)
+        with _friction_installed(self):
+            for _ in range(n_steps):
+                mj.mj_step(m, d)
+                if self._passive_error is not None:
+                    exc, self._passive_error = self._passive_error, None
+                    raise RuntimeError(f"step: the friction callback failed ({type(exc).__name__}: {exc})") \
+                        from exc
 
 
 def check_chain_model(name: str = "panda_payload", samples: int = 20, seed: int = 0) -> dict:
@@ -716,9 +727,92 @@ def _identifies(name: str, loop) -> bool:
     return bool(getattr(loop, "identify", False))
 
 
-#: Serialises the steps of the plants that install mjcb_passive (a process-wide callback):
-#: plants stepped from several threads run one after the other, each with its own callback.
-_PASSIVE_LOCK = threading.RLock()
+# MuJoCo's mjcb_passive is one pointer for the whole process, called for every model that
+# any thread steps or compiles. The chain plants share one dispatcher, a C function pointer
+# (ctypes) rather than a Python callable: it receives the raw mjModel*/mjData* and adds the
+# friction only to the data of a plant that is inside its step() (looked up by address), so a
+# model being compiled or stepped elsewhere is untouched (a Python callback would make
+# MuJoCo wrap that model, which fails while it is being compiled: "Python exception
+# raised"). It is installed while at least one plant steps, and whatever was there before
+# is put back when the last one leaves; plants in several threads step at once.
+_PASSIVE_LOCK = threading.Lock()
+_STEPPING: dict = {}  # (model address, data address) -> the plant inside its step()
+_INSTALLED: dict = {"count": 0, "previous": None}
+
+
+def _add_friction(key) -> bool:
+    """Add the friction of the plant stepping the data at ``key``; False when none is."""
+    plant = _STEPPING.get(key)
+    if plant is None:
+        return False
+    try:
+        d = plant.data
+        d.qfrc_passive[:] += plant.friction(d.qvel)
+    except BaseException as exc:  # a ctypes callback cannot raise: step() raises it after mj_step
+        plant._passive_error = exc
+    return True
+
+
+def _dispatch(m_ptr, d_ptr) -> None:  # the C callback: raw mjModel*, mjData*
+    if not _add_friction((m_ptr, d_ptr)):
+        prev = _INSTALLED["previous"]
+        if prev is not None:  # a C pointer (ctypes) installed by the caller before: still called
+            prev(m_ptr, d_ptr)
+
+
+def _chained(m, d) -> None:  # the caller had a Python callback of their own: it stays in charge
+    if not _add_friction((m._address, d._address)):
+        _INSTALLED["previous"](m, d)
+
+
+def _c_dispatch():
+    import ctypes
+
+    cb = _INSTALLED.get("c")
+    if cb is None:
+        cb = _INSTALLED["c"] = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)(_dispatch)
+    return cb
+
+
+class _friction_installed:
+    """One chain plant's step: registers the plant with the dispatcher (installing the
+    dispatcher when no plant was stepping) and unregisters it (putting back the previous
+    callback after the last one). RuntimeError when the plant is already stepping in
+    another thread."""
+
+    def __init__(self, plant):
+        self.plant = plant
+        self.key = (plant.model._address, plant.data._address)
+
+    def __enter__(self):
+        mj = self.plant._mj
+        with _PASSIVE_LOCK:
+            if self.key in _STEPPING:
+                raise RuntimeError("MujocoChainPlant.step: this plant is being stepped by another thread "
+                                   "(one plant per thread)")
+            if _INSTALLED["count"] == 0:
+                prev = mj.get_mjcb_passive()
+                _INSTALLED["previous"] = prev
+                import ctypes
+
+                if prev is None or isinstance(prev, ctypes._CFuncPtr):
+                    mj.set_mjcb_passive(_c_dispatch())
+                else:
+                    mj.set_mjcb_passive(_chained)
+            _INSTALLED["count"] += 1
+            self.plant._passive_error = None
+            _STEPPING[self.key] = self.plant
+        return self
+
+    def __exit__(self, *exc):
+        mj = self.plant._mj
+        with _PASSIVE_LOCK:
+            _STEPPING.pop(self.key, None)
+            _INSTALLED["count"] -= 1
+            if _INSTALLED["count"] == 0:
+                mj.set_mjcb_passive(_INSTALLED["previous"])
+                _INSTALLED["previous"] = None
+        return False
 
 
 def _urdf_of(arm):
@@ -828,7 +922,7 @@ def simulate_task_mujoco(name="panda_payload", duration: float | None = None,
     d = {"name": name + "_mujoco", "t": t_arr[:row], "status": status[:row], "effort": np.asarray(loop.effort),
          "payload_true": np.asarray(loop.payload_true), "payload_time": t_pay, "diverged": diverged,
          "divergence_time": t_div, "dt": dt, "dof": n, "plant": "mujoco", **A}
+    d["identified"] = identified  # recorded either way: TaskResult.load checks payload_id against it
     if identified:
         d["load_events"] = np.asarray(loop.load_events, dtype=float)
-        d["identified"] = True
     return TaskResult.from_core(d, name=name + "_mujoco")
