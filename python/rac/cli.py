@@ -89,6 +89,7 @@ def _load_scenario(args, prog: str):
 
 def _write_run(result, out: Path, figures: str) -> dict:
     from . import plots
+    from .results import remove_stale, write_atomic
     from .task_scenarios import TaskResult
 
     out.mkdir(parents=True, exist_ok=True)
@@ -96,16 +97,18 @@ def _write_run(result, out: Path, figures: str) -> dict:
         from . import plots_task
 
         m = result.metrics()
+        remove_stale(out / f"{result.name}_summary.json", out / f"{result.name}_summary.md")
         result.save(out / f"{result.name}.npz")
-        (out / f"{result.name}_summary.json").write_text(json.dumps(m, indent=2, default=float))
+        write_atomic(out / f"{result.name}_summary.json", json.dumps(m, indent=2, default=float))
         md = ["| figure | value |", "|---|---|"] + [f"| {k} | {v} |" for k, v in m.items()]
-        (out / f"{result.name}_summary.md").write_text("\n".join(md) + "\n")
+        write_atomic(out / f"{result.name}_summary.md", "\n".join(md) + "\n")
         paths = plots_task.save_task_figures(result, out / "figures") if figures != "none" else []
         return {"summary": _TaskSummary("\n".join(md) + "\n"), "figures": paths}
     s = result.summary()
+    remove_stale(out / f"{result.name}_summary.json", out / f"{result.name}_summary.md")
     result.save(out / f"{result.name}.npz")
-    (out / f"{result.name}_summary.md").write_text(s.to_markdown())
-    (out / f"{result.name}_summary.json").write_text(s.to_json())
+    write_atomic(out / f"{result.name}_summary.md", s.to_markdown())
+    write_atomic(out / f"{result.name}_summary.json", s.to_json())
     paths = plots.save_paper_figures(result, out / "figures", prefix=f"{result.name}_", which=figures) \
         if figures != "none" else []
     return {"summary": s, "figures": paths}
@@ -235,9 +238,13 @@ def cmd_report(args) -> int:
 
     from . import plots, simulate
 
+    from .results import remove_stale, write_atomic
+
     t0 = time.perf_counter()
     out = Path(args.out)
     figures = _figures_choice(args)
+    out.mkdir(parents=True, exist_ok=True)
+    remove_stale(out / "summary.md", out / "summary.json")  # before any new run's array is written
     results, summaries = [], []
     for name in tqdm(names, desc="scenarios", unit="run", disable=args.quiet):
         r = simulate(name, duration=args.duration)
@@ -262,8 +269,8 @@ def cmd_report(args) -> int:
           "circle centre (1, 1) m, radius 0.2 m, 1 rad/s (docs/errata.md, C10). "
           f"rac {__version__}; each run's scenario and gains are recorded in its .npz.", "", table, ""]
     md += [s.to_markdown() for s in summaries]
-    (out / "summary.md").write_text("\n".join(md))
-    (out / "summary.json").write_text(json.dumps([json.loads(s.to_json()) for s in summaries], indent=2))
+    write_atomic(out / "summary.json", json.dumps([json.loads(s.to_json()) for s in summaries], indent=2))
+    write_atomic(out / "summary.md", "\n".join(md))
     print(table)
     print(f"wrote {out / 'summary.md'}, {out / 'summary.json'}, {len(results)} <scenario>.npz"
           + ("" if figures == "none" else f", {n_fig} figures in {out / 'figures'} (comparison.png, "

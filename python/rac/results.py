@@ -27,6 +27,37 @@ _ARRAYS = ("t", "q", "qd", "X", "Xd", "e", "tau", "P_hat", "V", "status")
 FILE_FORMAT = 1
 
 
+def write_atomic(path, write) -> _FsPath:
+    """Call ``write(tmp)`` on a temporary file beside ``path`` (same folder, same suffix), then
+    rename it to ``path``: an interrupted write leaves the previous file whole, or none, and
+    never a part of a new one. ``write`` may be bytes/str content instead of a callable."""
+    import os
+    import tempfile
+
+    path = _FsPath(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix or ".tmp", dir=str(path.parent))
+    try:
+        if callable(write):
+            os.close(fd)
+            write(tmp)
+        else:
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(write.encode() if isinstance(write, str) else write)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def remove_stale(*paths) -> None:
+    """Remove the previous run's summary files before new arrays are written beside them: an
+    interrupted report then leaves no summary rather than one of another run."""
+    for q in paths:
+        _FsPath(q).unlink(missing_ok=True)
+
+
 class ResultFileError(ValueError):
     """A file is not a readable rac result (corrupt, truncated, foreign or inconsistent)."""
 
@@ -269,7 +300,8 @@ class SimulationResult:
         )
 
     def save(self, path) -> None:
-        """Write every array, the run's metadata, its scenario and the rac version to one ``.npz``."""
+        """Write every array, the run's metadata, its scenario and the rac version to one ``.npz``
+        (through a temporary file renamed into place: an interrupted save leaves the previous file)."""
         from ._version import __version__
 
         meta = dict(
@@ -284,7 +316,9 @@ class SimulationResult:
             config=self.config,
         )
         extra = {} if self.P_true is None else {"P_true": self.P_true}
-        np.savez_compressed(path, **{k: getattr(self, k) for k in _ARRAYS}, meta=json.dumps(meta), **extra)
+        path = str(path) if str(path).endswith(".npz") else f"{path}.npz"  # numpy's naming, kept
+        arrays = {k: getattr(self, k) for k in _ARRAYS}
+        write_atomic(path, lambda tmp: np.savez_compressed(tmp, **arrays, meta=json.dumps(meta), **extra))
 
     @classmethod
     def load(cls, path) -> "SimulationResult":

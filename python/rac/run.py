@@ -143,8 +143,13 @@ def report_task_scenarios(names, out, duration: Optional[float] = None, mujoco: 
     panda_payload,ur5_pose`` calls this). With ``mujoco``, also on MuJoCo's plant."""
     from . import plots_task
 
+    from .results import remove_stale, write_atomic
+
     out = Path(out)
     (out / "figures" if figures else out).mkdir(parents=True, exist_ok=True)
+    # the previous report's summary goes before any new array is written; the new one is
+    # written (atomically) only once every run is done
+    remove_stale(out / "task_summary.md", out / "task_summary.json")
     rows = {}
     for n in names:
         runs = [simulate(n, duration=duration)]
@@ -165,7 +170,7 @@ def report_task_scenarios(names, out, duration: Optional[float] = None, mujoco: 
           "| run | " + " | ".join(keys) + " |", "|---" * (len(keys) + 1) + "|"]
     for name, m in rows.items():
         md.append(f"| {name} | " + " | ".join(f"{m.get(k, math.nan):.4g}" for k in keys) + " |")
-    (out / "task_summary.md").write_text("\n".join(md) + "\n")
-    (out / "task_summary.json").write_text(json.dumps(rows, indent=2, default=float))
+    write_atomic(out / "task_summary.json", json.dumps(rows, indent=2, default=float))
+    write_atomic(out / "task_summary.md", "\n".join(md) + "\n")
     print("\n".join(md))
     return rows

@@ -10,7 +10,7 @@ Arrays (one row per controller period, SI units): ``t`` [s], ``q`` [rad], ``qd``
 p_d - p [m], ``e_o`` = log(R_d R^T) [rad] (pose task; zeros otherwise), ``P_hat`` the
 estimate of the payload's 10 parameters (tip frame: m [kg], m c [kg m], I about the
 tip origin [kg m^2]) as the control law adapts it, ``status`` (bits of
-:class:`rac.Status`), ``effort`` the torque limits [N m], ``payload_true`` the payload
+:class:`rac.status`), ``effort`` the torque limits [N m], ``payload_true`` the payload
 actually attached; with the load identifier (``panda_payload`` by default,
 ``rac/adaptation/load_identifier.hpp``): ``payload_id`` its payload estimate (10 per row,
 same order and frame; zeros before the first load event it detects) and
@@ -222,22 +222,14 @@ class TaskResult(SimulationResult):
     def save(self, path) -> Path:
         """Write every array and the metadata (JSON) to ``path`` (.npz), through a temporary
         file renamed into place (an interrupted save leaves the previous file)."""
-        import os
-        import tempfile
+        from .results import write_atomic
 
         path = Path(path)
         if path.suffix != ".npz":
             path = path.with_suffix(path.suffix + ".npz")
         meta = {**self.meta, "name": self.name}
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".npz", dir=str(path.parent))
-        os.close(fd)
-        try:
-            np.savez_compressed(tmp, __meta__=np.array(json.dumps(meta, default=float)), **self.arrays)
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        write_atomic(path, lambda tmp: np.savez_compressed(
+            tmp, __meta__=np.array(json.dumps(meta, default=float)), **self.arrays))
         return path
 
     @classmethod
@@ -289,10 +281,29 @@ class TaskResult(SimulationResult):
         if arrays["payload_true"].shape != (10,):
             raise bad("array 'payload_true' must have 10 entries")
         pid = arrays["payload_id"]
-        identified = bool(meta.get("identified", False))
+        # whether the load identifier ran: the run's own flag, else its recorded scenario's (a file
+        # without both and without payload_id would otherwise weigh the payload by the control law's
+        # tip block: panda_payload's payload_mass_9s 3.000 kg instead of the identifier's 1.998)
+        recorded = meta.get("scenario")
+        planned = recorded.get("identify") if isinstance(recorded, dict) else None
+        if "identified" in meta and not isinstance(meta["identified"], bool):
+            raise bad(f"metadata 'identified' must be true or false (got {meta['identified']!r})")
+        if planned is not None and "identified" in meta and bool(planned) != meta["identified"]:
+            raise bad(f"metadata 'identified' is {meta['identified']} but the recorded scenario's 'identify' "
+                      f"is {bool(planned)}")
+        identified = bool(meta.get("identified", bool(planned)))
         if pid.shape != ((n, 10) if identified else (0, 10)) and not (pid.shape == (n, 10) and not identified):
             raise bad(f"array 'payload_id' has shape {pid.shape} but the run "
-                      f"{'ran' if identified else 'did not run'} the load identifier")
+                      f"{'ran' if identified else 'did not run'} the load identifier "
+                      f"(expected {(n, 10) if identified else (0, 10)})")
+        ev = arrays["load_events"]
+        if ev.ndim != 1 or ev.dtype.kind not in "fiu" or not np.isfinite(ev).all():
+            raise bad(f"array 'load_events' must be finite times, one per event (got shape {ev.shape})")
+        for k in ("payload_time", "dt"):  # what the metrics and figures read
+            v = meta.get(k)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
+                    or (k == "dt" and v <= 0):
+                raise bad(f"metadata '{k}' must be a finite number{' > 0' if k == 'dt' else ''} (got {v!r})")
         name = meta.pop("name")
         return cls(name=name, arrays=arrays, meta=meta)
 
