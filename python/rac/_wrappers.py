@@ -36,7 +36,11 @@ def _make_status():
         return [m.name.lower() for m in Status if m.value and (m.value & (m.value - 1)) == 0 and w & m.value]
 
     def __str__(self) -> str:  # print(rac.status(6)) -> "SATURATED|PROJECTED" (IntFlag prints the number)
-        bits = [m.name for m in Status if m.value and (m.value & (m.value - 1)) == 0 and int(self) & m.value]
+        w = int(self)
+        bits = [m.name for m in Status if m.value and (m.value & (m.value - 1)) == 0 and w & m.value]
+        rest = w & ~sum(m.value for m in Status if m.value and (m.value & (m.value - 1)) == 0)
+        if rest:  # bits rac does not define: shown, never hidden behind "OK"
+            bits.append(hex(rest))
         return "|".join(bits) if bits else "OK"
 
     Status.is_fault = staticmethod(is_fault)
