@@ -99,6 +99,10 @@ def payload_parameters(mass: float, com: Sequence[float] = (0.0, 0.0, 0.0),
     return np.array([m, h[0], h[1], h[2], I[0, 0], I[0, 1], I[1, 1], I[0, 2], I[1, 2], I[2, 2]])
 
 
+
+#: Most samples :meth:`Arm.base_parameters` stacks (each one Y_sl on a random state).
+MAX_BASE_SAMPLES = 2000
+
 class BaseParameterMap:
     """Identifiable parameters of an arm (from :meth:`Arm.base_parameters`).
 
@@ -415,10 +419,14 @@ class Arm:
     def base_parameters(self, samples: int = 50, seed: int = 1, tol: float = 1e-9) -> "BaseParameterMap":
         """The identifiable (base) parameters: numeric column-pivoted QR of Y_sl stacked on
         `samples` seeded random states (rac/chain/base_parameters.hpp; computed once per
-        argument set and cached). Panda: 43 of 70, UR5: 36 of 60."""
+        argument set and cached). Panda: 43 of 70, UR5: 36 of 60. At most
+        :data:`MAX_BASE_SAMPLES` samples (about 0.25 s on a 7-joint arm; the rank is settled
+        long before: 50 give the Panda's 43)."""
         key = (_arg(samples, "samples", "int"), _arg(seed, "seed", "int"), _arg(tol, "tol"))
-        if key[0] < 1 or not 0 <= key[1] < 2**32:
-            raise ValueError(f"samples must be >= 1 and seed in [0, 2^32) (got {samples}, {seed})")
+        if not 1 <= key[0] <= MAX_BASE_SAMPLES:
+            raise ValueError(f"samples must be in [1, {MAX_BASE_SAMPLES}] (got {samples})")
+        if not 0 <= key[1] < 2**32:
+            raise ValueError(f"seed must be in [0, 2^32) (got {seed})")
         cache = self.__dict__.setdefault("_base_cache", {})
         if key not in cache:
             cache[key] = BaseParameterMap(self._chain.base_parameters(*key))
@@ -431,7 +439,7 @@ class Arm:
         tanh(qd / coulomb_eps), coulomb_eps [rad/s]; friction=False drops it), forward
         dynamics by 'aba' or 'crba'. ``reset(q, qd)``, ``step(tau, tau_ext=None)`` -> status
         word (limits reported, never clamped), ``attach_payload(payload_parameters(...),
-        t_attach)``, ``q``, ``qd``, ``qdd``, ``t``."""
+        t_attach)``, ``q``, ``qd``, ``qdd``, ``t``. substeps at most 10000 (a step of dt / 10^4)."""
         if not isinstance(method, str):
             raise TypeError(f"method must be 'aba' or 'crba' (got {type(method).__name__})")
         return self._chain.plant(_arg(dt, "dt"), _arg(substeps, "substeps", "int"), _arg(coulomb_eps, "coulomb_eps"),

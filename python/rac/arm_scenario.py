@@ -133,6 +133,15 @@ class Sensor:
     joints through the controller's kinematics, corrected by the low-passed tip-sensor
     residual; 0: none). None (the default) derives each from the stated noise: no filter
     for a noiseless signal (the run is then bitwise the unfiltered one).
+
+    ``estimator``: ``"filter"`` (the two joint filters above), ``"observer"`` (in their
+    place a model-based joint observer, rac/chain/joint_observer.hpp: a steady-state
+    Kalman filter per joint on the nominal model and the applied torque, with a
+    disturbance state, predicted over the delay) or ``"auto"`` (the default: the observer
+    when the joint velocity is noisy and neither joint filter is set, else the filters).
+    ``observer_intensity`` [rad^2/s^5] the process intensity of its disturbance state;
+    None derives it (the fastest observer whose noise moves the torque by at most
+    0.02 N m per sample through the largest joint gain).
     """
 
     x_noise_std: float = 0.0
@@ -145,6 +154,8 @@ class Sensor:
     velocity_cutoff: Optional[float] = None
     position_crossover: Optional[float] = None
     x_time_constant: Optional[float] = None
+    estimator: str = "auto"
+    observer_intensity: Optional[float] = None
     dropout_start: float = 0.0
     dropout_duration: float = 0.0
     dropout_joints: bool = False
@@ -156,6 +167,10 @@ class Sensor:
         for name in ("velocity_cutoff", "position_crossover", "x_time_constant"):
             if getattr(self, name) is not None:
                 _real(getattr(self, name), f"sensor.{name}", 0.0)
+        if self.observer_intensity is not None:
+            _real(self.observer_intensity, "sensor.observer_intensity", 0.0, lo_open=True)
+        if self.estimator not in ("auto", "filter", "observer"):
+            raise ValueError(f"sensor.estimator must be 'auto', 'filter' or 'observer' (got {self.estimator!r})")
         if self.velocity not in ("measured", "difference"):
             raise ValueError(f"sensor.velocity must be 'measured' or 'difference' (got {self.velocity!r})")
         if isinstance(self.delay_samples, bool) or not isinstance(self.delay_samples, (int, np.integer)):
@@ -176,7 +191,7 @@ class Sensor:
         for k in ("x_noise_std", "q_noise_std", "qd_noise_std", "encoder_resolution", "dropout_start",
                   "dropout_duration"):
             d[k] = float(d[k])
-        for k in ("velocity_cutoff", "position_crossover", "x_time_constant"):
+        for k in ("velocity_cutoff", "position_crossover", "x_time_constant", "observer_intensity"):
             d[k] = None if d[k] is None else float(d[k])
         d["delay_samples"], d["seed"], d["dropout_joints"] = int(d["delay_samples"]), int(d["seed"]), \
             bool(d["dropout_joints"])

@@ -69,7 +69,10 @@ def task_metrics(r: "TaskResult", t_from: float = 1.0, recovery_window: float = 
     when it ran, else the control law's; the truth in ``payload_true[0]``),
     ``payload_com_9s_m`` its centre of mass (tip frame) [m] and ``payload_com_error_9s_mm``
     its distance from the truth [mm], ``adaptive_mass_9s`` the control law's tip-block
-    mass at 9 s [kg], ``load_event_s`` the first load event the identifier declared [s].
+    mass at 9 s [kg], ``load_event_s`` the first load event the identifier declared [s],
+    ``prior_exceeded_s`` the first time the identifier's payload mass lay beyond its
+    prior's bounds (a payload heavier than the arm is rated for; NaN: never, or no
+    identifier).
     """
     t = r.t
     e = 1e3 * np.linalg.norm(r.e_p, axis=1)
@@ -107,6 +110,8 @@ def task_metrics(r: "TaskResult", t_from: float = 1.0, recovery_window: float = 
     else:
         out["payload_com_error_9s_mm"] = math.nan
     out["load_event_s"] = float(r.load_events[0]) if len(r.load_events) else math.nan
+    pe = r.meta.get("prior_exceeded_time")
+    out["prior_exceeded_s"] = math.nan if pe is None else float(pe)
     return out
 
 

@@ -70,7 +70,9 @@ struct SimulateOp {
     }
     racpy::watch([&](std::atomic<bool>& stop, std::atomic<std::size_t>&) { sim->run(&stop); }, 1, py::none(),
                  "simulate");
-    return racpy::task_log_dict(sim->log(), racpy::task_log_info(sim->scenario(), sim->truth()));
+    racpy::TaskLogInfo info = racpy::task_log_info(sim->scenario(), sim->truth());
+    info.observer_intensity = sim->observer_intensities();
+    return racpy::task_log_dict(sim->log(), info);
   }
 };
 

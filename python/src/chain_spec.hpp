@@ -46,6 +46,10 @@ template <>
 struct EnumNames<rac::VelocitySource> {
   static constexpr const char* names[] = {"measured", "difference"};
 };
+template <>
+struct EnumNames<rac::JointEstimator> {
+  static constexpr const char* names[] = {"auto", "filter", "observer"};
+};
 
 template <class E>
 const char* enum_name(E e) {
@@ -271,6 +275,8 @@ inline py::dict sensor_to_dict(const rac::JointSensor& s) {
   d["velocity"] = enum_name(s.velocity);
   d["velocity_cutoff"] = derived(s.velocity_cutoff);
   d["position_crossover"] = derived(s.position_crossover);
+  d["estimator"] = enum_name(s.estimator);
+  d["observer_intensity"] = derived(s.observer_intensity);
   d["x_noise_std"] = s.x_noise_std;
   d["x_time_constant"] = derived(s.x_time_constant);
   d["delay_samples"] = s.delay_samples;
@@ -282,7 +288,7 @@ inline py::dict sensor_to_dict(const rac::JointSensor& s) {
 }
 
 /// The fields of `d` present into `s` (None for velocity_cutoff, position_crossover,
-/// x_time_constant: derived from the noise).
+/// observer_intensity, x_time_constant: derived from the noise).
 inline void sensor_from_dict(const py::dict& d, rac::JointSensor& s, const std::string& w) {
   using namespace spec_detail;
   auto derived = [&](const char* key, double fallback) {
@@ -296,6 +302,8 @@ inline void sensor_from_dict(const py::dict& d, rac::JointSensor& s, const std::
   s.velocity = enum_of(d, "velocity", s.velocity, w);
   s.velocity_cutoff = derived("velocity_cutoff", s.velocity_cutoff);
   s.position_crossover = derived("position_crossover", s.position_crossover);
+  s.estimator = enum_of(d, "estimator", s.estimator, w);
+  s.observer_intensity = derived("observer_intensity", s.observer_intensity);
   s.x_noise_std = get_real(d, "x_noise_std", s.x_noise_std, w);
   s.x_time_constant = derived("x_time_constant", s.x_time_constant);
   s.delay_samples = get_int(d, "delay_samples", s.delay_samples, w);

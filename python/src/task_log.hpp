@@ -5,6 +5,7 @@
 // the dict needs of the scenario; task_log_dict() (with the GIL) builds the dict.
 #pragma once
 
+#include <cmath>
 #include <string>
 
 #include <Eigen/Core>
@@ -21,6 +22,10 @@ struct TaskLogInfo {
   bool identified = false;
   Eigen::VectorXd effort, payload_true;
   double payload_time = -1.0, nominal_scale = 1.0;
+  /// The sensor's estimators as the run used them (derived ones resolved: rac/sensor.hpp).
+  std::string estimator = "filter";
+  double velocity_cutoff = 0.0, position_crossover = 0.0, x_time_constant = 0.0;
+  Eigen::VectorXd observer_intensity;  ///< per joint (zeros: no observer; empty: not known)
 };
 
 inline const char* unknown_name(rac::Unknown u) {
@@ -44,6 +49,12 @@ TaskLogInfo task_log_info(const rac::ChainTaskScenario<N, TaskT>& sc, const rac:
   g.payload_true = sc.payload_enabled ? rac::Params10(sc.payload) : rac::Params10(rac::Params10::Zero());
   g.payload_time = sc.payload_enabled ? sc.payload_time : -1.0;
   g.nominal_scale = sc.nominal_scale;
+  const rac::JointSensor& s = sc.sensor;
+  g.estimator = s.estimator == rac::JointEstimator::observer ? "observer" : "filter";
+  auto resolved = [](double v) { return std::isnan(v) ? 0.0 : v; };
+  g.velocity_cutoff = resolved(s.velocity_cutoff);
+  g.position_crossover = resolved(s.position_crossover);
+  g.x_time_constant = resolved(s.x_time_constant);
   return g;
 }
 
@@ -73,10 +84,16 @@ inline py::dict task_log_dict(const rac::ChainTaskLog& L, const TaskLogInfo& g) 
   d["diverged"] = L.diverged;
   d["divergence_time"] = L.divergence_time;
   d["status_union"] = L.status_union;
+  d["prior_exceeded_time"] = L.prior_exceeded_time;
   d["dt"] = L.dt;
   d["law"] = g.law;
   d["nominal_scale"] = g.nominal_scale;
   d["unknown"] = g.unknown;
+  d["estimator"] = g.estimator;
+  d["velocity_cutoff"] = g.velocity_cutoff;
+  d["position_crossover"] = g.position_crossover;
+  d["observer_intensity"] = out(g.observer_intensity);
+  d["x_time_constant"] = g.x_time_constant;
   return d;
 }
 

@@ -11,7 +11,9 @@
 //    before the event. On cases the scenario does not name: no payload (no event, zero
 //    payload), another payload (0.8 kg, CoM (3, -2, 8) cm, attached at 5.5 s, judged
 //    4 s later), a load released again (a second event, the estimate back near 0),
-//    an exciting null-space motion, and another nominal error (x 1.15).
+//    an exciting null-space motion, and another nominal error (x 1.15); 3.6 kg (1.2 x
+//    the rated 3 kg) flagged by prior_exceeded_time, the rated 3 kg not; ur5_pose's
+//    tool (there from the start) weighed within 5 % by 9 s.
 //  ur5_pose: |e_p| < 1 mm and |e_o| < 0.1 deg from 1 s on; the same torque and
 //    chattering rules.
 // The second run of a simulation allocates nothing. The payload regressor's
@@ -20,6 +22,14 @@
 // scenarios within 2e-5 rad of the same runs at 8 substeps; friction_stiffness equal
 // to the eigenvalues of M^-1 D computed another way; the substep guard keeps
 // h lambda <= 2.5 (friction x 3 on the Panda: raised).
+// The joint observer (rac/chain/joint_observer.hpp, rac/sensor.hpp observer_gain): its
+// gain gives a stable error dynamics; the noise figure it is sized by equals a Monte
+// Carlo run of the noise recursion to 3 %; the derived intensity is the largest that
+// keeps the torque step; on the Panda with its model exact and three samples of delay
+// the estimate at t_k is the true state to 1e-6 rad and 1e-3 rad/s (the delayed sample
+// is 10x further off); the closed loops with the joint sensor (noise 1e-5 rad,
+// 1e-3 rad/s, encoder 2 pi / 2^20, one sample of delay) meet the claim, chattering
+// <= 0.05 N m/sample included, and their second run allocates nothing.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -221,6 +231,33 @@ void test_load_identifier() {
   CHECK(L.load_events.size() == 2);
   if (L.load_events.size() == 2) CHECK(L.load_events[1] >= 7.0 && L.load_events[1] <= 7.05);
   CHECK_MSG(std::abs(after[0]) <= 0.1, "after release %g kg%g%g", after[0], 0.0, 0.0);
+
+  CHECK(std::isnan(L.prior_exceeded_time));
+
+  // beyond the rated payload: 1.2 x 3 kg is flagged (prior_exceeded_time), the rated 3 kg is not
+  for (double m : {3.0, 3.6}) {
+    PandaPayloadScenario big = sc;
+    big.payload = box_payload(m, Eigen::Vector3d(0.0, 0.0, 0.05), Eigen::Vector3d(0.08, 0.08, 0.08));
+    ChainTaskSimulation<7, Position3> s2(big);
+    const ChainTaskLog& L2 = s2.run();
+    std::printf("load identifier, %.1f kg (rated 3): prior exceeded at %.3f s\n", m, L2.prior_exceeded_time);
+    if (m > 3.3) CHECK(L2.prior_exceeded_time >= big.payload_time && L2.prior_exceeded_time <= big.payload_time + 1.0);
+    else CHECK(std::isnan(L2.prior_exceeded_time));
+  }
+
+  // ur5_pose weighs its tool from the start (no event): within 5 % by 9 s
+  {
+    const Ur5PoseScenario u = ur5_pose_scenario();
+    CHECK(u.identify && !u.identifier.start_unloaded);
+    ChainTaskSimulation<6, Pose6> s3(u);
+    const ChainTaskLog& L3 = s3.run();
+    const Params10 est = payload_at(L3, 9.0);
+    std::printf("load identifier, ur5_pose: %zu events; tool at 9 s m %.4f kg (truth %.3f), CoM %.2f mm from the "
+                "truth\n", L3.load_events.size(), est[0], u.payload[0], 1e3 * com_error(est, u.payload));
+    CHECK(L3.load_events.empty());
+    CHECK_MSG(std::abs(est[0] - u.payload[0]) <= 0.05 * u.payload[0], "ur5 tool %g kg%g%g", est[0], 0.0, 0.0);
+    CHECK(std::isnan(L3.prior_exceeded_time));
+  }
 }
 
 template <class Sc, int N, template <class> class TaskT>
@@ -275,7 +312,120 @@ void test_plant_step() {
 
 }  // namespace
 
+void test_observer_gain() {
+  const double dt = 1e-3, sq = 1e-5, sv = 1e-3, alpha = 40.0;
+  for (double w : {1e-4, 1e-2, 1.0, 1e2}) {
+    const ObserverGain g = observer_gain(sq, sv, true, dt, w);
+    Eigen::Matrix3d F;
+    F << 1.0, dt, 0.5 * dt * dt, 0.0, 1.0, dt, 0.0, 0.0, 1.0;
+    Eigen::Matrix3d KH = Eigen::Matrix3d::Zero();
+    KH.leftCols<2>() = g.L;
+    const Eigen::Matrix3d A = (Eigen::Matrix3d::Identity() - KH) * F;
+    const double rho = A.eigenvalues().cwiseAbs().maxCoeff();
+    CHECK_MSG(rho < 1.0, "observer spectral radius %g at w %g%g", rho, w, 0.0);
+    // the noise recursion n_k = A n_{k-1} + L v_k, change of alpha q + qd per sample
+    std::mt19937_64 gen(7);
+    std::normal_distribution<double> nd;
+    Eigen::Vector3d n = Eigen::Vector3d::Zero();
+    double prev = 0.0, ss = 0.0;
+    const int K = 400000, burn = 20000;
+    for (int k = 0; k < K + burn; ++k) {
+      const Eigen::Vector2d v(sq * nd(gen), sv * nd(gen));
+      n = A * n + g.L * v;
+      const double c = alpha * n[0] + n[1];
+      if (k >= burn) ss += (c - prev) * (c - prev);
+      prev = c;
+    }
+    const double mc = std::sqrt(ss / K);
+    CHECK_MSG(std::abs(mc / g.step_noise(alpha, 1.0) - 1.0) < 0.03, "input step noise %g vs Monte Carlo %g at w %g",
+              g.step_noise(alpha, 1.0), mc, w);
+  }
+  JointSensor s;
+  s.q_noise_std = sq;
+  s.qd_noise_std = sv;
+  const double kq = alpha * 294.0, kv = 294.0, step = 0.02;
+  const double w = derived_observer_intensity(s, dt, kq, kv, step);
+  const ObserverGain at = observer_gain(sq, sv, true, dt, w), above = observer_gain(sq, sv, true, dt, 1.05 * w);
+  std::printf("observer: derived intensity %.4g rad^2/s^5 (torque step %.4g N m; at 1.05 w %.4g)\n", w,
+              at.step_noise(kq, kv), above.step_noise(kq, kv));
+  CHECK(at.step_noise(kq, kv) <= step * (1.0 + 1e-9));
+  CHECK(above.step_noise(kq, kv) > step);
+  // a light joint: the cap (a quarter of the raw velocity's change per sample) binds
+  const double wl = derived_observer_intensity(s, dt, kq, 0.5, step);
+  const ObserverGain gl = observer_gain(sq, sv, true, dt, wl), gl2 = observer_gain(sq, sv, true, dt, 1.05 * wl);
+  CHECK(std::sqrt(gl.step_cov(1, 1)) <= 0.25 * std::sqrt(2.0) * sv * (1.0 + 1e-9));
+  CHECK(std::sqrt(gl2.step_cov(1, 1)) > 0.25 * std::sqrt(2.0) * sv || gl2.step_noise(kq, 0.5) > step);
+  CHECK(wl > w);
+}
+
+void test_observer_prediction() {
+  const PandaPayloadScenario sc = panda_payload_scenario();
+  const SerialChain<7> arm(sc.arm);
+  ChainPlantConfig pc;
+  pc.friction = false;  // the observer's model is the arm exactly
+  ChainPlant<7> plant(arm, pc);
+  ChainData<7> d(arm);
+  plant.reset(sc.q0, JointVec<7>::Zero(), 0.0);
+  const int D = 3;
+  const ObserverGain g = observer_gain(1e-6, 1e-4, true, 1e-3, 1.0);
+  JointObserver<7> obs(arm, 1e-3, D);
+  for (int i = 0; i < 7; ++i) obs.set_gain(i, g.L);
+  obs.reset();
+  std::vector<JointVec<7>> qs, qds;
+  double worst_q = 0.0, worst_qd = 0.0, delayed_qd = 0.0;
+  for (int k = 0; k <= 1000; ++k) {
+    qs.push_back(plant.q());
+    qds.push_back(plant.qd());
+    const std::size_t r = static_cast<std::size_t>(std::max(0, k - D));
+    JointVec<7> q = qs[r], qd = qds[r];
+    obs.update(q, qd);
+    if (k >= 100) {
+      worst_q = std::max(worst_q, (q - plant.q()).cwiseAbs().maxCoeff());
+      worst_qd = std::max(worst_qd, (qd - plant.qd()).cwiseAbs().maxCoeff());
+      delayed_qd = std::max(delayed_qd, (qds[r] - plant.qd()).cwiseAbs().maxCoeff());
+    }
+    JointVec<7> tau = gravity_torque(arm, d, plant.q());
+    for (int i = 0; i < 7; ++i) tau[i] += 2.0 * std::sin(3.0 * k * 1e-3 + i);
+    obs.applied(tau);
+    plant.step(tau);
+  }
+  std::printf("observer on the exact Panda, %d samples of delay: max |q_hat - q| %.3g rad, |qd_hat - qd| %.3g rad/s "
+              "(the delayed sample: %.3g rad/s)\n", D, worst_q, worst_qd, delayed_qd);
+  CHECK_MSG(worst_q < 1e-6, "observer q error %g%g%g", worst_q, 0.0, 0.0);
+  CHECK_MSG(worst_qd < 1e-3, "observer qd error %g%g%g", worst_qd, 0.0, 0.0);
+  CHECK(delayed_qd > 10.0 * worst_qd);
+}
+
+template <int N, template <class> class TaskT>
+void observer_loop(ChainTaskScenario<N, TaskT> sc, const char* name, bool pose) {
+  sc.sensor.q_noise_std = 1e-5;
+  sc.sensor.qd_noise_std = 1e-3;
+  sc.sensor.encoder_resolution = 2.0 * M_PI / 1048576.0;
+  sc.sensor.delay_samples = 1;
+  ChainTaskSimulation<N, TaskT> sim(sc);
+  sim.run();
+  rac_alloc_count::start();
+  const ChainTaskLog& L = sim.run();
+  const long allocs = rac_alloc_count::stop();
+  const double te = sc.payload_enabled ? sc.payload_time : -1.0;
+  const TaskMetrics m = task_metrics(L, effort_or_default(sim.truth()), 1.0, te, 0.5, 1.0);
+  std::printf("%s, joint noise 1e-5 rad + 1e-3 rad/s, encoder 2 pi/2^20, 1 sample delay, observer (w from %.3g "
+              "to %.3g): max |e_p| %.3f mm, |e_o| %.4f deg, chattering %.4f N m/sample, allocations %ld\n",
+              name, sim.observer_intensities().minCoeff(), sim.observer_intensities().maxCoeff(), m.max_e_mm,
+              m.max_e_deg, m.chattering, allocs);
+  CHECK(sim.scenario().sensor.estimator == JointEstimator::observer);
+  CHECK(!L.diverged);
+  CHECK_MSG(m.max_e_mm < 1.0, "max e %g mm%g%g", m.max_e_mm, 0.0, 0.0);
+  if (pose) CHECK_MSG(m.max_e_deg < 0.1, "max e_o %g deg%g%g", m.max_e_deg, 0.0, 0.0);
+  CHECK_MSG(m.chattering <= 0.05, "chattering %g%g%g", m.chattering, 0.0, 0.0);
+  CHECK(allocs == 0 || allocs == -1);
+}
+
 int main() {
+  test_observer_gain();
+  test_observer_prediction();
+  observer_loop(panda_payload_scenario(), "panda_payload", false);
+  observer_loop(ur5_pose_scenario(), "ur5_pose", true);
   test_plant_step();
   test_panda();
   test_ur5();

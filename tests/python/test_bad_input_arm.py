@@ -333,8 +333,13 @@ def test_wrong_typed_arguments_name_the_field():
     for call, match in cases:
         with pytest.raises(TypeError, match=match):
             call()
-    with pytest.raises(ValueError, match=r"seed in \[0, 2\^32\)"):
+    with pytest.raises(ValueError, match=r"seed must be in \[0, 2\^32\)"):
         arm.base_parameters(seed=-1)
+    # the long calls are bounded (issue 22 item 3): no 25 s uninterruptible stack, no 2^31 substeps
+    with pytest.raises(ValueError, match=r"samples must be in \[1, 2000\]"):
+        arm.base_parameters(samples=200000)
+    with pytest.raises(ValueError, match=r"substeps must be in \[1, 10000\]"):
+        arm.plant(substeps=2**31 - 1)
     ctrl = rac.TaskController("ur5_pose")
     q = np.asarray(rac.scenario("ur5_pose").q0)
     with pytest.raises(TypeError, match="t must be a real number"):

@@ -100,11 +100,17 @@ def test_noise_is_seeded_and_reproducible():
     assert not np.array_equal(a.tau, c.tau)
 
 
-def test_the_velocity_filter_cuts_the_torque_noise_of_a_noisy_velocity():
-    """qd noise 1e-3 rad/s: the derived low-pass (default) against none (0 Hz)."""
+@pytest.mark.parametrize("estimator", ["filter", "auto"])
+def test_the_derived_estimator_cuts_the_torque_noise_of_a_noisy_velocity(estimator):
+    """qd noise 1e-3 rad/s: the derived low-pass (estimator "filter") and the derived
+    observer (the default for a noisy velocity) against no estimator (0 Hz)."""
     raw = rac.simulate(_short("panda_payload", 1.0, qd_noise_std=1e-3, velocity_cutoff=0.0)).metrics()
-    filt = rac.simulate(_short("panda_payload", 1.0, qd_noise_std=1e-3)).metrics()
-    assert filt["chattering"] < 0.5 * raw["chattering"]
+    r = rac.simulate(_short("panda_payload", 1.0, qd_noise_std=1e-3, estimator=estimator))
+    assert r.estimator == ("filter" if estimator == "filter" else "observer")
+    w = np.asarray(r.observer_intensity)
+    assert w.shape == (7,)
+    assert (r.velocity_cutoff > 0) == (estimator == "filter") and bool((w > 0).all()) == (estimator == "auto")
+    assert r.metrics()["chattering"] < 0.5 * raw["chattering"]
 
 
 def test_a_joint_dropout_gives_a_safe_torque_and_the_fault_status():
@@ -118,7 +124,9 @@ def test_a_joint_dropout_gives_a_safe_torque_and_the_fault_status():
 
 @pytest.mark.parametrize("field,value", [("q_noise_std", -1.0), ("qd_noise_std", math.nan),
                                          ("encoder_resolution", math.inf), ("delay_samples", -1),
-                                         ("velocity", "guess"), ("velocity_cutoff", -3.0)])
+                                         ("velocity", "guess"), ("velocity_cutoff", -3.0),
+                                         ("estimator", "kalman"), ("observer_intensity", 0.0),
+                                         ("observer_intensity", math.nan)])
 def test_bad_sensor_fields_are_refused_naming_the_field(field, value):
     sc = _short("panda_payload")
     setattr(sc.sensor, field, value)
@@ -144,3 +152,93 @@ def test_tip_noise_reaches_the_torque_unfiltered_and_the_derived_filter_holds_it
     filt = rac.simulate(_short("panda_payload", 1.0, x_noise_std=1e-4)).metrics()["chattering"]
     assert raw > 10 * nominal
     assert filt < 0.2 * raw
+
+
+def _observer_gain(dt, sq, sv, w, measured):
+    """The steady-state Kalman gain of rac/sensor.hpp observer_gain, by numpy: state
+    [q, qd, d], d a random walk of intensity w; measured q (and qd when measured)."""
+    F = np.array([[1.0, dt, dt * dt / 2], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
+    H = np.eye(3)[:2] if measured else np.eye(3)[:1]
+    R = np.diag([sq ** 2, sv ** 2]) if measured else np.diag([sq ** 2])
+    Q = np.diag([0.0, 0.0, w * dt])
+    P = np.diag([sq ** 2, sv ** 2 if measured else sq ** 2 / dt ** 2, 1.0])
+    for _ in range(200000):
+        Pm = F @ P @ F.T + Q
+        L = Pm @ H.T @ np.linalg.inv(H @ Pm @ H.T + R)
+        Pn = (np.eye(3) - L @ H) @ Pm
+        Pn = 0.5 * (Pn + Pn.T)
+        done = np.abs(Pn - P).max() < 1e-13 * np.abs(Pn).max()
+        P = Pn
+        if done:
+            break
+    return L if measured else np.hstack([L, np.zeros((3, 1))])
+
+
+def _python_observer_loop(sc):
+    """The joint observer of rac/chain/joint_observer.hpp written again in numpy (a
+    deterministic sensor: quantised position, velocity by difference), around
+    TaskController and the plant; the nominal model through Arm.forward_dynamics."""
+    s = sc.sensor
+    ctrl, plant = rac.TaskController(sc), sc.make_plant()
+    n, dt, N, D = sc.steps(), sc.dt, sc.arm.dof, s.delay_samples
+    theta = sc.arm.parameters() * sc.nominal_scale
+    L = _observer_gain(dt, s.encoder_resolution / math.sqrt(12.0), 0.0, s.observer_intensity, False)
+
+    def predict(q, qd, d, tau):
+        a = sc.arm.forward_dynamics(q, qd, tau, theta=theta) + d
+        return q + dt * qd + 0.5 * dt * dt * a, qd + dt * a
+
+    samples, taus, x = [], [], None
+    tau = np.empty((n + 1, N))
+    q_prev = None
+    for k in range(n + 1):
+        q = s.encoder_resolution * np.round(plant.q / s.encoder_resolution)
+        qd = np.zeros(N) if q_prev is None else (q - q_prev) / dt
+        q_prev = q
+        samples.append((q, qd))
+        qm, qdm = samples[max(0, k - D)]
+        if k < D:
+            qc, qdc = qm, qdm
+        else:
+            if x is None:
+                x = [qm.copy(), qdm.copy(), np.zeros(N)]
+            else:
+                j = k - D - 1  # the torque held over [t_{k-D-1}, t_{k-D}]
+                qh, qdh = predict(x[0], x[1], x[2], taus[j] if j >= 0 else np.zeros(N))
+                r = qm - qh
+                x = [qh + L[0, 0] * r, qdh + L[1, 0] * r, x[2] + L[2, 0] * r]
+            qc, qdc = x[0], x[1]
+            for j in range(k - D, k):
+                qc, qdc = predict(qc, qdc, x[2], taus[j])
+        tau[k] = ctrl.step(qc, qdc, k * dt)
+        taus.append(tau[k].copy())
+        if k < n:
+            plant.step(tau[k])
+    return tau
+
+
+@pytest.mark.parametrize("name,delay", [("panda_payload", 0), ("ur5_pose", 2)])
+def test_the_observer_equals_an_independent_python_pipeline(name, delay):
+    sc = _short(name, 0.6, velocity="difference", encoder_resolution=2 * math.pi / 2**16, delay_samples=delay,
+                observer_intensity=1e-2)
+    r = rac.simulate(sc)
+    assert r.estimator == "observer" and np.array_equal(r.observer_intensity, np.full(sc.arm.dof, 1e-2))
+    tau = _python_observer_loop(sc)
+    assert np.abs(tau - r.tau).max() <= 1e-9 * np.abs(r.tau).max()
+
+
+@pytest.mark.parametrize("name", ["panda_payload", "ur5_pose"])
+def test_joint_noise_encoder_and_delay_meet_the_claim(name):
+    """The issue's joint sensor (1e-5 rad, 1e-3 rad/s, encoder 2 pi / 2^20, one sample of
+    delay), 10 s, every estimator parameter derived: error below 1 mm from 1 s on
+    (outside the 0.5 s after the payload event), orientation below 0.1 deg, chattering at
+    most 0.05 N m/sample."""
+    sc = _short(name, 10.0, q_noise_std=1e-5, qd_noise_std=1e-3, encoder_resolution=2 * math.pi / 2**20,
+                delay_samples=1)
+    r = rac.simulate(sc)
+    m = r.metrics()
+    assert r.estimator == "observer" and not r.diverged
+    assert m["max_e_mm"] < 1.0
+    if name == "ur5_pose":
+        assert m["max_e_deg"] < 0.1
+    assert m["chattering"] <= 0.05

@@ -30,10 +30,22 @@
 //   from the encoders through the controller's kinematics, only the slow part from the
 //   tip sensor (a complementary filter: far less lag than a low-pass on x_m).
 //
+//   Or, in place of the two joint filters (estimator = observer), the model-based joint
+//   observer of rac/chain/joint_observer.hpp: a steady-state Kalman filter per joint on
+//   the nominal model, with the state [q, qd, d] (d the acceleration the nominal model
+//   misses). Its gain (observer_gain below) follows from the stated noise and a
+//   process intensity w [rad^2/s^5] per joint of d, a random walk: F = [1 dt dt^2/2; 0 1 dt; 0 0 1],
+//   H = [1 0 0; 0 1 0] (velocity measured; [1 0 0] for velocity = difference, whose
+//   velocity adds nothing to the position it is made of), R = diag(s_q^2, s_v^2),
+//   Q = diag(0, 0, w dt); P = (I - L H)(F P F^T + Q), L = (F P F^T + Q) H^T (H (.) H^T +
+//   R)^-1 iterated to its fixed point.
+//
 // Defaults (NaN: derived from the stated noise at the loop's construction;
-// derived_velocity_cutoff, derived_position_crossover, derived_x_time_constant): see
-// their comments; a field set by the user is used as it is. A noiseless sensor derives
-// no filter: its run is bitwise the unfiltered one.
+// derived_velocity_cutoff, derived_position_crossover, derived_x_time_constant,
+// derived_observer_intensity): see their comments; a field set by the user is used as it
+// is. estimator = automatic takes the observer where the joint velocity is noisy and the
+// user set neither joint filter, the filters otherwise. A noiseless sensor derives no
+// filter and no observer: its run is bitwise the unfiltered one.
 #pragma once
 
 #include <cmath>
@@ -41,6 +53,10 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+
+#include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 
 namespace rac {
 
@@ -80,6 +96,9 @@ class Gaussian {
 /// Where the controller's joint velocity comes from (header comment).
 enum class VelocitySource : int { measured = 0, difference = 1 };
 
+/// What estimates the joint state from the joint sensor (header comment).
+enum class JointEstimator : int { automatic = 0, filter = 1, observer = 2 };
+
 /// The joint side of a sensor and its estimators (header comment); the chain loop's
 /// whole sensor (with a tip-position sensor and the dropout), the two-link loop's joint
 /// side (rac/simulation.hpp SensorModel holds it beside its task-space filter).
@@ -94,6 +113,13 @@ struct JointSensor {
   /// Crossover of the complementary joint-position filter [rad/s]; 0: none; NaN:
   /// derived (derived_position_crossover).
   double position_crossover = std::numeric_limits<double>::quiet_NaN();
+  /// automatic: the observer for a noisy joint velocity with neither filter set, else
+  /// the filters; filter: velocity_cutoff and position_crossover; observer: the
+  /// model-based joint observer (rac/chain/joint_observer.hpp).
+  JointEstimator estimator = JointEstimator::automatic;
+  /// Process intensity w of the observer's disturbance state [rad^2/s^5], every joint;
+  /// NaN: derived per joint (derived_observer_intensity).
+  double observer_intensity = std::numeric_limits<double>::quiet_NaN();
   double x_noise_std = 0.0;         ///< tip-position sensor noise per axis [m]; 0: no tip sensor
   /// Time constant of the complementary tip filter [s]; 0: none; NaN: derived.
   double x_time_constant = std::numeric_limits<double>::quiet_NaN();
@@ -127,6 +153,10 @@ struct JointSensor {
          "must be finite and >= 0 Hz (0: no filter), or NaN (derived from the noise)");
     need(std::isnan(position_crossover) || (std::isfinite(position_crossover) && position_crossover >= 0.0),
          "position_crossover", "must be finite and >= 0 rad/s (0: no filter), or NaN (derived from the noise)");
+    const int e = static_cast<int>(estimator);
+    need(e >= 0 && e <= 2, "estimator", "must be automatic, filter or observer");
+    need(std::isnan(observer_intensity) || (std::isfinite(observer_intensity) && observer_intensity > 0.0),
+         "observer_intensity", "must be finite and > 0 rad^2/s^5, or NaN (derived from the noise)");
     need(std::isnan(x_time_constant) || (std::isfinite(x_time_constant) && x_time_constant >= 0.0), "x_time_constant",
          "must be finite and >= 0 s (0: no filter), or NaN (derived from the noise)");
     need(delay_samples >= 0 && delay_samples <= 10000, "delay_samples", "must be in [0, 10000]");
@@ -135,13 +165,18 @@ struct JointSensor {
   }
 };
 
+/// Standard deviation of the measured joint position [rad]: the noise and the
+/// quantisation (uniform, r^2 / 12).
+inline double position_noise_std(const JointSensor& s) noexcept {
+  return std::sqrt(s.q_noise_std * s.q_noise_std + s.encoder_resolution * s.encoder_resolution / 12.0);
+}
+
 /// Standard deviation of the joint velocity the estimator receives [rad/s]: the
 /// velocity sensor's, or for velocity = difference the difference of two position
-/// samples, sqrt(2 (s_q^2 + r^2 / 12)) / dt (quantisation as uniform noise of r^2 / 12).
+/// samples, sqrt(2) s_q / dt.
 inline double velocity_noise_std(const JointSensor& s, double dt) noexcept {
   if (s.velocity == VelocitySource::measured) return s.qd_noise_std;
-  const double var_q = s.q_noise_std * s.q_noise_std + s.encoder_resolution * s.encoder_resolution / 12.0;
-  return std::sqrt(2.0 * var_q) / dt;
+  return std::sqrt(2.0) * position_noise_std(s) / dt;
 }
 
 /// Default velocity cut-off [Hz] for a loop of bandwidth `kappa` [1/s] (the controller's
@@ -165,12 +200,6 @@ inline double derived_velocity_cutoff(double sigma, double dt, double kappa, dou
   return std::fmax(f_lo, std::fmin(f_hi, f));
 }
 
-/// Standard deviation of the measured joint position [rad]: the noise and the
-/// quantisation (uniform, r^2 / 12).
-inline double position_noise_std(const JointSensor& s) noexcept {
-  return std::sqrt(s.q_noise_std * s.q_noise_std + s.encoder_resolution * s.encoder_resolution / 12.0);
-}
-
 /// Default crossover of the complementary joint-position filter [rad/s]: where the
 /// velocity's noise integrated over a period equals the position's, w_c = sigma_v /
 /// sigma_q (both white: below w_c the encoder is the better source, above it the
@@ -187,6 +216,130 @@ inline double derived_position_crossover(const JointSensor& s, double dt) noexce
 /// else 0.1 s (the residual x_m - FK(q_m) holds only the kinematic model's error and the
 /// noise, both slow next to the loop).
 inline double derived_x_time_constant(double x_noise_std) noexcept { return x_noise_std > 0.0 ? 0.1 : 0.0; }
+
+/// Whether the loop's joints are read through the observer (estimator resolved:
+/// automatic takes it for a noisy velocity when the user set neither joint filter).
+inline bool uses_observer(const JointSensor& s, double dt) noexcept {
+  if (s.estimator == JointEstimator::observer) return true;
+  if (s.estimator == JointEstimator::filter) return false;
+  return velocity_noise_std(s, dt) > 0.0 && std::isnan(s.velocity_cutoff) && std::isnan(s.position_crossover);
+}
+
+/// The observer's steady-state gain (header comment) and what its noise does to the
+/// controller: step_cov is the covariance of the change per sample of the estimate's
+/// noise [q_hat, qd_hat, d_hat], from the stationary covariance S = A S A^T + L R L^T of
+/// that noise (A = (I - L H) F): (A - I) S (A - I)^T + L R L^T.
+struct ObserverGain {
+  Eigen::Matrix<double, 3, 2> L = Eigen::Matrix<double, 3, 2>::Zero();  ///< column 1 zero: no velocity sensor
+  Eigen::Matrix3d step_cov = Eigen::Matrix3d::Zero();
+  double fastest_rate = 0.0;  ///< -ln(min |eig(A)|) / dt [1/s]: the error dynamics' fastest mode
+
+  /// Standard deviation of the change per sample of k_q q_hat + k_v qd_hat [N m for
+  /// gains in N m/rad and N m s/rad]: what the noise does to a torque through them.
+  double step_noise(double k_q, double k_v) const noexcept {
+    const Eigen::Vector3d c(k_q, k_v, 0.0);
+    return std::sqrt(std::fmax(0.0, c.dot(step_cov * c)));
+  }
+};
+
+/// The gain of the header comment for position noise s_q [rad], velocity noise s_v
+/// [rad/s] (velocity_measured; otherwise unused), period dt and process intensity w
+/// [rad^2/s^5]. s_q is floored at s_v dt (and 1e-12): no position is known better than
+/// the velocity sensor moves it in one period (an exact position would make the gain
+/// singular). Configuration time.
+inline ObserverGain observer_gain(double s_q, double s_v, bool velocity_measured, double dt, double w) noexcept {
+  using M3 = Eigen::Matrix3d;
+  const double sq = std::fmax(std::fmax(s_q, velocity_measured ? s_v * dt : 0.0), 1e-12);
+  const double rq = sq * sq, rv = s_v * s_v;
+  const bool two = velocity_measured && rv > 0.0;
+  M3 F;
+  F << 1.0, dt, 0.5 * dt * dt, 0.0, 1.0, dt, 0.0, 0.0, 1.0;
+  M3 P = M3::Zero();
+  P.diagonal() << rq, two ? rv : rq / (dt * dt), 1.0;
+  Eigen::Matrix<double, 3, 2> L = Eigen::Matrix<double, 3, 2>::Zero();
+  for (int it = 0; it < 2000000; ++it) {
+    M3 Pm = F * P * F.transpose();
+    Pm(2, 2) += w * dt;
+    if (two) {
+      Eigen::Matrix2d S = Pm.topLeftCorner<2, 2>();
+      S(0, 0) += rq;
+      S(1, 1) += rv;
+      L = Pm.leftCols<2>() * S.inverse();
+    } else {
+      L.col(0) = Pm.col(0) / (Pm(0, 0) + rq);
+      L.col(1).setZero();
+    }
+    M3 KH = M3::Zero();
+    KH.leftCols<2>() = L;
+    M3 Pn = (M3::Identity() - KH) * Pm;
+    Pn = 0.5 * (Pn + Pn.transpose()).eval();
+    const double change = (Pn - P).cwiseAbs().maxCoeff() / std::fmax(Pn.cwiseAbs().maxCoeff(), 1e-300);
+    P = Pn;
+    if (change < 1e-13) break;
+  }
+  ObserverGain g;
+  g.L = L;
+  M3 KH = M3::Zero();
+  KH.leftCols<2>() = L;
+  const M3 A = (M3::Identity() - KH) * F;
+  Eigen::Matrix2d R = Eigen::Matrix2d::Zero();
+  R(0, 0) = rq;
+  R(1, 1) = two ? rv : 0.0;
+  const M3 LRL = L * R * L.transpose();
+  M3 S = LRL;
+  for (int it = 0; it < 2000000; ++it) {
+    const M3 Sn = A * S * A.transpose() + LRL;
+    const double change = (Sn - S).cwiseAbs().maxCoeff() / std::fmax(Sn.cwiseAbs().maxCoeff(), 1e-300);
+    S = Sn;
+    if (change < 1e-13) break;
+  }
+  const M3 AI = A - M3::Identity();
+  g.step_cov = AI * S * AI.transpose() + LRL;
+  const double zmin = Eigen::EigenSolver<M3>(A, false).eigenvalues().cwiseAbs().minCoeff();
+  g.fastest_rate = zmin > 0.0 ? -std::log(zmin) / dt : std::numeric_limits<double>::infinity();
+  return g;
+}
+
+/// Largest process intensity in [1e-10, 1e8] [rad^2/s^5] (the fastest observer) with
+/// ok(observer_gain(..., w)) true, by bisection on log10 w to 1e-3 decades (ok must hold
+/// for all w below a threshold: the noise grows with w); 1e-10 if none.
+template <class Ok>
+double largest_observer_intensity(const JointSensor& s, double dt, Ok&& ok) noexcept {
+  const bool measured = s.velocity == VelocitySource::measured;
+  auto good = [&](double lw) {
+    return ok(observer_gain(position_noise_std(s), s.qd_noise_std, measured, dt, std::pow(10.0, lw)));
+  };
+  double lo = -10.0, hi = 8.0;
+  if (good(hi)) return std::pow(10.0, hi);
+  if (!good(lo)) return std::pow(10.0, lo);
+  while (hi - lo > 1e-3) {
+    const double m = 0.5 * (lo + hi);
+    (good(m) ? lo : hi) = m;
+  }
+  return std::pow(10.0, lo);
+}
+
+/// Default process intensity of joint j's observer [rad^2/s^5] (the loop,
+/// rac/task/chain_simulation.hpp, asks torque_step = 0.02 N m: a mean |dtau| of 0.016
+/// N m per sample, a third of the claim's chattering bound): the largest w
+///  - whose noise changes the torque per sample by at most torque_step (standard
+///    deviation), step_noise(k_q, k_v) <= torque_step, with k_v = K_jj the joint's own
+///    velocity gain and k_q = alpha max_i K_ii (the position reaches every joint's
+///    torque through K J^+ alpha J), and
+///  - whose velocity changes per sample by at most a quarter of the raw velocity's
+///    sqrt(2) s_v, and
+///  - whose fastest error mode is no faster than 0.5 / dt (the position crossover's
+///    bound): beyond these the observer buys little, and a light joint whose estimate
+///    follows its own noise shakes the arm through the coupled inertia (measured on the
+///    Panda's wrist, and with an almost exact position).
+inline double derived_observer_intensity(const JointSensor& s, double dt, double k_q, double k_v,
+                                         double torque_step) noexcept {
+  const double raw_step = std::sqrt(2.0) * velocity_noise_std(s, dt);
+  return largest_observer_intensity(s, dt, [&](const ObserverGain& g) {
+    return g.step_noise(k_q, k_v) <= torque_step && std::sqrt(std::fmax(0.0, g.step_cov(1, 1))) <= 0.25 * raw_step &&
+           g.fastest_rate <= 0.5 / dt;
+  });
+}
 
 /// The joint-velocity low-pass of the header comment, on joint vectors of type Vec
 /// (fixed or bounded dynamic size). reset() before a run; no allocation afterwards.

@@ -237,6 +237,17 @@ class LoadIdentifier {
     project_consistent(p, cfg_.payload_prior);
     return p;
   }
+  /// True once a load is open and its raw (unprojected) mass lies beyond the prior's
+  /// mass interval by more than max(0.05 kg, 2 % of its upper bound, three standard
+  /// deviations of the estimate): a payload heavier (or lighter) than the prior allows,
+  /// e.g. above the arm's rated payload, and not the estimate's start-up transient.
+  bool beyond_prior() const noexcept {
+    if (!payload_open_) return false;
+    const int i = payload_index();
+    const double m = x_[i], hi = cfg_.payload_prior.mass_hi, lo = cfg_.payload_prior.mass_lo;
+    const double margin = std::fmax(std::fmax(0.05, 0.02 * std::fabs(hi)), 3.0 * std::sqrt(std::fmax(0.0, Pc_(i, i))));
+    return m > hi + margin || m < lo - margin;
+  }
   /// The raw estimate x (header order): link scale errors, friction, payload (unprojected).
   const VecP& estimate() const noexcept { return x_; }
   const MatP& covariance() const noexcept { return Pc_; }

@@ -34,7 +34,7 @@ enum class ForwardDynamicsMethod : int { aba = 0, crba_cholesky = 1 };
 
 struct ChainPlantConfig {
   double dt = 1e-3;            ///< step [s] (> 0)
-  int substeps = 1;            ///< RK4 substeps per step (>= 1)
+  int substeps = 1;            ///< RK4 substeps per step, 1 .. 10000
   double coulomb_eps = 1e-2;   ///< Coulomb smoothing velocity [rad/s or m/s] (>= 0; 0 = sign)
   bool friction = true;        ///< apply the model's joint friction
   ForwardDynamicsMethod method = ForwardDynamicsMethod::aba;
@@ -42,7 +42,7 @@ struct ChainPlantConfig {
   /// Throws std::invalid_argument naming the field.
   void validate(const std::string& where = "ChainPlantConfig") const {
     if (!std::isfinite(dt) || !(dt > 0.0)) throw std::invalid_argument(where + ".dt must be finite and > 0");
-    if (substeps < 1) throw std::invalid_argument(where + ".substeps must be >= 1");
+    if (substeps < 1 || substeps > 10000) throw std::invalid_argument(where + ".substeps must be in [1, 10000]");
     if (!std::isfinite(coulomb_eps) || !(coulomb_eps >= 0.0))
       throw std::invalid_argument(where + ".coulomb_eps must be finite and >= 0");
   }

@@ -8,8 +8,10 @@
 // sized once for the run (the loop allocates nothing); divergence detected and
 // reported. The controller reads the plant through the sensor of rac/sensor.hpp (joint
 // noise, encoder resolution, velocity measured or differentiated, a tip-position
-// sensor, dropout, delay) and its estimators (the velocity low-pass, the complementary
-// tip filter on the controller's kinematics); the logged q, qd and errors are the true
+// sensor, dropout, delay) and its estimators (the velocity low-pass and the joint
+// position filter, or in their place the model-based joint observer of
+// rac/chain/joint_observer.hpp; the complementary tip filter on the controller's
+// kinematics); the logged q, qd and errors are the true
 // ones. The load identifier reads what the controller reads, and skips samples whose
 // step the controller flagged as a fault (status::is_fault). Metrics of the claim
 // (rac::task_metrics) at the end.
@@ -37,6 +39,7 @@
 
 #include "rac/adaptation/load_identifier.hpp"
 #include "rac/chain/chain.hpp"
+#include "rac/chain/joint_observer.hpp"
 #include "rac/chain/plant.hpp"
 #include "rac/sensor.hpp"
 #include "rac/task/chain_model.hpp"
@@ -222,6 +225,9 @@ struct ChainTaskLog {
   bool diverged = false;
   double divergence_time = std::numeric_limits<double>::quiet_NaN();
   std::uint32_t status_union = 0;
+  /// The time at which the load identifier's payload mass had lain beyond its prior for
+  /// 0.1 s in a row (NaN: never; adaptation::LoadIdentifier::beyond_prior).
+  double prior_exceeded_time = std::numeric_limits<double>::quiet_NaN();
   double dt = 0.0;
 };
 
@@ -283,6 +289,25 @@ class ChainTaskSimulation {
     }
     // the sensor's estimators, their derived parameters resolved once (rac/sensor.hpp)
     JointSensor& s = sc_.sensor;
+    observer_w_ = JointVec<N>::Zero(sc_.dof());
+    if (uses_observer(s, dt_())) {
+      s.estimator = JointEstimator::observer;
+      const double k_q = sc_.controller.alpha * max_joint_gain();
+      obs_.emplace(sc_.nominal_model(), dt_(), s.delay_samples);
+      for (int i = 0; i < sc_.dof(); ++i) {
+        const double k_v = sc_.controller.K_full ? sc_.controller.K_matrix(i, i) : sc_.controller.K[i];
+        const double w = std::isnan(s.observer_intensity) ? derived_observer_intensity(s, dt_(), k_q, k_v, kTorqueStep)
+                                                          : s.observer_intensity;
+        observer_w_[i] = w;
+        obs_->set_gain(i, observer_gain(position_noise_std(s), s.qd_noise_std, s.velocity == VelocitySource::measured,
+                                        dt_(), w)
+                              .L);
+      }
+      if (std::isnan(s.velocity_cutoff)) s.velocity_cutoff = 0.0;  // the observer in their place
+      if (std::isnan(s.position_crossover)) s.position_crossover = 0.0;
+    } else {
+      s.estimator = JointEstimator::filter;
+    }
     if (std::isnan(s.velocity_cutoff))
       s.velocity_cutoff = derived_velocity_cutoff(velocity_noise_std(s, dt_()), dt_(), loop_bandwidth(), kVelocityStep);
     if (std::isnan(s.position_crossover)) s.position_crossover = derived_position_crossover(s, dt_());
@@ -299,6 +324,19 @@ class ChainTaskSimulation {
   /// aims at [rad/s]: 1e-4 rad/s through K = kappa M (kappa 100 1/s, M about 1 kg m^2) is
   /// a torque change of about 0.01 N m per sample.
   static constexpr double kVelocityStep = 1e-4;
+
+  /// Torque change per sample [N m, standard deviation] that the sensor noise may cause
+  /// through the observer (derived_observer_intensity): a mean |dtau| of 0.016 N m per
+  /// sample, a third of the claim's chattering bound of 0.05.
+  static constexpr double kTorqueStep = 0.02;
+
+  /// The controller's largest joint gain max_i K_ii [N m s/rad] (K_matrix or diag(K)).
+  double max_joint_gain() const noexcept {
+    double k = 0.0;
+    for (int i = 0; i < sc_.dof(); ++i)
+      k = std::max(k, sc_.controller.K_full ? sc_.controller.K_matrix(i, i) : sc_.controller.K[i]);
+    return k;
+  }
 
   /// The loop's bandwidth kappa [1/s]: max_i K_ii / M_k,ii(q0), the rate at which K
   /// (K_matrix or diag(K)) pulls each joint of the nominal model at q0 (kappa for
@@ -326,6 +364,8 @@ class ChainTaskSimulation {
     L.diverged = false;
     L.divergence_time = std::numeric_limits<double>::quiet_NaN();
     L.status_union = 0;
+    L.prior_exceeded_time = std::numeric_limits<double>::quiet_NaN();
+    prior_run_ = 0;
     L.dt = dt;
     const int P = L.num_parameters;
     const int n = truth_.dof();
@@ -339,6 +379,7 @@ class ChainTaskSimulation {
     noise_.seed(S.seed);
     vf_.reset();
     pf_.reset();
+    if (obs_) obs_->reset();
     x_started_ = false;
     const std::size_t D = ring_.size();
     std::size_t slot_w = 0, slot_r = D > 1 ? 1 : 0;
@@ -387,11 +428,13 @@ class ChainTaskSimulation {
       m.qd = sm.qd;
       vf_.apply(m.qd);
       pf_.apply(m.q, m.qd);
+      if (obs_) obs_->update(m.q, m.qd);
       m.has_position = sm.has_x;
       if (sm.has_x) m.position = fuse_tip(sm);
       const TaskReference ref = sc_.path(t);
       for (int i = 0; i < P; ++i) L.P_hat[P * row + i] = ctrl_.P_hat()[i];  // the estimate used at t
       const auto& out = ctrl_.step(m, ref);
+      if (obs_) obs_->applied(out.tau);
       L.status_union |= out.status;
       L.t[row] = t;
       for (int i = 0; i < n; ++i) {
@@ -415,6 +458,10 @@ class ChainTaskSimulation {
         if (!status::is_fault(out.status) && id_->update(m.q, m.qd, tau_prev) &&
             L.load_events.size() < L.load_events.capacity())
           L.load_events.push_back(t);
+        // beyond the prior for 0.1 s in a row (the estimate's start-up transient is not)
+        prior_run_ = id_->beyond_prior() ? prior_run_ + 1 : 0;
+        if (std::isnan(L.prior_exceeded_time) && static_cast<double>(prior_run_) * dt >= 0.1 - 1e-12)
+          L.prior_exceeded_time = t;
         const Params10& pl = identifier_payload();
         for (int i = 0; i < 10; ++i) L.payload_id[10 * row + i] = pl[i];
         tau_prev = out.tau;
@@ -448,6 +495,9 @@ class ChainTaskSimulation {
   double velocity_cutoff() const noexcept { return sc_.sensor.velocity_cutoff; }
   double position_crossover() const noexcept { return sc_.sensor.position_crossover; }
   double x_time_constant() const noexcept { return sc_.sensor.x_time_constant; }
+  /// The observer's process intensity per joint [rad^2/s^5] (derived or the scenario's;
+  /// zeros without an observer).
+  const JointVec<N>& observer_intensities() const noexcept { return observer_w_; }
 
  private:
   /// One sensor sample (header comment of rac/sensor.hpp).
@@ -498,6 +548,8 @@ class ChainTaskSimulation {
   JointVec<N> q_prev_;                ///< the previous q sample (velocity = difference)
   VelocityFilter<JointVec<N>> vf_;
   PositionFilter<JointVec<N>> pf_;
+  std::optional<JointObserver<N>> obs_;  ///< in place of vf_, pf_ (estimator = observer)
+  JointVec<N> observer_w_;               ///< its process intensity per joint (zeros: no observer)
   ChainData<N> nominal_data_{ctrl_.model().chain()};  ///< the complementary filter's FK
   double x_beta_ = 1.0;
   Eigen::Vector3d x_res_ = Eigen::Vector3d::Zero();
@@ -505,6 +557,7 @@ class ChainTaskSimulation {
   Params10 payload_ = Params10::Zero(), payload_raw_ = Params10::Zero();  ///< identifier_payload()'s cache
   int payload_events_ = -1;                                              ///< its event count (-1: empty)
   std::size_t steps_ = 0;
+  long prior_run_ = 0;  ///< samples in a row with the identifier beyond its prior
   ChainTaskLog L_;
 };
 

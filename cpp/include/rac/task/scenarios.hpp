@@ -15,7 +15,8 @@
 //  - ur5_pose: the UR5 (tip tool0) tracks the pose path (a 0.1 m circle, 1 rad/s,
 //    plus +-15 degrees about a horizontal axis at 1 rad/s, tool pointing down) with
 //    an unknown 1.5 kg tool (CoM 4 cm out) attached from the start; nominal = URDF
-//    x 0.8; the same friction; 6-D pose task.
+//    x 0.8; the same friction; 6-D pose task. The load identifier weighs the tool from
+//    the start (no load event: start_unloaded false), prior [0, 5 kg].
 //
 // Gains come from the nominal model and stated priors only, never from the truth:
 //   K_i = kappa * M_k,ii(q0) (UR5), or the full K = kappa * M_k(q0) (Panda: M far from
@@ -23,7 +24,7 @@
 //   payload prior: m in [-e m_N, rated + e m_N] (rated: the Panda's 3 kg, the UR5's 5 kg; the
 //   tip block carries the last link's own error too; default_gains.hpp), |c| box 0.15 m,
 //   inertia box; P_hat(0) = 0 (no payload assumed).
-//   load identifier priors (panda_payload): link scale errors std 0.5 (the stated 20 %,
+//   load identifier priors (both; the UR5's mass interval [0, 5 kg]): link scale errors std 0.5 (the stated 20 %,
 //   x 2.5), friction std 1 N m s/rad and 1 N m, payload mass std 3 kg with the same
 //   [0, 3 kg] interval and 0.15 m CoM box, torque residual std 0.1 N m; it runs on every
 //   second period (500 Hz).
@@ -206,6 +207,19 @@ inline Ur5PoseScenario ur5_pose_scenario() {
   c.tau_max = effort_or_default(truth);
   c.singular_threshold = 1e-4;
   c.damping = 0.02;
+
+  // the load identifier weighs the tool, there from the start (start_unloaded false),
+  // against the rated payload's prior; it reads what the controller reads and does not
+  // change the run
+  sc.identify = true;
+  auto& id = sc.identifier;
+  id.dt = c.dt;
+  id.decimation = 2;
+  id.start_unloaded = false;
+  id.payload_prior.mass_lo = 0.0;
+  id.payload_prior.mass_hi = 5.0;
+  id.payload_prior.com_lo.setConstant(-0.15);
+  id.payload_prior.com_hi.setConstant(0.15);
   return sc;
 }
 
