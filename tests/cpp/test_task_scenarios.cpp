@@ -26,8 +26,8 @@
 // gain gives a stable error dynamics; the noise figure it is sized by equals a Monte
 // Carlo run of the noise recursion to 3 %; the derived intensity is the largest that
 // keeps the torque step; on the Panda with its model exact and three samples of delay
-// the estimate at t_k is the true state to 1e-6 rad and 1e-3 rad/s (the delayed sample
-// is 10x further off); the closed loops with the joint sensor (noise 1e-5 rad,
+// the estimate at t_k is the true state to 1e-6 rad and 1e-4 rad/s on a smooth motion
+// (the delayed sample is 10x further off); the closed loops with the joint sensor (noise 1e-5 rad,
 // 1e-3 rad/s, encoder 2 pi / 2^20, one sample of delay) meet the claim, chattering
 // <= 0.05 N m/sample included, and their second run allocates nothing.
 #include <algorithm>
@@ -384,15 +384,16 @@ void test_observer_prediction() {
       worst_qd = std::max(worst_qd, (qd - plant.qd()).cwiseAbs().maxCoeff());
       delayed_qd = std::max(delayed_qd, (qds[r] - plant.qd()).cwiseAbs().maxCoeff());
     }
-    JointVec<7> tau = gravity_torque(arm, d, plant.q());
-    for (int i = 0; i < 7; ++i) tau[i] += 2.0 * std::sin(3.0 * k * 1e-3 + i);
+    JointVec<7> a;  // a smooth motion: the torque of qdd = 0.5 sin(3 t + i) rad/s^2
+    for (int i = 0; i < 7; ++i) a[i] = 0.5 * std::sin(3.0 * k * 1e-3 + i);
+    const JointVec<7> tau = rnea(arm, d, plant.q(), plant.qd(), a);
     obs.applied(tau);
     plant.step(tau);
   }
   std::printf("observer on the exact Panda, %d samples of delay: max |q_hat - q| %.3g rad, |qd_hat - qd| %.3g rad/s "
               "(the delayed sample: %.3g rad/s)\n", D, worst_q, worst_qd, delayed_qd);
   CHECK_MSG(worst_q < 1e-6, "observer q error %g%g%g", worst_q, 0.0, 0.0);
-  CHECK_MSG(worst_qd < 1e-3, "observer qd error %g%g%g", worst_qd, 0.0, 0.0);
+  CHECK_MSG(worst_qd < 1e-4, "observer qd error %g%g%g", worst_qd, 0.0, 0.0);
   CHECK(delayed_qd > 10.0 * worst_qd);
 }
 
