@@ -19,8 +19,11 @@ be compared with ``pinocchio`` directly):
   aba); ``friction_torque(qd)`` gives it.
 
 Bad input: a wrong shape or a non-finite entry (NaN, inf) in any argument is a
-``ValueError`` naming the argument, never a NaN passed on. Positions outside the joint
-limits are computed (the model is defined there); ``limit_violations`` reports them.
+``ValueError`` naming the argument, never a NaN passed on. A finite argument whose
+result overflows (qd = 1e200 in ``inverse_dynamics``, tau = 1e308 in ``forward_dynamics``,
+a theta whose mass matrix is singular) is a ``ValueError`` naming the call and the
+argument: no model call returns inf or NaN. Positions outside the joint limits are
+computed (the model is defined there); ``limit_violations`` reports them.
 """
 
 from __future__ import annotations
@@ -32,7 +35,7 @@ from typing import Dict, List, Mapping, Optional, Sequence, Union
 import numpy as np
 
 from . import _core
-from .urdf import ChainDescription, load_urdf
+from .urdf import ChainDescription, check_magnitudes, load_urdf
 
 __all__ = ["Arm", "BaseParameterMap", "ROBOTS_DIR", "payload_parameters"]
 
@@ -156,6 +159,7 @@ class Arm:
         n = len(description.get("joints", ()))
         if not (1 <= n <= _core.CHAIN_MAX_DOF):
             raise ValueError(f"description has {n} moving joints; rac.Arm supports 1 to {_core.CHAIN_MAX_DOF}")
+        check_magnitudes(description)
         self._init(_core.serial_chain(dict(description)), tuple(notes))
         self._check_mass_matrix()
 
@@ -325,64 +329,64 @@ class Arm:
 
     def forward_kinematics(self, q) -> np.ndarray:
         """Tip pose in the base frame, (4, 4) homogeneous [m] (rac/chain/kinematics.hpp)."""
-        return self._chain.forward_kinematics(q)
+        return self._finite("forward_kinematics", self._chain.forward_kinematics, ("q",), (q,))
 
     def link_poses(self, q) -> np.ndarray:
         """Poses of the joint frames F_1..F_N in the base frame, (N, 4, 4)."""
-        return self._chain.link_poses(q)
+        return self._finite("link_poses", self._chain.link_poses, ("q",), (q,))
 
     def jacobian(self, q) -> np.ndarray:
         """Tip Jacobian (6, N): [linear [m/rad]; angular [1]] in base-frame axes
         (rac/chain/jacobian.hpp, Pinocchio's LOCAL_WORLD_ALIGNED)."""
-        return self._chain.jacobian(q)
+        return self._finite("jacobian", self._chain.jacobian, ("q",), (q,))
 
     def bias_acceleration(self, q, qd) -> np.ndarray:
         """Jdot(q, qd) qd of the tip (6,): the tip's linear [m/s^2] and angular [rad/s^2]
         acceleration at qdd = 0 without gravity (Pinocchio's classical acceleration)."""
-        return self._chain.bias_acceleration(q, qd)
+        return self._finite("bias_acceleration", self._chain.bias_acceleration, ("q", "qd"), (q, qd))
 
     # --- dynamics -------------------------------------------------------------------------
 
     def mass_matrix(self, q, theta=None) -> np.ndarray:
         """M(q) (N, N) [kg m^2 / kg] by CRBA (rac/chain/crba.hpp); `theta` (10N) replaces
         the arm's parameters."""
-        return self._chain.mass_matrix(q, theta)
+        return self._finite("mass_matrix", self._chain.mass_matrix, ("q", "theta"), (q, theta))
 
     def coriolis_matrix(self, q, qd, theta=None) -> np.ndarray:
         """The Christoffel matrix C(q, qd) (N, N) [N m s/rad] (rac/chain/coriolis.hpp)."""
-        return self._chain.coriolis_matrix(q, qd, theta)
+        return self._finite("coriolis_matrix", self._chain.coriolis_matrix, ("q", "qd", "theta"), (q, qd, theta))
 
     def gravity(self, q, theta=None) -> np.ndarray:
         """g(q) (N,) [N m or N] (rac/chain/gravity.hpp)."""
-        return self._chain.gravity_torque(q, theta)
+        return self._finite("gravity", self._chain.gravity_torque, ("q", "theta"), (q, theta))
 
     def inverse_dynamics(self, q, qd, qdd, theta=None) -> np.ndarray:
         """tau = M(q) qdd + C(q, qd) qd + g(q) (N,) by RNEA (rac/chain/rnea.hpp)."""
-        return self._chain.rnea(q, qd, qdd, theta)
+        return self._finite("inverse_dynamics", self._chain.rnea, ("q", "qd", "qdd", "theta"), (q, qd, qdd, theta))
 
     def inverse_dynamics_slotine_li(self, q, qd, v, a, theta=None) -> np.ndarray:
         """M(q) a + C(q, qd) v + g(q) (N,) by the two-velocity RNEA (rac/chain/rnea_slotine_li.hpp)."""
-        return self._chain.rnea_slotine_li(q, qd, v, a, theta)
+        return self._finite("inverse_dynamics_slotine_li", self._chain.rnea_slotine_li, ("q", "qd", "v", "a", "theta"), (q, qd, v, a, theta))
 
     def regressor_slotine_li(self, q, qd, v, a) -> np.ndarray:
         """Y_sl(q, qd, v, a) (N, 10N) with Y_sl @ parameters() = M(q) a + C(q, qd) v + g(q),
         in one recursive pass (rac/chain/regressor.hpp)."""
-        return self._chain.regressor_slotine_li(q, qd, v, a)
+        return self._finite("regressor_slotine_li", self._chain.regressor_slotine_li, ("q", "qd", "v", "a"), (q, qd, v, a))
 
     def forward_dynamics(self, q, qd, tau, method: str = "aba", theta=None) -> np.ndarray:
         """qdd = M(q)^-1 (tau - C(q, qd) qd - g(q)) (N,), by the articulated-body algorithm
         (method='aba') or CRBA + Cholesky ('crba') (rac/chain/aba.hpp). Joint friction is
         not included: pass ``tau + friction_torque(qd)`` for the arm with friction."""
         if method == "aba":
-            return self._chain.aba(q, qd, tau, theta)
+            return self._finite("forward_dynamics", self._chain.aba, ("q", "qd", "tau", "theta"), (q, qd, tau, theta))
         if method == "crba":
-            return self._chain.forward_dynamics_crba(q, qd, tau, theta)
+            return self._finite("forward_dynamics", self._chain.forward_dynamics_crba, ("q", "qd", "tau", "theta"), (q, qd, tau, theta))
         raise ValueError(f"method must be 'aba' or 'crba' (got {method!r})")
 
     def friction_torque(self, qd, eps: float = 0.0) -> np.ndarray:
         """-damping qd - friction sgn(qd) (N,) [N m or N]; sgn smoothed as tanh(qd/eps) when
         eps > 0 [rad/s or m/s] (rac/chain/friction.hpp)."""
-        return self._chain.friction_torque(qd, _arg(eps, "eps"))
+        return self._finite("friction_torque", self._chain.friction_torque, ("qd", "eps"), (qd, _arg(eps, "eps")))
 
     def limit_violations(self, q, qd=None, tau=None) -> List[str]:
         """The joints outside their position, velocity or effort limits, one sentence each
@@ -441,7 +445,9 @@ class Arm:
 
     def with_parameters(self, theta) -> "Arm":
         """A copy with the 10N inertial parameters `theta` (validated: ValueError naming the link)."""
-        return Arm._wrap(self._chain.with_parameters(theta), self._notes)
+        arm = Arm._wrap(self._chain.with_parameters(theta), self._notes)
+        arm._check_mass_matrix("with_parameters: theta: ")
+        return arm
 
     def with_payload(self, mass: Optional[float] = None, com: Sequence[float] = (0.0, 0.0, 0.0),
                      inertia=None, parameters=None) -> "Arm":
@@ -457,7 +463,9 @@ class Arm:
             parameters = payload_parameters(mass, com, inertia)
         elif mass is not None:
             raise ValueError("with_payload takes mass/com/inertia or parameters, not both")
-        return Arm._wrap(self._chain.with_payload(parameters), self._notes)
+        arm = Arm._wrap(self._chain.with_payload(parameters), self._notes)
+        arm._check_mass_matrix("with_payload: the payload: ")
+        return arm
 
     def scaled(self, mass: float = 1.0, inertia: Optional[float] = None) -> "Arm":
         """A nominal copy: every link's mass times `mass` (centres of mass kept) and its
@@ -469,6 +477,15 @@ class Arm:
             if not (math.isfinite(s) and s > 0.0):
                 raise ValueError(f"{name} factor must be finite and > 0 (got {s})")
         theta = self.parameters().copy()
+        with np.errstate(over="ignore", invalid="ignore"):
+            self._scale_into(theta, s_m, s_i)
+        if not np.all(np.isfinite(theta)):
+            raise ValueError(f"scaled: the factors mass = {s_m:g}, inertia = {s_i:g} overflow the parameters")
+        arm = Arm._wrap(self._chain.with_parameters(theta), self._notes)
+        arm._check_mass_matrix(f"scaled: the factors mass = {s_m:g}, inertia = {s_i:g}: ")
+        return arm
+
+    def _scale_into(self, theta: np.ndarray, s_m: float, s_i: float) -> None:
         for i in range(self.dof):
             p = theta[10 * i:10 * i + 10]
             m, h = p[0], p[1:4]
@@ -477,7 +494,6 @@ class Arm:
             Ic = _sym(p) - m * S.T @ S
             I = s_i * Ic + s_m * m * S.T @ S
             theta[10 * i:10 * i + 10] = [s_m * m, *(s_m * h), I[0, 0], I[0, 1], I[1, 1], I[0, 2], I[1, 2], I[2, 2]]
-        return self.with_parameters(theta)
 
     # --- helpers --------------------------------------------------------------------------
 
@@ -497,21 +513,71 @@ class Arm:
             raise ValueError(f"{name} must be finite (got {a.tolist()})")
         return a
 
-    def _check_mass_matrix(self) -> None:
-        """M(q) positive definite at q = the limits' midpoints (0 where unlimited) and at
-        three seeded random configurations inside the limits; ValueError naming the joint."""
+    _NOMINAL_ARGS = ("qd", "qdd", "v", "a", "tau")
+
+    def _finite(self, call: str, fn, names, values):
+        """fn(*values), or ValueError naming `call` and the argument(s) that made its result
+        non-finite: each argument in turn replaced by a nominal one (zeros; theta: the
+        arm's parameters) and the call repeated (only on this error path)."""
+        out = fn(*values)
+        if np.all(np.isfinite(out)):
+            return out
+        culprits = []
+        for i, name in enumerate(names):
+            if values[i] is None or name == "eps":
+                continue
+            if name == "theta":
+                nominal = None
+            elif name in self._NOMINAL_ARGS or name == "q":
+                nominal = np.zeros(self.dof)
+            else:
+                continue
+            trial = list(values)
+            trial[i] = nominal
+            try:
+                if np.all(np.isfinite(fn(*trial))):
+                    culprits.append(name)
+            except (ValueError, TypeError):
+                pass
+        if not culprits:
+            culprits = [n for n, v in zip(names, values) if v is not None and n != "eps"]
+
+        def size(v):
+            try:
+                with np.errstate(over="ignore", invalid="ignore"):
+                    return f"{float(np.max(np.abs(np.asarray(v, dtype=float)))):.3g}"
+            except (TypeError, ValueError):
+                return "?"
+        what = " and ".join(f"theta (not a physical parameter set: its mass matrix is singular or overflows)"
+                            if n == "theta" else f"{n} (largest |entry| {size(values[names.index(n)])}: too large "
+                            "for this arm)" for n in culprits)
+        raise ValueError(f"Arm.{call}: the result is not finite (an overflow or a singular mass matrix); "
+                         f"argument {what}")
+
+    def _check_mass_matrix(self, prefix: str = "") -> None:
+        """M(q) finite and positive definite, with an inverse that does not overflow, at
+        q = the limits' midpoints (0 where unlimited) and at three seeded random
+        configurations inside the limits; ValueError naming the joint (`prefix`: the call
+        that made this arm, for copies)."""
         lo = np.where(np.isfinite(self.lower), self.lower, -math.pi)
         hi = np.where(np.isfinite(self.upper), self.upper, math.pi)
         rng = np.random.default_rng(0)
         qs = [0.5 * (lo + hi)]  # 0 where unlimited
         qs += [rng.uniform(lo, hi) for _ in range(3)]
         for q in qs:
-            M = self.mass_matrix(q)
+            M = self._chain.mass_matrix(q, None)
+            if not np.all(np.isfinite(M)):
+                raise ValueError(f"{prefix}a mass matrix that is not finite at q = {np.round(q, 6).tolist()} "
+                                 "(an inertia, joint placement or tip too large)")
             for k in range(1, self.dof + 1):
                 try:
-                    np.linalg.cholesky(M[:k, :k])
+                    L = np.linalg.cholesky(M[:k, :k])
+                    with np.errstate(over="ignore", divide="ignore"):
+                        pivot = float(L[k - 1, k - 1]) ** 2
+                        if not (pivot > 0.0 and math.isfinite(1.0 / pivot)):
+                            raise np.linalg.LinAlgError
                 except np.linalg.LinAlgError:
                     raise ValueError(
-                        f"the mass matrix is not positive definite at q = {np.round(q, 6).tolist()}: joint "
+                        f"{prefix}the mass matrix is not positive definite at q = {np.round(q, 6).tolist()}: joint "
                         f"'{self.joint_names[k - 1]}' moves no inertia that the joints before it do not "
-                        "(a point mass on its axis, or a massless end?)") from None
+                        "(a point mass on its axis, a massless end, or an inertia too small to invert?)") from None

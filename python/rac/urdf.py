@@ -52,7 +52,9 @@ and the kinematic tree is walked with the rules below, producing a
   naming a missing link, a link with two parent joints or a cycle (a kinematic
   loop), ``base_link``/``tip_link`` missing or ``tip_link`` not below
   ``base_link``, a floating/planar/mimic/zero-axis joint in the chain, an unlocked
-  movable joint on a branch, a non-finite ``<origin>`` (naming the joint), a negative
+  movable joint on a branch, a non-finite ``<origin>`` (naming the joint), a joint
+  placement or tip offset farther than ``MAX_LENGTH`` (1e3 m) or a gravity larger than
+  ``MAX_GRAVITY`` (1e3 m/s^2) (non-physical magnitudes that overflow M and g), a negative
   or non-finite mass, a rotational inertia about the centre of mass that is not
   symmetric positive semi-definite or breaks the triangle inequality (I_a + I_b >= I_c
   of the principal moments) by more than ``INERTIA_TOLERANCE`` (5 %) of its largest
@@ -96,7 +98,7 @@ from typing import Dict, List, Mapping, Optional, Sequence
 import numpy as np
 
 __all__ = ["JointDescription", "ChainDescription", "load_urdf", "MAX_DOF", "MIN_DOF", "INERTIA_TOLERANCE",
-           "InertiaWarning", "nearest_physical_inertia"]
+           "InertiaWarning", "nearest_physical_inertia", "MAX_LENGTH", "MAX_GRAVITY", "check_magnitudes"]
 
 MIN_DOF = 1
 MAX_DOF = 12  # rac::kMaxJoints (cpp/include/rac/joint_count.hpp): one binding for 1 to 12 joints
@@ -104,6 +106,51 @@ MAX_DOF = 12  # rac::kMaxJoints (cpp/include/rac/joint_count.hpp): one binding f
 #: Largest violation of the triangle inequality of a link's principal moments that is loaded
 #: (with an InertiaWarning), as a fraction of the largest moment; more is refused.
 INERTIA_TOLERANCE = 0.05
+
+#: Largest translation a joint placement (the folded ``<origin>`` between two moving joints)
+#: or the tip offset may have [m]: beyond it a number is a typo or an overflow, not an arm.
+MAX_LENGTH = 1e3
+#: Largest gravitational acceleration accepted [m/s^2] (about 100 g).
+MAX_GRAVITY = 1e3
+
+
+def check_magnitudes(description, where: str = "ChainDescription") -> None:
+    """ValueError naming the field when a description (a :class:`ChainDescription` or its
+    dict) has a joint placement or tip translation longer than ``MAX_LENGTH`` or a gravity
+    larger than ``MAX_GRAVITY`` (non-physical magnitudes that overflow M and g). Entries
+    that are not numbers, or not finite, are left to the description's own check."""
+    d = description.to_dict() if isinstance(description, ChainDescription) else description
+
+    def norm(x, size):
+        try:
+            a = np.asarray(x, dtype=float)
+        except (TypeError, ValueError):
+            return None
+        if a.shape == (4, 4) and size == 4:
+            a = a[:3, 3]
+        elif a.shape != (3,):
+            return None
+        with np.errstate(over="ignore", invalid="ignore"):
+            n = float(np.max(np.abs(a))) if a.size else 0.0
+        return n if math.isfinite(n) else None  # NaN/inf: the description's own "must be finite"
+
+    try:
+        joints = list(d.get("joints", ()))
+    except TypeError:
+        joints = []
+    for i, j in enumerate(joints):
+        if not isinstance(j, Mapping):
+            continue
+        n = norm(j.get("placement"), 4)
+        if n is not None and not n <= MAX_LENGTH:
+            raise ValueError(f"{where}.joints[{i}] (joint '{j.get('name')}').placement: a translation of {n:.6g} m, "
+                             f"beyond rac.urdf.MAX_LENGTH ({MAX_LENGTH:g} m)")
+    n = norm(d.get("tip"), 4)
+    if n is not None and not n <= MAX_LENGTH:
+        raise ValueError(f"{where}.tip: a translation of {n:.6g} m, beyond rac.urdf.MAX_LENGTH ({MAX_LENGTH:g} m)")
+    n = norm(d.get("gravity"), 3)
+    if n is not None and not n <= MAX_GRAVITY:
+        raise ValueError(f"{where}.gravity: {n:.6g} m/s^2, beyond rac.urdf.MAX_GRAVITY ({MAX_GRAVITY:g} m/s^2)")
 
 
 class InertiaWarning(RuntimeWarning):
@@ -598,6 +645,8 @@ def load_urdf(path, base_link: str, tip_link: str, locked_joints: Optional[Mappi
     g = np.asarray(gravity, dtype=float)
     if g.shape != (3,) or not np.all(np.isfinite(g)):
         raise ValueError(f"gravity must be 3 finite numbers (got {gravity!r})")
+    if not np.max(np.abs(g)) <= MAX_GRAVITY:
+        raise ValueError(f"gravity: {np.max(np.abs(g)):.6g} m/s^2, beyond rac.urdf.MAX_GRAVITY ({MAX_GRAVITY:g} m/s^2)")
     locked = _locked_mapping(locked_joints)
 
     # --- the tree: names, references, one parent per link, no cycle ---------------------
@@ -771,6 +820,11 @@ def load_urdf(path, base_link: str, tip_link: str, locked_joints: Optional[Mappi
     prev_link = base_link
     for j in moving:
         placement = (between(prev_link, j) if prev_link != j.parent else np.eye(4)) @ origin_of(j)
+        with np.errstate(over="ignore", invalid="ignore"):
+            reach = float(np.max(np.abs(placement[:3, 3])))
+        if not reach <= MAX_LENGTH:
+            raise ValueError(f"joint '{j.name}': its <origin> (with the fixed joints before it) puts it {reach:.6g} m "
+                             f"from the previous moving joint, beyond rac.urdf.MAX_LENGTH ({MAX_LENGTH:g} m)")
         axis = axis_of(j)
         lim = j.limit
         lo, hi = limits_of(j)
@@ -808,6 +862,11 @@ def load_urdf(path, base_link: str, tip_link: str, locked_joints: Optional[Mappi
             effort=float(eff), damping=damping, friction=friction))
         prev_link = j.child
     tip = between(prev_link, None) if prev_link != tip_link else np.eye(4)
+    with np.errstate(over="ignore", invalid="ignore"):
+        reach = float(np.max(np.abs(tip[:3, 3])))
+    if not reach <= MAX_LENGTH:
+        raise ValueError(f"tip_link '{tip_link}': its <origin>s put it {reach:.6g} m from the last moving joint, "
+                         f"beyond rac.urdf.MAX_LENGTH ({MAX_LENGTH:g} m)")
     off_path = [name for name in locked if name not in on_path]
     if off_path:
         below_first = {moving[0].child}  # the links below the first moving joint
