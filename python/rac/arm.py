@@ -88,7 +88,10 @@ def payload_parameters(mass: float, com: Sequence[float] = (0.0, 0.0, 0.0),
     m = _arg(mass, "mass")
     if not (math.isfinite(m) and m > 0.0):
         raise ValueError(f"mass must be finite and > 0 (got {mass})")
-    c = np.asarray(com, dtype=float)
+    c = np.asarray(com) if not isinstance(com, (str, bytes)) else None
+    if c is None or c.dtype.kind not in "fiu":
+        raise TypeError(f"com must be 3 real numbers [m] (got {com!r})")
+    c = c.astype(float)
     if c.shape != (3,) or not np.all(np.isfinite(c)):
         raise ValueError(f"com must be 3 finite numbers (got {com!r})")
     Ic = np.zeros((3, 3)) if inertia is None else np.asarray(inertia, dtype=float)
@@ -380,6 +383,13 @@ class Arm:
         if method == "aba":
             return self._finite("forward_dynamics", self._chain.aba, ("q", "qd", "tau", "theta"), (q, qd, tau, theta))
         if method == "crba":
+            if theta is not None:  # CRBA + Cholesky on a singular M(q, theta) would return a finite guess
+                M = self._finite("forward_dynamics", self._chain.mass_matrix, ("q", "theta"), (q, theta))
+                try:
+                    np.linalg.cholesky(M)
+                except np.linalg.LinAlgError:
+                    raise ValueError("Arm.forward_dynamics: argument theta (not a physical parameter set: its mass "
+                                     "matrix is not positive definite at q)") from None
             return self._finite("forward_dynamics", self._chain.forward_dynamics_crba, ("q", "qd", "tau", "theta"), (q, qd, tau, theta))
         raise ValueError(f"method must be 'aba' or 'crba' (got {method!r})")
 
@@ -445,7 +455,11 @@ class Arm:
 
     def with_parameters(self, theta) -> "Arm":
         """A copy with the 10N inertial parameters `theta` (validated: ValueError naming the link)."""
-        arm = Arm._wrap(self._chain.with_parameters(theta), self._notes)
+        try:
+            chain = self._chain.with_parameters(theta)
+        except ValueError as e:
+            raise ValueError(f"with_parameters: theta: {e}") from None
+        arm = Arm._wrap(chain, self._notes)
         arm._check_mass_matrix("with_parameters: theta: ")
         return arm
 
@@ -463,7 +477,15 @@ class Arm:
             parameters = payload_parameters(mass, com, inertia)
         elif mass is not None:
             raise ValueError("with_payload takes mass/com/inertia or parameters, not both")
-        arm = Arm._wrap(self._chain.with_payload(parameters), self._notes)
+        else:
+            p = self._vector_of(parameters, 10, "parameters")
+            if not p[0] > 0.0:
+                raise ValueError(f"with_payload: parameters[0], the payload's mass, must be > 0 (got {p[0]:g})")
+        try:
+            chain = self._chain.with_payload(parameters)
+        except ValueError as e:
+            raise ValueError(f"with_payload: parameters: {e}") from None
+        arm = Arm._wrap(chain, self._notes)
         arm._check_mass_matrix("with_payload: the payload: ")
         return arm
 
@@ -496,6 +518,16 @@ class Arm:
             theta[10 * i:10 * i + 10] = [s_m * m, *(s_m * h), I[0, 0], I[0, 1], I[1, 1], I[0, 2], I[1, 2], I[2, 2]]
 
     # --- helpers --------------------------------------------------------------------------
+
+    @staticmethod
+    def _vector_of(x, n: int, name: str) -> np.ndarray:
+        raw = np.asarray(x) if not isinstance(x, (str, bytes)) else None
+        if raw is None or raw.dtype.kind not in "fiu":
+            raise TypeError(f"{name} must be {n} real numbers (got {type(x).__name__})")
+        a = raw.astype(float)
+        if a.shape != (n,) or not np.all(np.isfinite(a)):
+            raise ValueError(f"{name} must be {n} finite numbers (got shape {a.shape})")
+        return a
 
     def _vector(self, x, name: str) -> np.ndarray:
         raw = x if isinstance(x, np.ndarray) else np.asarray(x) if not isinstance(x, (str, bytes)) else None

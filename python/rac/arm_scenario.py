@@ -21,7 +21,7 @@ import copy
 import math
 from dataclasses import dataclass, fields
 from pathlib import Path as _FsPath
-from typing import Any, Optional, Sequence, Union
+from typing import Any, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
@@ -36,8 +36,12 @@ _TASKS = ("position", "pose")
 
 
 def _vec(x, n: int, name: str) -> np.ndarray:
+    raw = np.asarray(x) if not isinstance(x, (str, bytes)) else None
+    if raw is None or raw.dtype.kind not in "fiu":
+        raise TypeError(f"{name} must be {n} real numbers (got {type(x).__name__}"
+                        f"{'' if raw is None else ' of dtype ' + str(raw.dtype)})")
     try:
-        a = np.array(x, dtype=float)
+        a = np.array(raw, dtype=float)
     except (TypeError, ValueError):
         raise TypeError(f"{name} must be {n} real numbers (got {x!r})") from None
     if a.ndim == 0:
@@ -89,7 +93,10 @@ class Payload:
         if min(self.size) < 0:
             raise ValueError("Payload.size must be >= 0 m per side")
         if self.inertia is not None:
-            I = np.array(self.inertia, dtype=float)
+            try:
+                I = np.array(self.inertia, dtype=float)
+            except (TypeError, ValueError):
+                raise TypeError(f"Payload.inertia must be a 3 x 3 matrix [kg m^2] or None (got {self.inertia!r})") from None
             if I.shape != (3, 3) or not np.all(np.isfinite(I)) or not np.allclose(I, I.T, atol=1e-12):
                 raise ValueError("Payload.inertia must be a finite symmetric 3 x 3 matrix [kg m^2]")
             if np.linalg.eigvalsh(I).min() < -1e-12:
@@ -218,6 +225,13 @@ class TaskPath:
     omega_o: float = 1.0
 
     def to_dict(self) -> dict:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            shape = {"R0": (3, 3), "centre": (3,), "normal": (3,), "axis": (3,)}.get(f.name, ())
+            if isinstance(v, (bool, np.bool_, str, bytes)) or np.asarray(v).dtype.kind not in "fiu" \
+                    or np.shape(v) != shape:
+                raise TypeError(f"path.{f.name} must be {'a real number' if not shape else f'a {shape} array of real numbers'}"
+                                f" (got {v!r})")
         return {"centre": list(map(float, self.centre)), "radius": float(self.radius), "omega": float(self.omega),
                 "phase": float(self.phase), "normal": list(map(float, self.normal)),
                 "R0": [list(map(float, r)) for r in np.asarray(self.R0, dtype=float)],
@@ -386,6 +400,13 @@ class ArmScenario:
         if not isinstance(self.friction, Friction):
             raise TypeError("friction must be a rac.Friction")
         viscous, coulomb, eps = self.friction.arrays(n)
+        if not isinstance(self.path, TaskPath):
+            raise TypeError(f"path must be a rac.TaskPath (got {type(self.path).__name__})")
+        for what in ("controller", "identifier"):
+            if not isinstance(getattr(self, what), Mapping):
+                raise TypeError(f"{what} must be a dict of {what} fields (got {type(getattr(self, what)).__name__})")
+        if not isinstance(self.identify, (bool, np.bool_)):
+            raise TypeError(f"identify must be True or False (got {self.identify!r})")
         dt = _real(self.dt, "dt", 0.0, 1.0, lo_open=True)
         duration = _real(self.duration, "duration", 0.0, lo_open=True)
         if duration < dt:
@@ -396,7 +417,7 @@ class ArmScenario:
         ident = dict(self.identifier)
         ident.setdefault("dt", dt)
         p = self.payload
-        return {
+        out = {
             "name": self.name, "task": self.task, "arm": self.arm.description(), "nominal_scale": scale,
             "nominal_arm": nominal_arm, "unknown": self.unknown, "controller": ctrl,
             "path": self.path.to_dict(), "q0": _vec(self.q0, n, "q0"), "qd0": _vec(self.qd0, n, "qd0"),
@@ -408,6 +429,8 @@ class ArmScenario:
             "orientation_logged": self.task == "pose", "identify": bool(self.identify), "identifier": ident,
             "sensor": self.sensor.to_spec(),
         }
+        _check_known_fields(out, self.controller, self.identifier)
+        return out
 
     def validate(self) -> "ArmScenario":
         """Check every field (the C++ validation included) before anything runs; returns self."""
@@ -591,6 +614,28 @@ class ArmScenario:
                          "com_lo": np.full(3, -0.15), "com_hi": np.full(3, 0.15)}
         sc.validate()
         return sc
+
+
+_KNOWN_FIELDS: dict = {}
+
+
+def _check_known_fields(spec: dict, controller, identifier) -> None:
+    """ValueError naming a controller or identifier field the C++ loop does not read (it
+    would be ignored): the known fields are those the C++ normalisation fills in."""
+    key = (spec["task"], spec["unknown"], len(spec["q0"]))
+    if key not in _KNOWN_FIELDS:
+        probe = dict(spec, controller={"dt": spec["controller"]["dt"]}, identifier={})
+        try:
+            norm = _core.normalise_chain_scenario(probe)
+        except (ValueError, TypeError):
+            return  # the spec's own refusal comes from the C++ check
+        _KNOWN_FIELDS[key] = (set(norm["controller"]) | {"dt"}, set(norm["identifier"]) | {"dt"})
+    known_c, known_i = _KNOWN_FIELDS[key]
+    for what, given, known in (("controller", controller, known_c), ("identifier", identifier, known_i)):
+        bad = sorted(str(k) for k in given if k not in known)
+        if bad:
+            raise ValueError(f"unknown field '{what}.{bad[0]}' (it would be ignored); fields are "
+                             f"{', '.join(sorted(known))}")
 
 
 def _plain(v):

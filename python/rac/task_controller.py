@@ -82,11 +82,22 @@ class TaskController:
 
     def step_into(self, tau_out: np.ndarray, q, qd, t: float, x=None) -> int:
         """:meth:`step` writing tau into ``tau_out`` (float64, shape (N,)); returns the status word."""
+        if not (isinstance(tau_out, np.ndarray) and tau_out.dtype == np.float64 and tau_out.shape == (self.dof,)
+                and tau_out.flags.c_contiguous and tau_out.flags.writeable):
+            what = (f"{type(tau_out).__name__}" if not isinstance(tau_out, np.ndarray) else
+                    f"dtype {tau_out.dtype}, shape {tau_out.shape}, "
+                    f"{'contiguous' if tau_out.flags.c_contiguous else 'strided'}, "
+                    f"{'writeable' if tau_out.flags.writeable else 'read-only'}")
+            raise TypeError(f"tau_out must be a writeable contiguous float64 numpy array of shape ({self.dof},) "
+                            f"(got {what}): the torque is written into it")
         return self._loop.step_into(tau_out, q, qd, _arg(t, "t"), x)
 
     def reference(self, t: float) -> dict:
         """The scenario's reference at t: p, p_dot, p_ddot [m, m/s, m/s^2], R, omega, omega_dot."""
-        return self._loop.reference(_arg(t, "t"))
+        t = _arg(t, "t")
+        if not np.isfinite(t):
+            raise ValueError(f"t must be finite (got {t})")
+        return self._loop.reference(t)
 
     def output(self) -> dict:
         """Diagnostics of the last step: tau, status, e, e_dot, Z_x, Z_q, q_dot_p, q_ddot_p, u_a, u_r, rho, ..."""

@@ -246,33 +246,67 @@ class TaskResult(SimulationResult):
         def bad(why):
             return ResultFileError(f"'{p}' is not a readable rac task result: {why}")
 
+        reading = None  # the entry being read, named when it is corrupt
         try:
             with np.load(p, allow_pickle=False) as z:
                 if "__meta__" not in z.files:
                     raise bad("no __meta__ (not written by TaskResult.save)")
+                reading = "metadata '__meta__'"
                 meta = json.loads(str(z["__meta__"]))
                 missing = [k for k in _ARRAYS if k not in _OPTIONAL and k not in z.files]
                 if missing:
                     raise bad(f"missing {', '.join(missing)}")
-                arrays = {k: z[k] if k in z.files else np.zeros(_OPTIONAL[k]) for k in _ARRAYS}
+                arrays = {}
+                for k in _ARRAYS:
+                    reading = f"array '{k}'"
+                    arrays[k] = z[k] if k in z.files else np.zeros(_OPTIONAL[k])
+                absent = [k for k in _OPTIONAL if k not in z.files]
         except ResultFileError:
             raise
         except Exception as exc:  # zip, npy header, JSON
-            raise bad(f"corrupt or truncated ({type(exc).__name__}: {exc})") from None
+            where = f"{reading} is " if reading else ""
+            raise bad(f"{where}corrupt or truncated ({type(exc).__name__}: {exc})") from None
         if not isinstance(meta, dict) or not isinstance(meta.get("name"), str):
-            raise bad("metadata is not an object with a name")
+            raise bad("metadata '__meta__' is not an object with a name")
+        dof = meta.get("dof")
+        if "dof" in meta and (isinstance(dof, bool) or not isinstance(dof, int) or dof < 1):
+            raise bad(f"metadata 'dof' must be a joint count >= 1 (got {dof!r})")
+        if "task" in meta and meta["task"] not in ("position", "pose"):
+            raise bad(f"metadata 'task' must be 'position' or 'pose' (got {meta['task']!r})")
+        if "diverged" in meta and not isinstance(meta["diverged"], bool):
+            raise bad(f"metadata 'diverged' must be true or false (got {meta['diverged']!r})")
+        su = meta.get("status_union", 0)
+        if isinstance(su, bool) or not isinstance(su, int) or not 0 <= su < 2**32:
+            raise bad(f"metadata 'status_union' must be a status word, an integer in [0, 2^32) (got {su!r})")
+        if "scenario" in meta and meta["scenario"] is not None and not isinstance(meta["scenario"], dict):
+            raise bad(f"metadata 'scenario' must be the recorded scenario's table (got {type(meta['scenario']).__name__})")
+        ns = meta.get("nominal_scale", 1.0)
+        ns_ok = [ns] if not isinstance(ns, list) else ns
+        if not ns_ok or any(isinstance(x, bool) or not isinstance(x, (int, float)) or not (math.isfinite(x) and x > 0)
+                            for x in ns_ok):
+            raise bad(f"metadata 'nominal_scale' must be a number > 0 or one per link (got {ns!r})")
         t = arrays["t"]
         n = len(t)
         if t.ndim != 1 or t.dtype.kind != "f" or not (np.isfinite(t).all() and (np.diff(t) > 0).all()):
             raise bad("time 't' is not a finite, increasing float array")
-        N = arrays["q"].shape[1] if arrays["q"].ndim == 2 else -1
+        N = dof if isinstance(dof, int) else (arrays["q"].shape[1] if arrays["q"].ndim == 2 else -1)
         rows = {"q": N, "qd": N, "tau": N, "p": 3, "p_d": 3, "e_p": 3, "e_o": 3}
+        finite = not meta.get("diverged", False)  # a run that diverged may end in inf or NaN
         for k, w in rows.items():
             a = arrays[k]
             if a.ndim != 2 or a.shape != (n, w) or a.dtype.kind != "f":
-                raise bad(f"array '{k}' has shape {a.shape} (expected ({n}, {w}) floating point)")
-        if arrays["P_hat"].ndim != 2 or arrays["P_hat"].shape[0] != n:
-            raise bad(f"array 'P_hat' has shape {arrays['P_hat'].shape} ({n} rows expected)")
+                raise bad(f"array '{k}' has shape {a.shape} (expected ({n}, {w}) floating point: {n} rows as "
+                          f"'t', {w} columns{' (dof)' if w == N else ''})")
+            if finite and not np.isfinite(a).all():
+                raise bad(f"array '{k}' has entries that are not finite in a run that did not diverge")
+        ph = arrays["P_hat"]
+        unknown = meta.get("unknown")
+        cols = {"payload": 10, "all_links": 10 * N, "payload_and_link_scales": 10 + N - 1}.get(unknown)
+        if ph.ndim != 2 or ph.shape[0] != n or (cols is not None and ph.shape[1] != cols) or ph.dtype.kind != "f":
+            raise bad(f"array 'P_hat' has shape {ph.shape} ({n} rows expected"
+                      + (f", {cols} columns for unknown = '{unknown}')" if cols is not None else ")"))
+        if finite and not np.isfinite(ph).all():
+            raise bad("array 'P_hat' has entries that are not finite in a run that did not diverge")
         if arrays["status"].shape != (n,) or arrays["status"].dtype.kind not in "iu":
             raise bad(f"array 'status' has shape {arrays['status'].shape}, dtype {arrays['status'].dtype}")
         eff = arrays["effort"]
@@ -296,9 +330,13 @@ class TaskResult(SimulationResult):
             raise bad(f"array 'payload_id' has shape {pid.shape} but the run "
                       f"{'ran' if identified else 'did not run'} the load identifier "
                       f"(expected {(n, 10) if identified else (0, 10)})")
+        if identified and absent:
+            raise bad(f"missing {', '.join(absent)} (the run ran the load identifier)")
         ev = arrays["load_events"]
         if ev.ndim != 1 or ev.dtype.kind not in "fiu" or not np.isfinite(ev).all():
             raise bad(f"array 'load_events' must be finite times, one per event (got shape {ev.shape})")
+        if ev.size and not ((ev >= t[0] - 1e-9) & (ev <= t[-1] + 1e-9)).all():
+            raise bad(f"array 'load_events' has times outside the run's t = {t[0]:g}..{t[-1]:g} s")
         for k in ("payload_time", "dt"):  # what the metrics and figures read
             v = meta.get(k)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \

@@ -638,11 +638,20 @@ def load_urdf(path, base_link: str, tip_link: str, locked_joints: Optional[Mappi
     (module docstring), TypeError for locked_joints that is not a mapping or a locked
     value that is not a real number, FileNotFoundError for a missing file.
     """
-    path = os.fspath(path)
+    try:
+        path = os.fspath(path)
+    except TypeError:
+        raise TypeError(f"path must be a str or os.PathLike naming a URDF file (got {type(path).__name__} "
+                        f"{path!r})") from None
+    if os.path.isdir(path):
+        raise ValueError(f"path: '{path}' is a folder, not a URDF file")
     if not os.path.isfile(path):
         raise FileNotFoundError(f"URDF file not found: {path}")
     robot = _Robot(path)
-    g = np.asarray(gravity, dtype=float)
+    g = np.asarray(gravity) if not isinstance(gravity, (str, bytes)) else None
+    if g is None or g.dtype.kind not in "fiu":
+        raise TypeError(f"gravity must be 3 real numbers [m/s^2] (got {gravity!r})")
+    g = g.astype(float)
     if g.shape != (3,) or not np.all(np.isfinite(g)):
         raise ValueError(f"gravity must be 3 finite numbers (got {gravity!r})")
     if not np.max(np.abs(g)) <= MAX_GRAVITY:

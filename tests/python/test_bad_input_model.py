@@ -36,6 +36,8 @@ CALLS = [
                                                                               full(a, 1e200), z(a))),
     ("coriolis_matrix", "qd", lambda a: a.coriolis_matrix(z(a), full(a, 1e308))),
     ("forward_dynamics", "theta", lambda a: a.forward_dynamics(z(a), z(a), z(a), theta=np.zeros(10 * a.dof))),
+    ("forward_dynamics", "theta", lambda a: a.forward_dynamics(z(a), z(a), z(a), method="crba",
+                                                                theta=np.zeros(10 * a.dof))),
     ("mass_matrix", "theta", lambda a: a.mass_matrix(z(a), theta=np.full(10 * a.dof, 1e308))),
     ("gravity", "theta", lambda a: a.gravity(z(a), theta=np.full(10 * a.dof, 1e308))),
 ]
@@ -43,7 +45,7 @@ CALLS = [
 
 @pytest.mark.parametrize("call, arg, f", CALLS, ids=[f"{c}-{a}" for c, a, _ in CALLS])
 def test_an_overflowing_call_names_the_call_and_the_argument(panda, call, arg, f):
-    with pytest.raises(ValueError, match=rf"Arm\.{call}: the result is not finite.*argument {arg}\b") as e:
+    with pytest.raises(ValueError, match=rf"Arm\.{call}: (the result is not finite.*)?argument {arg}\b") as e:
         out = f(panda)
         assert np.all(np.isfinite(out)), f"{call} returned a non-finite result"
     # only the argument that overflowed is named
