@@ -886,6 +886,43 @@ def survey_env() -> dict:
     return env
 
 
+NOT_CASES = """## What is not a case
+
+Values rac accepts by design (a case is a value rac should refuse):
+
+* a NaN or inf measurement in `TaskController.step`/`step_into` and `Arm.status`: the documented
+  safe torque and the `FAULT_NONFINITE` status bit (wrong shapes and dtypes there are cases);
+* a huge joint position (1e308 rad) in the kinematics: the model is defined there, the result finite;
+  `coriolis_matrix(q, 0, theta)` is 0 for any theta; `scaled(1, inertia=1e-320)` is an arm of point masses;
+* a URDF nested 200000 elements deep in elements rac does not read, or in UTF-16: loaded (no recursion);
+* a payload heavier than the arm can hold set on a scenario: the study's overload conditions
+  (`payload_3kg`, ...) are such runs; `Scenario.for_arm` refuses it (case `scenario.for_arm.payload_unholdable`);
+* `rac.simulate(sc, name=3)`: a label, made a string as `Scenario.name` is;
+* a URDF or result file that does not exist: `FileNotFoundError` naming the path (documented;
+  an `OSError`, so outside the survey's ValueError/TypeError rule); a folder given as the URDF is a case.
+
+Each case builds its own arm (`rac.Arm.panda()`), scenario (`panda_payload`, 0.2 s) or controller in a
+fresh interpreter; the arm-method cases run the whole list of bad values on `jacobian`,
+`inverse_dynamics` and `forward_dynamics` and a cross-section on the other methods."""
+
+
+HISTORY = """## Runs
+
+The first run (on 14a5e8a, this branch with its rac.Arm overflow checks, 1167 cases, 429 s)
+found 0 aborts, 0 hangs, 36 silent accepts, 1 non-finite output and 30 vague errors. Of those
+67, 6 were values rac accepts by design (below: taken out of the list), 5 were mistakes of the
+survey's own cases (a truncated URDF cut after its last element, two name lists missing the
+C++ field name, a CLI case refused for another option first; fixed), and 56 were mended in
+Python on branch bad-input-survey: scenario field types (complex q0, identify = 'yes', a path
+or controller of the wrong type) and unknown controller/identifier fields (ignored before),
+TaskPath/Payload fields that are not numbers, `step_into` with a `tau_out` it could not write
+into (a list, float32, strided: the torque was lost), `reference(t=nan)`, `load_urdf`'s path,
+gravity and XML encoding, `with_parameters`/`with_payload` naming their argument (and a
+negative payload mass, accepted before), `TaskResult.load`'s metadata (dof, task, diverged,
+status_union, scenario, nominal_scale) and non-finite arrays, a folder given as a URDF. The
+table above is the rerun after those mends (356 s)."""
+
+
 def report(cases, results, command: str, wall: float) -> str:
     surfaces = list(dict.fromkeys(c.surface for c in cases))
     cats = list(CATEGORIES) + sorted({r[0] for r in results.values()} - set(CATEGORIES))
@@ -901,6 +938,7 @@ def report(cases, results, command: str, wall: float) -> str:
             tot[k] += counts[k]
         lines.append(f"| {s} | {len(row)} | " + " | ".join(str(counts[k]) for k in cats) + " |")
     lines.append(f"| **all** | **{len(cases)}** | " + " | ".join(f"**{tot[k]}**" for k in cats) + " |")
+    lines += ["", HISTORY, "", NOT_CASES]
     lines += ["", "## Every case that is not a clear refusal", ""]
     bad = [c for c in cases if results[c.id][0] != "clear"]
     if not bad:

@@ -455,6 +455,9 @@ def _parse_xml(path: str) -> _Element:
     except expat.ExpatError as e:
         raise ValueError(f"{path}: line {e.lineno}, column {e.offset + 1}: not a readable URDF: malformed XML "
                          f"({expat.ErrorString(e.code)})") from None
+    except LookupError as e:  # an XML declaration naming an encoding Python does not know
+        raise ValueError(f"{path}: line 1: not a readable URDF: its XML declaration names an unknown encoding "
+                         f"({e})") from None
     return document.children[0]
 
 
