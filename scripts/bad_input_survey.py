@@ -379,7 +379,8 @@ def scenario_cases() -> List[Case]:
         "task": ["'x'", "3", "None"],
         "q0": ["np.zeros(6)", "np.full(7, np.nan)", "'abc'", "np.zeros(7, complex)", "np.zeros((7, 2))"],
         "qd0": ["np.zeros(8)", "np.full(7, np.inf)", "None", "np.zeros(7, 'datetime64[s]')"],
-        "nominal_scale": ["0.0", "-1.0", "np.nan", "np.inf", "'x'", "np.ones(6)", "np.r_[np.ones(6), -1.0]", "1j"],
+        "nominal_scale": ["0.0", "-1.0", "np.nan", "np.inf", "'x'", "np.ones(6)", "np.r_[np.ones(6), -1.0]", "1j",
+                          "1e-320", "1e300", "np.r_[np.ones(6), 1e-320]"],
         "dt": ["0.0", "-1e-3", "np.nan", "np.inf", "2.0", "'x'", "True"],
         "duration": ["0.0", "-1.0", "np.nan", "np.inf", "1e12", "'x'", "1e-5"],
         "substeps": ["0", "-1", "1.5", "True", "'x'", "10**9"],
@@ -919,8 +920,10 @@ TaskPath/Payload fields that are not numbers, `step_into` with a `tau_out` it co
 into (a list, float32, strided: the torque was lost), `reference(t=nan)`, `load_urdf`'s path,
 gravity and XML encoding, `with_parameters`/`with_payload` naming their argument (and a
 negative payload mass, accepted before), `TaskResult.load`'s metadata (dof, task, diverged,
-status_union, scenario, nominal_scale) and non-finite arrays, a folder given as a URDF. The
-table above is the rerun after those mends (356 s)."""
+status_union, scenario, nominal_scale) and non-finite arrays, a folder given as a URDF. A
+second run (1164 cases, 403 s) found one vague error (an unknown XML encoding: a LookupError),
+mended; three cases were then added (a nominal_scale of 1e-320 or 1e300, accepted before, now
+refused outside rac.arm_scenario.NOMINAL_SCALE_RANGE). The table above is the final run."""
 
 
 def report(cases, results, command: str, wall: float) -> str:

@@ -34,6 +34,10 @@ DEFAULT_PAYLOAD_SIZE = (0.08, 0.08, 0.08)
 
 _TASKS = ("position", "pose")
 
+#: The controller's model may be off the true arm by this factor, either way (a nominal_scale
+#: of 1e-320 or 1e300 is a typo, not a model; the study's model_x0.5 and model_x2 are inside).
+NOMINAL_SCALE_RANGE = (1e-3, 1e3)
+
 
 def _vec(x, n: int, name: str) -> np.ndarray:
     raw = np.asarray(x) if not isinstance(x, (str, bytes)) else None
@@ -371,11 +375,12 @@ class ArmScenario:
     def _nominal(self):
         """(nominal_scale for C++, nominal_arm description or None)."""
         s = self.nominal_scale
+        lo, hi = NOMINAL_SCALE_RANGE
         if np.ndim(s) == 0:
-            return _real(s, "nominal_scale", 0.0, lo_open=True), None
+            return _real(s, "nominal_scale", lo, hi), None
         sv = _vec(s, self.arm.dof, "nominal_scale")
-        if sv.min() <= 0:
-            raise ValueError("nominal_scale must be > 0 per link")
+        if not (sv.min() >= lo and sv.max() <= hi):
+            raise ValueError(f"nominal_scale must be in [{lo:g}, {hi:g}] per link (got {sv.tolist()})")
         theta = self.arm.parameters().copy()
         for i in range(self.arm.dof):
             theta[10 * i:10 * i + 10] = sv[i] * theta[10 * i:10 * i + 10]
