@@ -463,12 +463,18 @@ class Arm:
 
     def with_parameters(self, theta) -> "Arm":
         """A copy with the 10N inertial parameters `theta` (validated: ValueError naming the link)."""
+        return self._checked_copy(lambda: self._chain.with_parameters(theta), "with_parameters: theta: ",
+                                  "with_parameters: theta: ")
+
+    def _checked_copy(self, make, refused: str, checked: str) -> "Arm":
+        """The Arm of the chain `make()` returns, its ValueError prefixed with `refused`, its
+        mass matrix checked (positive definite, finite) with the prefix `checked`."""
         try:
-            chain = self._chain.with_parameters(theta)
+            chain = make()
         except ValueError as e:
-            raise ValueError(f"with_parameters: theta: {e}") from None
+            raise ValueError(f"{refused}{e}") from None
         arm = Arm._wrap(chain, self._notes)
-        arm._check_mass_matrix("with_parameters: theta: ")
+        arm._check_mass_matrix(checked)
         return arm
 
     def with_payload(self, mass: Optional[float] = None, com: Sequence[float] = (0.0, 0.0, 0.0),
@@ -489,13 +495,8 @@ class Arm:
             p = self._vector_of(parameters, 10, "parameters")
             if not p[0] > 0.0:
                 raise ValueError(f"with_payload: parameters[0], the payload's mass, must be > 0 (got {p[0]:g})")
-        try:
-            chain = self._chain.with_payload(parameters)
-        except ValueError as e:
-            raise ValueError(f"with_payload: parameters: {e}") from None
-        arm = Arm._wrap(chain, self._notes)
-        arm._check_mass_matrix("with_payload: the payload: ")
-        return arm
+        return self._checked_copy(lambda: self._chain.with_payload(parameters), "with_payload: parameters: ",
+                                  "with_payload: the payload: ")
 
     def scaled(self, mass: float = 1.0, inertia: Optional[float] = None) -> "Arm":
         """A nominal copy: every link's mass times `mass` (centres of mass kept) and its
