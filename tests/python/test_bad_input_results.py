@@ -129,20 +129,22 @@ def test_an_interrupted_save_leaves_the_previous_file(tmp_path, monkeypatch, whi
     assert cls.load(p).name == r.name
 
 
+def _interrupted_at(stop_name, simulate):
+    """`simulate` that raises KeyboardInterrupt (Ctrl-C) when asked for `stop_name`."""
+    def interrupted(name, **kw):
+        if name == stop_name:
+            raise KeyboardInterrupt
+        return simulate(name, **kw)
+    return interrupted
+
+
 def test_an_interrupted_task_report_leaves_no_stale_summary(tmp_path, monkeypatch):
     from rac import run
 
     run.report_task_scenarios(["ur5_pose"], tmp_path, duration=0.1, figures=False)
     first = json.loads((tmp_path / "task_summary.json").read_text())
     assert list(first) == ["ur5_pose"]
-    real = run.simulate
-
-    def interrupted(name, **kw):
-        if name == "panda_payload":
-            raise KeyboardInterrupt
-        return real(name, **kw)
-
-    monkeypatch.setattr(run, "simulate", interrupted)
+    monkeypatch.setattr(run, "simulate", _interrupted_at("panda_payload", run.simulate))
     with pytest.raises(KeyboardInterrupt):  # ur5_pose.npz is rewritten (0.2 s), then the report stops
         run.report_task_scenarios(["ur5_pose", "panda_payload"], tmp_path, duration=0.2, figures=False)
     assert len(TaskResult.load(tmp_path / "ur5_pose.npz").t) == 201
@@ -163,14 +165,7 @@ def test_an_interrupted_two_link_report_leaves_no_stale_summary(tmp_path, monkey
     argv = ["report", "--out", str(tmp_path), "--duration", "0.1", "--no-figures", "--quiet", "--scenarios"]
     assert cli.main(argv + ["paper"]) == 0
     assert (tmp_path / "summary.json").exists() and (tmp_path / "paper_summary.json").exists()
-    real = rac.simulate
-
-    def interrupted(name, **kw):
-        if name == "tuned":
-            raise KeyboardInterrupt
-        return real(name, **kw)
-
-    monkeypatch.setattr(rac, "simulate", interrupted)
+    monkeypatch.setattr(rac, "simulate", _interrupted_at("tuned", rac.simulate))
     with pytest.raises(KeyboardInterrupt):
         cli.main(argv + ["paper,tuned"])
     assert not (tmp_path / "summary.json").exists() and not (tmp_path / "summary.md").exists()
