@@ -26,6 +26,7 @@ cases. The same :func:`classify` is used by tests/python/test_bad_input_survey.p
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import os
 import re
@@ -880,8 +881,15 @@ def run_case(case: Case, shared: Path, env: dict, timeout: float) -> Tuple[str, 
 
 
 def survey_env() -> dict:
+    """The child interpreters import the rac this one imports: the installed package (CI, a user's
+    venv), or the source tree's python/ when that holds a built module (a developer's build)."""
     env = dict(os.environ)
-    env["PYTHONPATH"] = str(ROOT / "python") + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    spec = importlib.util.find_spec("rac")
+    if spec is not None and spec.origin:
+        where = str(Path(spec.origin).resolve().parents[1])
+    else:
+        where = str(ROOT / "python")
+    env["PYTHONPATH"] = where + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     env["MPLBACKEND"] = "Agg"
     env.setdefault("OMP_NUM_THREADS", "1")
     return env
