@@ -29,6 +29,7 @@ docs/mujoco.md gives the measured effect.
 from __future__ import annotations
 
 import math
+import signal
 import threading
 from importlib import resources
 from typing import TYPE_CHECKING
@@ -681,13 +682,50 @@ class MujocoChainPlant(_MujocoArm):
                 mj.mj_step(m, d)
             return
         d.qfrc_applied[:] = tau
-        with _friction_installed(self):
+        with _friction_installed(self), _sigint_held() as held:
             for _ in range(n_steps):
                 mj.mj_step(m, d)
+                held.check()
                 if self._passive_error is not None:
                     exc, self._passive_error = self._passive_error, None
+                    if not isinstance(exc, Exception):  # KeyboardInterrupt, SystemExit: as they are
+                        raise exc
                     raise RuntimeError(f"step: the friction callback failed ({type(exc).__name__}: {exc})") \
                         from exc
+
+
+class _sigint_held:
+    """While a chain plant steps with its friction callback, a SIGINT (Ctrl-C) is held and
+    handed to the previous handler between two mj_step calls (``check``) or on leaving.
+    Raised inside the ctypes callback, its KeyboardInterrupt would be printed as "Exception
+    ignored on calling ctypes callback function" and lost: the run went on (issue 22,
+    scripts/interrupt_latency.py, case mujoco_task_panda). Only in the main thread, and only
+    over a Python handler (a SIG_IGN or SIG_DFL disposition is left alone)."""
+
+    def __enter__(self):
+        self.previous, self.caught = None, None
+        if threading.current_thread() is threading.main_thread():
+            h = signal.getsignal(signal.SIGINT)
+            if callable(h):
+                self.previous = h
+                signal.signal(signal.SIGINT, self._hold)
+        return self
+
+    def _hold(self, signum, frame):
+        self.caught = (signum, frame)
+
+    def check(self) -> None:
+        if self.caught is not None:
+            signum, frame = self.caught
+            self.caught = None
+            self.previous(signum, frame)  # default_int_handler: KeyboardInterrupt
+
+    def __exit__(self, *exc):
+        if self.previous is not None:
+            signal.signal(signal.SIGINT, self.previous)
+            if exc[0] is None:
+                self.check()
+        return False
 
 
 def check_chain_model(name: str = "panda_payload", samples: int = 20, seed: int = 0) -> dict:

@@ -348,8 +348,24 @@ def save_many(jobs, workers: int | None = None) -> list[Path]:
     # fork is fast (no re-import of matplotlib) and safe while this process runs one thread
     method = "fork" if "fork" in mp.get_all_start_methods() and threading.active_count() == 1 else "spawn"
     ctx = mp.get_context(method)
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        return [p for paths in pool.map(_figures_job, jobs) for p in paths]
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+    try:
+        out = [p for paths in pool.map(_figures_job, jobs) for p in paths]
+    except KeyboardInterrupt:
+        # Ctrl-C: the jobs not started are dropped and the workers ended now, not after every
+        # queued figure is drawn (8 s for 40 jobs before: scripts/interrupt_latency.py)
+        procs = list((getattr(pool, "_processes", None) or {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        for proc in procs:
+            proc.terminate()
+        for proc in procs:
+            proc.join(1.0)
+        raise
+    except BaseException:
+        pool.shutdown(wait=True)  # as the former `with` block: the other jobs run, then the error
+        raise
+    pool.shutdown()
+    return out
 
 
 def save_comparison(results: Sequence[SimulationResult], path, dpi: int = 110) -> Path:

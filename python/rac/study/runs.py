@@ -13,6 +13,7 @@ scenario, duration): cheap to ship to any worker (a Dask cluster included).
 from __future__ import annotations
 
 import math
+import threading
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -216,13 +217,29 @@ def _spec_columns(specs: Sequence[Mapping]) -> dict:
     return cols
 
 
-def run_chunk(specs: Sequence[Mapping], threshold_mm: float = 1.0, after_s: float = 1.0, threads: int = 1) -> dict:
+class StudyInterrupted(Exception):
+    """Raised in a chunk running on a thread of this process once its study was interrupted
+    (:func:`run_specs` on a ThreadPoolExecutor, Ctrl-C); nobody reads it."""
+
+
+def _stop_when(stop):
+    def progress(_n):  # called by the C++ pool's watcher as runs finish; raising stops the pool
+        if stop.is_set():
+            raise StudyInterrupted("the study was interrupted")
+    return progress
+
+
+def run_chunk(specs: Sequence[Mapping], threshold_mm: float = 1.0, after_s: float = 1.0, threads: int = 1,
+              stop=None) -> dict:
     """Build and run ``specs`` in this process (C++ pool of ``threads``); returns columns.
 
     Module-level and taking plain data only, so any executor (a Dask worker
-    included) can run it.
+    included) can run it. ``stop``: a ``threading.Event`` (a chunk on a thread of this
+    process); once it is set the chunk ends when its next run finishes, raising
+    :class:`StudyInterrupted` (a Ctrl-C reaches only the main thread, whose C++ watcher
+    would otherwise let the chunk run to its end).
     """
-    m = _run_metrics(specs, threads, threshold_mm, after_s, None)
+    m = _run_metrics(specs, threads, threshold_mm, after_s, None if stop is None else _stop_when(stop))
     cols = _spec_columns(specs)
     cols.update({k: np.asarray(v).tolist() for k, v in m.items()})
     return cols
@@ -327,17 +344,28 @@ def run_specs(specs: Sequence[Mapping], executor=None, threads: int = 2, chunk: 
             futs = [executor.submit(run_chunk, p, threshold_mm, after_s, 1, pure=False) for p in parts]
             done_iter = dask_as_completed(futs)
         else:
-            from concurrent.futures import as_completed
+            from concurrent.futures import ThreadPoolExecutor, as_completed
 
-            futs = [executor.submit(run_chunk, p, threshold_mm, after_s, 1) for p in parts]
+            # threads of this process: a Ctrl-C (main thread only) sets `stop`, which ends the running chunks
+            stop = threading.Event() if isinstance(executor, ThreadPoolExecutor) else None
+            extra = {} if stop is None else {"stop": stop}
+            futs = [executor.submit(run_chunk, p, threshold_mm, after_s, 1, **extra) for p in parts]
             done_iter = as_completed(futs)
         merged: dict[str, list] = {}
-        for f in done_iter:
-            cols = f.result()
-            for k, v in cols.items():
-                merged.setdefault(k, []).extend(v)
-            if bar is not None:
-                bar.update(len(cols["run"]))
+        try:
+            for f in done_iter:
+                cols = f.result()
+                for k, v in cols.items():
+                    merged.setdefault(k, []).extend(v)
+                if bar is not None:
+                    bar.update(len(cols["run"]))
+        except KeyboardInterrupt:  # the chunks not started are dropped, the running ones stopped
+            if not _is_dask_client(executor):
+                for f in futs:
+                    f.cancel()
+                if stop is not None:
+                    stop.set()
+            raise
         return _frame(merged)
     finally:
         if bar is not None:
