@@ -1982,6 +1982,11 @@ class TaskLoop_position:
     def friction_viscous(self) -> numpy.typing.NDArray[numpy.float64]:
         ...
     @property
+    def identifier_skipped(self) -> dict:
+        """
+        samples the load identifier did not use: faulted (the controller's status or a non-finite value) and stale (repeated bitwise: a frozen sensor)
+        """
+    @property
     def identify(self) -> bool:
         """
         whether the load identifier runs beside the controller
@@ -2099,6 +2104,11 @@ class TaskLoop_pose:
     @property
     def friction_viscous(self) -> numpy.typing.NDArray[numpy.float64]:
         ...
+    @property
+    def identifier_skipped(self) -> dict:
+        """
+        samples the load identifier did not use: faulted (the controller's status or a non-finite value) and stale (repeated bitwise: a frozen sensor)
+        """
     @property
     def identify(self) -> bool:
         """

@@ -119,7 +119,15 @@ class TaskController:
 
     @property
     def load_events(self) -> list:
+        """Times [s] of the load events the identifier declared."""
         return list(self._loop.load_events)
+
+    @property
+    def identifier_skipped(self) -> dict:
+        """Samples the load identifier did not use: ``faulted`` (the step's status had a fault bit,
+        or a value was not finite) and ``stale`` ((q, qd) repeated the previous sample bitwise:
+        a frozen sensor). Such samples are gaps, never evidence of a load."""
+        return dict(self._loop.identifier_skipped)
 
     def reset(self) -> None:
         """Back to the initial estimate (and an empty load identifier)."""

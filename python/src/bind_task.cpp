@@ -114,8 +114,8 @@ class TaskLoop {
       m.position = racpy::read_vec<3>(x, "x", false);
     }
     const auto& o = ctrl_.step(m, r);  // non-finite q or qd: a status, never a NaN torque
-    if (id_) {
-      if (id_->update(m.q, m.qd, tau_prev_)) events_.push_back(t);
+    if (id_) {  // as in ChainTaskSimulation: the controller's status gates the sample
+      if (id_->update(m.q, m.qd, tau_prev_, o.status)) events_.push_back(t - (id_->time() - id_->last_event_time()));  // at its detection
       tau_prev_ = o.tau;
     }
     return o;
@@ -179,6 +179,13 @@ class TaskLoop {
     return out(id_ ? id_->payload() : Params10(Params10::Zero()));
   }
   const std::vector<double>& load_events() const { return events_; }
+  /// Samples the identifier did not use: {"faulted": n, "stale": n} (zeros without one).
+  py::dict identifier_skipped() const {
+    py::dict d;
+    d["faulted"] = id_ ? id_->faulted_samples() : 0;
+    d["stale"] = id_ ? id_->stale_samples() : 0;
+    return d;
+  }
   py::array_t<double> tip_pose(py::handle q) {
     forward_kinematics(truth_, data_, racpy::read_vector<VecN>(q, "q", dof()));
     return racpy::transform_array(data_.oMtip);
@@ -283,6 +290,9 @@ void bind_loop(py::module_& m) {
       .def_property_readonly("payload_identified", &L::payload_identified,
                              "the load identifier's payload estimate (10, tip frame; zeros before a load event)")
       .def_property_readonly("load_events", &L::load_events, "times [s] of the load events the identifier declared")
+      .def_property_readonly("identifier_skipped", &L::identifier_skipped,
+                             "samples the load identifier did not use: faulted (the controller's status or a "
+                             "non-finite value) and stale (repeated bitwise: a frozen sensor)")
       .def_property_readonly("identify", [](const L& l) { return l.scenario().identify; },
                              "whether the load identifier runs beside the controller")
       .def_property_readonly("orientation_logged", [](const L& l) { return l.scenario().orientation_logged; })

@@ -233,6 +233,8 @@ inline py::dict identifier_to_dict(const rac::adaptation::LoadIdentifierConfig& 
   d["detect_factor"] = c.detect_factor;
   d["detect_samples"] = c.detect_samples;
   d["noise_time"] = c.noise_time;
+  d["confirm_time"] = c.confirm_time;
+  d["confirm_mass"] = c.confirm_mass;
   d["mass_lo"] = c.payload_prior.mass_lo;
   d["mass_hi"] = c.payload_prior.mass_hi;
   d["com_lo"] = out(c.payload_prior.com_lo);
@@ -257,6 +259,8 @@ inline rac::adaptation::LoadIdentifierConfig identifier_from_dict(const py::dict
   c.detect_factor = get_real(d, "detect_factor", c.detect_factor, w);
   c.detect_samples = get_int(d, "detect_samples", c.detect_samples, w);
   c.noise_time = get_real(d, "noise_time", c.noise_time, w);
+  c.confirm_time = get_real(d, "confirm_time", c.confirm_time, w);
+  c.confirm_mass = get_real(d, "confirm_mass", c.confirm_mass, w);
   c.payload_prior.mass_lo = get_real(d, "mass_lo", c.payload_prior.mass_lo, w);
   c.payload_prior.mass_hi = get_real(d, "mass_hi", c.payload_prior.mass_hi, w);
   if (d.contains("com_lo")) c.payload_prior.com_lo = read_vec<3>(d["com_lo"], w + ".com_lo");

@@ -85,6 +85,8 @@ inline py::dict task_log_dict(const rac::ChainTaskLog& L, const TaskLogInfo& g) 
   d["divergence_time"] = L.divergence_time;
   d["status_union"] = L.status_union;
   d["prior_exceeded_time"] = L.prior_exceeded_time;
+  d["identifier_faulted"] = L.identifier_faulted;
+  d["identifier_stale"] = L.identifier_stale;
   d["dt"] = L.dt;
   d["law"] = g.law;
   d["nominal_scale"] = g.nominal_scale;

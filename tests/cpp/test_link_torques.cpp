@@ -115,7 +115,9 @@ void test_alloc_link_torques() {
 // ---- the identifier's previous update (reference) ------------------------------------
 
 /// LoadIdentifier<N> as it was before link_torques: the full Slotine-Li regressor, the
-/// gain K = Pc Phi^T S^-1 and Pc - K Phi Pc symmetrised (same detection logic).
+/// gain K = Pc Phi^T S^-1 and Pc - K Phi Pc symmetrised (same detection logic, every
+/// detection an event at once: the comparison runs with confirm_time 0; the gaps for
+/// faulted and repeated samples are not modelled, the replayed run has neither).
 template <int N>
 class RefIdentifier {
  public:
@@ -206,10 +208,10 @@ class RefIdentifier {
             Pc_ = Pn;
           }
         }
-        if (!event) {
+        if (!event && power <= cfg_.detect_factor * level) {  // the level learns from quiet samples only
           const double a = std::min(1.0, cfg_.dt * cfg_.decimation / cfg_.noise_time);
           noise_ += a * (power - noise_);
-          if (power <= cfg_.detect_factor * level) ++quiet_;
+          ++quiet_;
         }
       }
     }
@@ -266,6 +268,7 @@ double rel_to(const A& a, const B& b) {
 /// ChainTaskSimulation feeds it) into the reference and into LoadIdentifier<7>.
 void identifier_case(const char* what, PandaPayloadScenario sc, int events_expected) {
   sc.identify = true;
+  sc.identifier.confirm_time = 0.0;  // the reference declares an event at its detection
   ChainTaskSimulation<7, Position3> sim(sc);
   const ChainTaskLog& L = sim.run();
   CHECK(!L.diverged);

@@ -36,6 +36,23 @@
 // consistent set with the payload prior (pseudo-inertia >= 0, mass interval, CoM box;
 // rac/adaptation/consistent.hpp): projection onto the consistent set.
 //
+// What is not evidence (a glitch must not weigh a load). A sample is used only if it is
+// finite, the controller did not flag its step as a fault (the `status` passed to
+// update(): range, non-finite, numerical), and it is new: a (q, qd) bitwise equal to the
+// previous sample's is a frozen or repeated reading (a stalled bus, a held sample, a
+// zeroed register read twice), and no sensor with noise or a moving arm repeats itself to
+// the last bit. Each of them is a gap: no difference is formed across it (the mean
+// acceleration of a period needs two fresh samples in a row). The running mean of the
+// residual power learns from quiet samples only (power <= detect_factor x level), so the
+// large residuals while a load is being explained, or those of a glitch that got through,
+// do not raise the detection threshold and hide the next, real change. And a load event
+// must weigh something: a detection opens the payload block at once, but it is reported
+// (update() returns true, events() counts it, at the detection's time) only if after
+// `confirm_time` the raw payload mass has moved by more than `confirm_mass` from its
+// value before the detection; otherwise the detection was the arm itself (a glitch's
+// aftermath, a motion the link scales were not yet fitted for) and is dropped
+// (rejected_events()); a payload block that was closed before it is closed again.
+//
 // Computed without the N x 10N regressor: at v = qd, Y_sl theta_k, the columns Y_i theta_k,i
 // and Y_N T are one pass of rac/chain/link_torques.hpp (Y_N T = the last block in the tip
 // frame). The covariance step in square-root form, on the symmetric Pc: with G = Pc Phi^T
@@ -59,6 +76,7 @@
 #include "rac/adaptation/consistent.hpp"
 #include "rac/chain/chain.hpp"
 #include "rac/chain/link_torques.hpp"
+#include "rac/types.hpp"
 
 namespace rac {
 namespace adaptation {
@@ -85,6 +103,10 @@ struct LoadIdentifierConfig {
   double detect_factor = 30.0;
   int detect_samples = 10;       ///< suspect samples in a row that make a load event
   double noise_time = 0.5;       ///< time constant of the running mean of the residual power [s]
+  /// A detection is a load event only if the raw payload mass moved by more than
+  /// confirm_mass [kg] within confirm_time [s] (0: every detection is an event at once).
+  double confirm_time = 0.3;
+  double confirm_mass = 0.05;
   RigidBodyPrior payload_prior;  ///< mass interval and CoM box of the reported payload (tip frame)
 
   void validate(const std::string& w = "LoadIdentifierConfig.") const {
@@ -101,6 +123,9 @@ struct LoadIdentifierConfig {
     need(std::isfinite(detect_factor) && detect_factor > 1.0, "detect_factor", "must be finite and > 1");
     need(detect_samples >= 1 && detect_samples <= 10000, "detect_samples", "must be in [1, 10000]");
     need(std::isfinite(noise_time) && noise_time > 0.0, "noise_time", "must be finite and > 0");
+    need(std::isfinite(confirm_time) && confirm_time >= 0.0 && confirm_time <= 60.0, "confirm_time",
+         "must be finite and in [0, 60] s");
+    need(std::isfinite(confirm_mass) && confirm_mass >= 0.0, "confirm_mass", "must be finite and >= 0");
     payload_prior.validate(w + "payload_prior.");
   }
 };
@@ -158,11 +183,20 @@ class LoadIdentifier {
     events_ = 0;
     last_chi2_ = 0.0;
     payload_open_ = !cfg_.start_unloaded;
+    seen_ = false;
+    faulted_ = 0;
+    stale_ = 0;
+    pending_ = false;
+    rejected_ = 0;
+    last_event_time_ = NAN;
   }
 
-  /// One period: the measured (q_k, qd_k) and the torque applied over the period that
-  /// ended at t_k. Returns true when this sample declared a load event.
-  bool update(const VecN& q, const VecN& qd, const VecN& tau_applied) noexcept {
+  /// One period: the measured (q_k, qd_k), the torque applied over the period that ended
+  /// at t_k and the controller's status word of this step (rac/types.hpp). Returns true
+  /// when this sample declared a load event. A faulted, non-finite or repeated sample is
+  /// a gap (header comment), counted by faulted_samples() / stale_samples().
+  bool update(const VecN& q, const VecN& qd, const VecN& tau_applied,
+              std::uint32_t controller_status = status::kOk) noexcept {
     bool event = false;
     const int n = dof();
     if constexpr (N == kDynamicJoints) {
@@ -172,8 +206,15 @@ class LoadIdentifier {
         return false;
       }
     }
-    if (!(q.allFinite() && qd.allFinite() && tau_applied.allFinite())) {
+    if (status::is_fault(controller_status) || !(q.allFinite() && qd.allFinite() && tau_applied.allFinite())) {
       have_prev_ = false;  // a gap: the next sample starts a new difference
+      ++faulted_;
+      ++k_;
+      return false;
+    }
+    if (seen_ && (q.array() == q_prev_.array()).all() && (qd.array() == qd_prev_.array()).all()) {
+      have_prev_ = false;  // frozen or repeated: no new information, a gap
+      ++stale_;
       ++k_;
       return false;
     }
@@ -191,20 +232,25 @@ class LoadIdentifier {
       const VecN r = y - phi_ * x_;
       const double power = r.squaredNorm() / n;
       const double t = static_cast<double>(k_) * cfg_.dt;
-      bool use = true;
+      bool use = true, detected = false;
       const double level = std::max(noise_, cfg_.torque_sigma * cfg_.torque_sigma);
       const bool armed = t >= cfg_.arm_time && quiet_ >= cfg_.detect_samples;
       if (armed && power > cfg_.detect_factor * level) {
         ++suspect_;
         use = false;
-        if (suspect_ >= cfg_.detect_samples) {
+        if (suspect_ >= cfg_.detect_samples) {  // a detection: the payload block opens now
+          if (!pending_) {
+            pre_open_ = payload_open_;
+            pre_mass_ = payload_open_ ? x_[payload_index()] : 0.0;
+          }
           open_payload();
-          if (events_ < kMaxEvents) event_time_[events_] = t;
-          ++events_;
-          event = true;
+          detected = true;
+          pending_ = true;
+          pending_time_ = t;
           suspect_ = 0;
           quiet_ = 0;
           use = true;
+          if (cfg_.confirm_time <= 0.0) event = confirm(true);
         }
       } else {
         suspect_ = 0;
@@ -215,16 +261,20 @@ class LoadIdentifier {
           rls_update<P>(r, num_unknowns());
         else
           rls_update<kPayload>(r, payload_index());
-        if (!event) {
+        if (!detected && power <= cfg_.detect_factor * level) {
+          // the level learns from quiet samples only
           const double a = std::min(1.0, cfg_.dt * cfg_.decimation / cfg_.noise_time);
           noise_ += a * (power - noise_);
-          if (power <= cfg_.detect_factor * level) ++quiet_;
+          ++quiet_;
         }
       }
+      if (pending_ && t >= pending_time_ + cfg_.confirm_time - 1e-12)
+        event = confirm(std::fabs(x_[payload_index()] - pre_mass_) > cfg_.confirm_mass);
     }
     q_prev_ = q;
     qd_prev_ = qd;
     have_prev_ = true;
+    seen_ = true;
     ++k_;
     return event;
   }
@@ -252,6 +302,19 @@ class LoadIdentifier {
   const VecP& estimate() const noexcept { return x_; }
   const MatP& covariance() const noexcept { return Pc_; }
   int events() const noexcept { return events_; }
+  /// Whether the payload block is open (a load seen, or start_unloaded false).
+  bool payload_open() const noexcept { return payload_open_; }
+  /// The detection time of the latest load event [s] (NaN before the first); update()
+  /// returns true confirm_time after it.
+  double last_event_time() const noexcept { return last_event_time_; }
+  /// The time of the latest sample given to update() [s], counted from the first (0 before any).
+  double time() const noexcept { return k_ > 0 ? static_cast<double>(k_ - 1) * cfg_.dt : 0.0; }
+  /// Detections dropped because the payload they opened weighed nothing new (confirm_mass).
+  int rejected_events() const noexcept { return rejected_; }
+  /// Samples not used because the controller flagged a fault or a value was not finite.
+  std::uint64_t faulted_samples() const noexcept { return faulted_; }
+  /// Samples not used because (q, qd) repeated the previous sample bitwise (frozen).
+  std::uint64_t stale_samples() const noexcept { return stale_; }
   /// Time of event i (i < min(events(), kMaxEvents)) [s], from the first update.
   double event_time(int i) const noexcept { return (i >= 0 && i < events_ && i < kMaxEvents) ? event_time_[i] : NAN; }
   double chi2() const noexcept { return last_chi2_; }
@@ -383,6 +446,25 @@ class LoadIdentifier {
       for (int a = b + 1; a < M; ++a) Pc_(b, a) = Pc_(a, b);
   }
 
+  /// Ends a pending detection: a load event at its detection time, or dropped (the payload
+  /// block closed again if it was closed before). Returns whether it was an event.
+  bool confirm(bool weighed) noexcept {
+    pending_ = false;
+    if (weighed) {
+      last_event_time_ = pending_time_;
+      if (events_ < kMaxEvents) event_time_[events_] = pending_time_;
+      ++events_;
+      return true;
+    }
+    ++rejected_;
+    if (!pre_open_) {
+      close_payload();
+      x_.template segment<10>(payload_index()).setZero();
+      payload_open_ = false;
+    }
+    return false;
+  }
+
   void close_payload() noexcept {
     Pc_.template middleRows<10>(payload_index()).setZero();
     Pc_.template middleCols<10>(payload_index()).setZero();
@@ -407,8 +489,11 @@ class LoadIdentifier {
   BoundedMatrix<P, N, kMaxP, max_joints_v<N>> G_;      ///< Pc Phi^T, then W^T
   JointMat<N> S_;
   VecN q_prev_, qd_prev_;
-  bool have_prev_ = false, payload_open_ = false;
-  std::uint64_t k_ = 0;
+  bool have_prev_ = false, payload_open_ = false, seen_ = false;
+  bool pending_ = false, pre_open_ = false;  ///< a detection awaiting confirmation; the block's state before it
+  double pending_time_ = 0.0, pre_mass_ = 0.0, last_event_time_ = NAN;
+  int rejected_ = 0;
+  std::uint64_t k_ = 0, faulted_ = 0, stale_ = 0;
   int suspect_ = 0, quiet_ = 0, events_ = 0;
   double noise_ = 0.0, last_chi2_ = 0.0;
   double event_time_[kMaxEvents] = {};

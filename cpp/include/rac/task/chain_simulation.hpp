@@ -13,7 +13,7 @@
 // rac/chain/joint_observer.hpp; the complementary tip filter on the controller's
 // kinematics); the logged q, qd and errors are the true
 // ones. The load identifier reads what the controller reads, and skips samples whose
-// step the controller flagged as a fault (status::is_fault). Metrics of the claim
+// step the controller flagged as a fault (status::is_fault) and repeated (frozen) ones. Metrics of the claim
 // (rac::task_metrics) at the end.
 //
 // RK4 and the friction's boundary layer. Inside |qd_i| < eps the smoothed Coulomb
@@ -228,6 +228,9 @@ struct ChainTaskLog {
   /// The time at which the load identifier's payload mass had lain beyond its prior for
   /// 0.1 s in a row (NaN: never; adaptation::LoadIdentifier::beyond_prior).
   double prior_exceeded_time = std::numeric_limits<double>::quiet_NaN();
+  /// Samples the load identifier did not use: faulted (the controller's status) or
+  /// non-finite, and frozen (repeated bitwise); 0 without an identifier.
+  std::uint64_t identifier_faulted = 0, identifier_stale = 0;
   double dt = 0.0;
 };
 
@@ -365,6 +368,7 @@ class ChainTaskSimulation {
     L.divergence_time = std::numeric_limits<double>::quiet_NaN();
     L.status_union = 0;
     L.prior_exceeded_time = std::numeric_limits<double>::quiet_NaN();
+    L.identifier_faulted = L.identifier_stale = 0;
     prior_run_ = 0;
     L.dt = dt;
     const int P = L.num_parameters;
@@ -453,11 +457,13 @@ class ChainTaskSimulation {
       }
       L.status[row] = out.status;
       if (id_) {
-        // the identifier sees what a real one would: (q_k, qd_k) and the torque held since t_{k-1}
-        // (a sample the controller flagged as a fault is no evidence of a load)
-        if (!status::is_fault(out.status) && id_->update(m.q, m.qd, tau_prev) &&
-            L.load_events.size() < L.load_events.capacity())
-          L.load_events.push_back(t);
+        // the identifier sees what a real one would: (q_k, qd_k), the torque held since t_{k-1}
+        // and the controller's status (a faulted sample is no evidence of a load)
+        // (an event is reported at its detection time, once confirmed: LoadIdentifierConfig::confirm_time)
+        if (id_->update(m.q, m.qd, tau_prev, out.status) && L.load_events.size() < L.load_events.capacity())
+          L.load_events.push_back(id_->last_event_time());
+        L.identifier_faulted = id_->faulted_samples();
+        L.identifier_stale = id_->stale_samples();
         // beyond the prior for 0.1 s in a row (the estimate's start-up transient is not)
         prior_run_ = id_->beyond_prior() ? prior_run_ + 1 : 0;
         if (std::isnan(L.prior_exceeded_time) && static_cast<double>(prior_run_) * dt >= 0.1 - 1e-12)
@@ -530,10 +536,12 @@ class ChainTaskSimulation {
   const Params10& identifier_payload() noexcept {
     const int k0 = id_->payload_index();
     const double* x = id_->estimate().data() + k0;
-    if (id_->events() != payload_events_ || std::memcmp(x, payload_raw_.data(), 10 * sizeof(double)) != 0) {
+    if (id_->events() != payload_events_ || id_->payload_open() != payload_open_ ||
+        std::memcmp(x, payload_raw_.data(), 10 * sizeof(double)) != 0) {
       payload_ = id_->payload();
       std::memcpy(payload_raw_.data(), x, 10 * sizeof(double));
       payload_events_ = id_->events();
+      payload_open_ = id_->payload_open();
     }
     return payload_;
   }
@@ -554,6 +562,7 @@ class ChainTaskSimulation {
   double x_beta_ = 1.0;
   Eigen::Vector3d x_res_ = Eigen::Vector3d::Zero();
   bool x_started_ = false;
+  bool payload_open_ = false;  ///< identifier_payload()'s cache key, with payload_events_
   Params10 payload_ = Params10::Zero(), payload_raw_ = Params10::Zero();  ///< identifier_payload()'s cache
   int payload_events_ = -1;                                              ///< its event count (-1: empty)
   std::size_t steps_ = 0;
