@@ -74,6 +74,18 @@ endif()
 add_test(NAME test_faults COMMAND test_faults)
 add_test(NAME fuzz_controller_short COMMAND fuzz_controller --configs 400 --steps 1500 --seed 20101)
 set_tests_properties(test_faults fuzz_controller_short PROPERTIES TIMEOUT 300)
+# The N-joint surface (issue 22): broken descriptions, the chain algorithms at hostile
+# states, the load identifier fed bad samples, random closed loops (kDynamicJoints); a
+# short pass here, the long run in docs/faults.md. Counts allocations except under ASan.
+add_executable(fuzz_chain fuzz_chain.cpp)
+target_link_libraries(fuzz_chain PRIVATE rac::rac)
+target_include_directories(fuzz_chain PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(fuzz_chain PRIVATE -Wall -Wextra -fno-builtin-malloc -fno-builtin-calloc
+                                            -fno-builtin-realloc -fno-builtin-free)
+endif()
+add_test(NAME fuzz_chain_short COMMAND fuzz_chain --descriptions 300 --states 20 --identifier 20 --loops 16 --seed 22)
+set_tests_properties(fuzz_chain_short PROPERTIES TIMEOUT 300)
 set_tests_properties(test_no_alloc PROPERTIES SKIP_RETURN_CODE 77)
 
 # Estimators of rac/adaptation/ (issue 11, docs/adaptation.md); counts allocations with

@@ -145,6 +145,7 @@ def test_with_payload_goes_through_the_mass_matrix_check(panda):
     arm = panda.with_payload(mass=2.0, com=(0, 0, 0.05))
     assert arm.parameters()[60] > panda.parameters()[60]
     p = np.zeros(10)
-    p[[0, 4, 6, 9]] = 1e300  # accepted by the C++ parameter check; M loses every digit of the arm
-    with pytest.raises(ValueError, match=r"^with_payload: the payload: the mass matrix is not positive definite"):
+    p[[0, 4, 6, 9]] = 1e300  # M would lose every digit of the arm: the C++ body check bounds the mass (1e6 kg)
+    with pytest.raises(ValueError, match=r"^with_payload: parameters: .*joint 'panda_joint7'.*mass must be at most "
+                                         r"1000000 kg"):
         panda.with_payload(parameters=p)

@@ -42,7 +42,9 @@
 // previous sample's is a frozen or repeated reading (a stalled bus, a held sample, a
 // zeroed register read twice), and no sensor with noise or a moving arm repeats itself to
 // the last bit. Each of them is a gap: no difference is formed across it (the mean
-// acceleration of a period needs two fresh samples in a row). The running mean of the
+// acceleration of a period needs two fresh samples in a row); so is a sample whose
+// residual lies beyond a million standard deviations (chi2 > 1e12: a torque of 1e300
+// would otherwise move x to 1e298). The running mean of the
 // residual power learns from quiet samples only (power <= detect_factor x level), so the
 // large residuals while a load is being explained, or those of a glitch that got through,
 // do not raise the detection threshold and hide the next, real change. And a load event
@@ -311,7 +313,8 @@ class LoadIdentifier {
   double time() const noexcept { return k_ > 0 ? static_cast<double>(k_ - 1) * cfg_.dt : 0.0; }
   /// Detections dropped because the payload they opened weighed nothing new (confirm_mass).
   int rejected_events() const noexcept { return rejected_; }
-  /// Samples not used because the controller flagged a fault or a value was not finite.
+  /// Samples not used because the controller flagged a fault, a value was not finite, or
+  /// the residual was implausible (chi2 above 1e12: a million standard deviations).
   std::uint64_t faulted_samples() const noexcept { return faulted_; }
   /// Samples not used because (q, qd) repeated the previous sample bitwise (frozen).
   std::uint64_t stale_samples() const noexcept { return stale_; }
@@ -426,6 +429,12 @@ class LoadIdentifier {
       z[j] = zj * id;
     }
     last_chi2_ = z.squaredNorm();
+    // a residual beyond 1e6 sigma (chi2 > 1e12, or not finite: a torque of 1e300) is no
+    // measurement of a rigid body: rejected, or it would move x by as much (to 1e298)
+    if (!(last_chi2_ <= 1e12)) {
+      ++faulted_;
+      return;
+    }
     const BoundedMatrix<MC, 1, (MC == Eigen::Dynamic ? kMaxP : MC), 1> xn = x_.template head<MC>(M) + G * z;
     const double bound = Pc.diagonal().maxCoeff() + G.squaredNorm();
     if (!(xn.allFinite() && bound < 1e300)) return;  // (a non-finite W makes the bound NaN or inf)

@@ -21,6 +21,11 @@
 //   semidefinite rather than definite so that point
 //   masses (the paper's two-link arm) are admitted; lower <= upper (not NaN);
 //   velocity > 0, effort > 0; damping, friction finite >= 0; gravity finite.
+//   Magnitudes, each axis (kMaxLength, kMaxGravity: the Python loader's rac.urdf.MAX_LENGTH
+//   and MAX_GRAVITY): every placement's and the tip's translation at most 1e3 m, gravity
+//   at most 1e3 m/s^2; a body's mass at most kMaxMass = 1e6 kg, its centre of mass within
+//   1e3 m and its inertia entries at most 1e12 kg m^2; beyond them M and g overflow at ordinary states (a placement of
+//   1e300 m is finite and gave inf in RNEA at |qd| = 40 rad/s: tests/cpp/fuzz_chain.cpp).
 #pragma once
 
 #include <algorithm>
@@ -55,8 +60,15 @@ inline std::string num(double x) {
   return s.str();
 }
 
+constexpr double kMaxLength = 1e3;   ///< [m] longest placement or tip translation accepted
+constexpr double kMaxGravity = 1e3;  ///< [m/s^2] largest gravity accepted
+constexpr double kMaxMass = 1e6;     ///< [kg] heaviest body accepted
+
 inline void check_transform(const Transform& T, const std::string& where) {
   if (!T.R.allFinite() || !T.p.allFinite()) throw std::invalid_argument(where + " must be finite");
+  if (!(T.p.cwiseAbs().maxCoeff() <= kMaxLength))
+    throw std::invalid_argument(where + ".p must be at most " + num(kMaxLength) + " m in each axis (got " +
+                                num(T.p.cwiseAbs().maxCoeff()) + " m)");
   const double e = (T.R.transpose() * T.R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
   if (!(e <= 1e-9) || !(T.R.determinant() > 0.0))
     throw std::invalid_argument(where + ".R must be a rotation (orthonormal, det +1; |R^T R - 1| = " + num(e) + ")");
@@ -68,8 +80,17 @@ inline void check_transform(const Transform& T, const std::string& where) {
 inline void check_inertia(const Params10& pi, const std::string& where, double triangle_slack = 0.0) {
   if (!pi.allFinite()) throw std::invalid_argument(where + ": inertia parameters must be finite");
   if (!(pi[0] > 0.0)) throw std::invalid_argument(where + ": mass must be > 0 (got " + num(pi[0]) + ")");
+  if (!(pi[0] <= kMaxMass))
+    throw std::invalid_argument(where + ": mass must be at most " + num(kMaxMass) + " kg (got " + num(pi[0]) + ")");
   const spatial::Inertia I = spatial::from_parameters(pi);
   const Eigen::Vector3d c = I.h / I.m;
+  if (!(c.cwiseAbs().maxCoeff() <= kMaxLength))
+    throw std::invalid_argument(where + ": centre of mass must lie within " + num(kMaxLength) + " m in each axis (got " +
+                                num(c.cwiseAbs().maxCoeff()) + " m)");
+  const double i_max = kMaxMass * kMaxLength * kMaxLength;
+  if (!(pi.tail<6>().cwiseAbs().maxCoeff() <= i_max))
+    throw std::invalid_argument(where + ": inertia entries must be at most " + num(i_max) + " kg m^2 (got " +
+                                num(pi.tail<6>().cwiseAbs().maxCoeff()) + ")");
   const Eigen::Matrix3d Sc = spatial::skew(c);
   const Eigen::Matrix3d Ic = I.I - I.m * Sc.transpose() * Sc;
   const double tol = 1e-12 * (1.0 + std::abs(I.I.trace()));
@@ -142,6 +163,9 @@ inline ChainDescription validated(const ChainDescription& d, int n_expected) {
   }
   check_transform(d.tip, "ChainDescription.tip");
   if (!d.gravity.allFinite()) throw std::invalid_argument("ChainDescription.gravity must be finite");
+  if (!(d.gravity.cwiseAbs().maxCoeff() <= kMaxGravity))
+    throw std::invalid_argument("ChainDescription.gravity must be at most " + num(kMaxGravity) +
+                                " m/s^2 in each axis (got " + num(d.gravity.cwiseAbs().maxCoeff()) + ")");
   return out;
 }
 
