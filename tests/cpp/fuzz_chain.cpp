@@ -35,6 +35,7 @@
 #include <string>
 
 #include "check.hpp"
+#include "fuzz_rng.hpp"
 #include "rac/task/scenarios.hpp"
 
 #if defined(__has_feature)
@@ -58,19 +59,7 @@ constexpr int D = kDynamicJoints;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-struct Rng {
-  std::uint64_t s;
-  std::uint64_t next() {
-    std::uint64_t z = (s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
-  double range(double a, double b) { return a + (b - a) * uniform(); }
-  int pick(int n) { return static_cast<int>(next() % static_cast<std::uint64_t>(n)); }
-  bool coin(double p = 0.5) { return uniform() < p; }
-};
+using rac_test::Rng;
 
 /// A hostile value: NaN, +-inf, +-1e300, a denormal, -0, 0, or a huge negative.
 double hostile(Rng& r) {
