@@ -207,17 +207,16 @@ CAUSES = {
 
 
 def survey_env() -> dict:
-    """The child interpreters import the rac this one imports: the installed package (CI, a user's
-    venv), or the source tree's python/ when that holds a built module (a developer's build)."""
-    env = dict(os.environ)
-    spec = importlib.util.find_spec("rac")
-    if spec is not None and spec.origin:
-        where = str(Path(spec.origin).resolve().parents[1])
-    else:
-        where = str(ROOT / "python")
-    env["PYTHONPATH"] = where + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
-    env["MPLBACKEND"] = "Agg"
-    env.setdefault("OMP_NUM_THREADS", "1")
+    """scripts/bad_input_survey.py's survey_env (the children import the rac this interpreter
+    imports: the installed package, or a source tree's python/ with a built module), unbuffered."""
+    name = "bad_input_survey"
+    mod = sys.modules.get(name)
+    if mod is None:  # loaded by path: scripts/ is not a package (the tests load this file the same way)
+        spec = importlib.util.spec_from_file_location(name, Path(__file__).resolve().with_name(name + ".py"))
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[name] = mod  # its dataclasses look their module up there
+        spec.loader.exec_module(mod)
+    env = mod.survey_env()
     env["PYTHONUNBUFFERED"] = "1"
     return env
 
