@@ -2,7 +2,8 @@
 # system's CMake package first (Debian liburdfdom-dev), else the PyPI distributions
 # cmeel-urdfdom + cmeel-urdfdom-headers, whose prefix is `cmeel.prefix` inside them (the
 # one beside the rac wheel, RAC_CMEEL_PREFIX_HINT, then the one the Python interpreter
-# finds). Sets urdfdom_FOUND; never fails (the component is optional).
+# finds), and console_bridge beside it. Sets urdfdom_FOUND; never fails (the component is
+# optional).
 macro(rac_find_urdfdom)
   find_package(urdfdom CONFIG QUIET)
   if(NOT urdfdom_FOUND)
@@ -31,5 +32,15 @@ macro(rac_find_urdfdom)
         endif()
       endif()
     endforeach()
+  endif()
+  # The loader reads urdfdom's errors through console_bridge (urdfdom's own logger, a
+  # dependency of every urdfdom): linked directly, since urdfdom links it privately.
+  if(urdfdom_FOUND AND NOT TARGET console_bridge::console_bridge)
+    get_filename_component(_rac_urdf_root "${urdfdom_DIR}/../../.." ABSOLUTE)
+    find_package(console_bridge CONFIG QUIET HINTS "${_rac_urdf_root}" ${_rac_urdf_prefixes})
+    if(NOT TARGET console_bridge::console_bridge)
+      message(STATUS "rac: urdfdom found without console_bridge: rac::urdf not configured")
+      set(urdfdom_FOUND FALSE)
+    endif()
   endif()
 endmacro()

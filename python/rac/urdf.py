@@ -53,7 +53,7 @@ and the kinematic tree is walked with the rules below, producing a
   loop), ``base_link``/``tip_link`` missing or ``tip_link`` not below
   ``base_link``, a floating/planar/mimic/zero-axis joint in the chain, an unlocked
   movable joint on a branch, a non-finite ``<origin>`` (naming the joint), a joint
-  placement or tip offset farther than ``MAX_LENGTH`` (1e3 m) or a gravity larger than
+  placement, tip offset or ``<inertial>`` origin farther than ``MAX_LENGTH`` (1e3 m) or a gravity larger than
   ``MAX_GRAVITY`` (1e3 m/s^2) (non-physical magnitudes that overflow M and g), a negative
   or non-finite mass, a rotational inertia about the centre of mass that is not
   symmetric positive semi-definite or breaks the triangle inequality (I_a + I_b >= I_c
@@ -107,8 +107,9 @@ MAX_DOF = 12  # rac::kMaxJoints (cpp/include/rac/joint_count.hpp): one binding f
 #: (with an InertiaWarning), as a fraction of the largest moment; more is refused.
 INERTIA_TOLERANCE = 0.05
 
-#: Largest translation a joint placement (the folded ``<origin>`` between two moving joints)
-#: or the tip offset may have [m]: beyond it a number is a typo or an overflow, not an arm.
+#: Largest translation a joint placement (the folded ``<origin>`` between two moving joints),
+#: the tip offset or a link's ``<inertial>`` origin may have [m] (each axis for the last):
+#: beyond it a number is a typo or an overflow, not an arm.
 MAX_LENGTH = 1e3
 #: Largest gravitational acceleration accepted [m/s^2] (about 100 g).
 MAX_GRAVITY = 1e3
@@ -288,6 +289,10 @@ def _check_link_inertia(link, fix: bool = False) -> tuple:
         raise ValueError(f"{where}: mass must be finite and >= 0 (got {mass})")
     if not (np.all(np.isfinite(I_c)) and np.all(np.isfinite(com))):
         raise ValueError(f"{where}: <inertial> has a non-finite entry")
+    reach = float(np.abs(com[:3, 3]).max())
+    if not reach <= MAX_LENGTH:
+        raise ValueError(f"{where}: <inertial> origin {reach:.6g} m from the link frame, beyond rac.urdf.MAX_LENGTH "
+                         f"({MAX_LENGTH:g} m)")
     if mass == 0.0:
         if np.any(I_c != 0.0):
             raise ValueError(f"{where}: mass is 0 but the rotational inertia is not (a massless link "

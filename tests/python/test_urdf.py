@@ -321,6 +321,9 @@ BAD_CASES = [
               '</joint>').replace('<link name="side"><inertial><mass value="1"/>',
                                   '<link name="side"><inertial><mass value="nan"/>'), "base", "b", None,
      "link 'side': mass"),
+    (two_link(link2='<link name="b"><inertial><origin xyz="1e308 0 0"/><mass value="1"/><inertia ixx="0.1" '
+                    'iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>'), "base", "b", None,
+     "link 'b': <inertial> origin .*m from the link frame, beyond"),
     (two_link(joint2=rev("jb", "a", "b").replace('lower="-1"', 'lower="2"')), "base", "b", None,
      "joint 'jb': <limit> lower 2(.0)? > upper 1"),
     (two_link(joint2=rev("jb", "a", "b").replace('effort="5"', 'effort="-5"')), "base", "b", None,

@@ -95,8 +95,8 @@ def test_cpp_loader_on_random_trees(urdf_to_json, tmp_path, seed):
     assert_same(json.loads(p.stdout), ru.load_urdf(path, "root", tip, locked), tol=1e-13)
 
 
-# Known difference: a non-numeric mass makes urdfdom drop the link's <inertial> (with an
-# error on stderr) and load the rest, where the Python loader rejects the file.
+# A non-numeric mass makes urdfdom drop the link's <inertial> with an error in its log and
+# load the rest: the C++ loader refuses the file with urdfdom's words.
 URDFDOM_DROPS = {"link 'side': mass"}
 
 
@@ -117,8 +117,9 @@ def test_cpp_loader_rejects_what_python_rejects(urdf_to_json, tmp_path):
             ru.load_urdf(path, base, tip, locked)
         p = urdf_to_json(path, base, tip, locked)
         if match in URDFDOM_DROPS:
-            # urdfdom prints an error, drops the <inertial> it cannot parse and goes on
-            assert p.returncode == 0 and "Could not parse inertial element" in p.stderr, p.stderr
+            # urdfdom logs an error, drops the <inertial> it cannot parse and would go on
+            assert p.returncode == 2 and "Could not parse inertial element" in p.stderr, p.stderr
+            assert "as written (it would load the rest)" in p.stderr, p.stderr
             continue
         assert p.returncode == 2, (match, p.stdout, p.stderr)
         if re.search(match, p.stderr):
@@ -128,6 +129,83 @@ def test_cpp_loader_rejects_what_python_rejects(urdf_to_json, tmp_path):
             by_urdfdom += 1
     print(f"C++ loader: {same} rejections with the Python loader's message, {by_urdfdom} by urdfdom's parser")
     assert same >= 15
+
+
+HOSTILE_NUMBERS = ["nan", "inf", "-inf", "1e308", "-1e308", "1e-320", "0", "-1", "", "abc", "1e999", "0x10", "1,5",
+                   " 2 ", "+3", "1e3", "-0"]
+NUMBER = re.compile(r"-?\d+(\.\d*)?([eE][-+]?\d+)?")
+FUZZED_ARMS = [("panda.urdf", "panda_link0", "panda_link8", {"panda_finger_joint1": 0.0}),
+               ("ur5.urdf", "base_link", "tool0", {}), ("two_link.urdf", "base", "tip", {})]
+
+
+def mutate(text: str, rng) -> str:
+    """One to three random edits: truncation, a stray markup character, a number replaced
+    by a hostile one (twice as likely), a line deleted or repeated, a byte changed."""
+    for _ in range(rng.randint(1, 3)):
+        k = rng.randrange(7)
+        if k == 0:
+            text = text[:rng.randrange(len(text) + 1)]
+        elif k == 1:
+            i = rng.randrange(len(text) + 1)
+            text = text[:i] + rng.choice("<>&\"'=/") + text[i:]
+        elif k in (2, 3):
+            found = list(NUMBER.finditer(text))
+            if found:
+                m = rng.choice(found)
+                text = text[:m.start()] + rng.choice(HOSTILE_NUMBERS) + text[m.end():]
+        elif k in (4, 5):
+            lines = text.split("\n")
+            i = rng.randrange(len(lines))
+            if k == 4:
+                del lines[i]
+            else:
+                lines.insert(i, lines[rng.randrange(len(lines))])
+            text = "\n".join(lines)
+        elif text:
+            i = rng.randrange(len(text))
+            text = text[:i] + chr(rng.randrange(1, 127)) + text[i + 1:]
+    return text
+
+
+def test_cpp_loader_fuzzed_against_python_loader(urdf_to_json, tmp_path):
+    """300 seeded mutations of the shipped arms through both loaders: neither crashes (the
+    C++ program exits 0 or 2; the Python loader raises ValueError only); where both load,
+    the descriptions are equal; the C++ loader accepts what the Python loader refuses only
+    where the Python loader's reason is the XML ("not a readable URDF": urdfdom's tinyxml2
+    reads text that is not well-formed and ignores the declared encoding; docs/arm.md), never for the data (a dropped <inertial> was such a
+    case: urdfdom's logged errors now refuse the file)."""
+    import random
+    import warnings
+
+    rng = random.Random(20261224)
+    counts = {"both load, equal": 0, "both refuse": 0, "C++ lenient XML": 0, "C++ stricter": 0}
+    for i in range(300):
+        name, base, tip, locked = rng.choice(FUZZED_ARMS)
+        text = mutate((ROBOTS / name).read_text(), rng)
+        path = tmp_path / f"m{i}.urdf"
+        path.write_text(text, encoding="utf-8", errors="replace")
+        py_error = None
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                py = ru.load_urdf(path, base, tip, locked)
+            except ValueError as e:
+                py_error = str(e)
+        p = urdf_to_json(path, base, tip, locked)
+        assert p.returncode in (0, 2), (i, p.returncode, p.stderr[-2000:])
+        if p.returncode == 0 and py_error is None:
+            assert_same(json.loads(p.stdout), py, tol=1e-13)
+            counts["both load, equal"] += 1
+        elif p.returncode == 2 and py_error is not None:
+            counts["both refuse"] += 1
+        elif p.returncode == 0:
+            assert "not a readable URDF" in py_error, (i, py_error)  # the XML, not the data
+            counts["C++ lenient XML"] += 1
+        else:
+            assert p.stderr.startswith("error: "), p.stderr
+            counts["C++ stricter"] += 1
+    print("C++ loader against the Python loader on 300 mutated URDFs:", counts)
+    assert counts["both load, equal"] >= 20 and counts["both refuse"] >= 150
 
 
 CONSUMER_CMAKE = """cmake_minimum_required(VERSION 3.18)

@@ -21,26 +21,33 @@
 //   base (base_link and what is rigidly attached to it) carries no parameters.
 // - Errors (std::invalid_argument naming the element): what urdfdom itself rejects
 //   (malformed XML, a missing link, a link with two parents, a missing <limit> on a
-//   revolute or prismatic joint: urdfdom prints its reason on stderr), base_link or
+//   revolute or prismatic joint, an <inertial> without <inertia>: urdfdom's reason,
+//   collected from its logger, is the message), a file about which urdfdom reports any
+//   error although it would load the rest (it drops an <inertial> it cannot parse, a
+//   mass "nan" say: the link would weigh nothing), base_link or
 //   tip_link missing, tip_link not below base_link, floating/planar/mimic/zero-axis
 //   joints in the chain, an unlocked movable joint on a branch, a locked joint that
 //   does not exist, is fixed or is outside its limits, a negative or non-finite mass,
 //   a non-zero inertia with zero mass, a rotational inertia about the centre of mass
-//   that is not positive semidefinite or breaks the triangle inequality, a moving link
+//   that is not positive semidefinite or breaks the triangle inequality, an <inertial>
+//   origin beyond 1e3 m (chain_detail::kMaxLength, each axis), a moving link
 //   whose merged body has no mass, lower > upper, negative effort/velocity/damping/
 //   friction, and no moving joint.
-// - Known difference: urdfdom drops an <inertial> it cannot parse (a mass "nan", say)
-//   with an error on stderr and loads the rest; the Python loader rejects the file.
+// - Known differences (tests/python/test_urdf_cpp.py fuzzes both loaders on the same
+//   files): urdfdom's XML parser (tinyxml2) reads some text that is not well-formed XML
+//   (a control character in a comment, a "<" in an attribute value), which the Python
+//   loader refuses; urdfdom requires <inertia> in an <inertial> and effort and
+//   velocity in every <limit>, which the Python loader reads as zero and +inf.
 // - Defaults, one sentence each in `notes` (if given): an effort or velocity limit of
-//   0 reads +inf; continuous joints have limits -inf..+inf. (urdfdom itself requires
-//   effort and velocity in every <limit>, where the Python loader also accepts them
-//   missing.)
+//   0 reads +inf; continuous joints have limits -inf..+inf.
 #pragma once
 
 #include <cmath>
 #include <functional>
+#include <algorithm>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -51,9 +58,11 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
+#include <console_bridge/console.h>
 #include <urdf_parser/urdf_parser.h>
 
 #include "rac/chain/description.hpp"
+#include "rac/chain/model.hpp"
 
 namespace rac {
 
@@ -150,6 +159,11 @@ inline Eigen::Matrix<double, 10, 1> link_parameters(const urdf::Link& link, cons
                                 num(e[0]) + ")");
   if (e[0] + e[1] < e[2] - tol)
     throw std::invalid_argument(where + ": rotational inertia breaks the triangle inequality I1 + I2 >= I3: not a physical body");
+  const double reach = std::max({std::abs(in.origin.position.x), std::abs(in.origin.position.y),
+                                  std::abs(in.origin.position.z)});
+  if (!(reach <= chain_detail::kMaxLength))
+    throw std::invalid_argument(where + ": <inertial> origin " + num(reach) + " m from the link frame, beyond " +
+                                num(chain_detail::kMaxLength) + " m");
   const Transform com = compose(T, pose(in.origin));
   const Eigen::Vector3d c = com.p;
   const Eigen::Matrix3d I = com.R * Ic * com.R.transpose() + m * (c.squaredNorm() * Eigen::Matrix3d::Identity() - c * c.transpose());
@@ -337,27 +351,79 @@ inline ChainDescription chain_from_urdf_model(const urdf::ModelInterface& model,
   return d;
 }
 
-/// chain_from_urdf_model on a URDF string (urdf::parseURDF).
+namespace urdf_detail {
+
+/// urdfdom reports through console_bridge, and some of what it reports as an error it
+/// also survives: an <inertial> it cannot parse is dropped and the rest of the file
+/// loaded (the link then weighs nothing). While one of these is alive, urdfdom's errors
+/// are collected instead of printed (what is below an error goes to the previous
+/// handler, as before); the loader refuses a file about which any error was reported,
+/// with urdfdom's words. console_bridge's handler is process-wide: parses are serialised.
+class UrdfdomErrors : public console_bridge::OutputHandler {
+ public:
+  UrdfdomErrors() : lock_(mutex()), previous_(console_bridge::getOutputHandler()),
+      level_(console_bridge::getLogLevel()) {
+    if (level_ > console_bridge::CONSOLE_BRIDGE_LOG_ERROR) console_bridge::setLogLevel(console_bridge::CONSOLE_BRIDGE_LOG_ERROR);
+    console_bridge::useOutputHandler(this);
+  }
+  ~UrdfdomErrors() override {
+    console_bridge::useOutputHandler(previous_);
+    console_bridge::setLogLevel(level_);
+  }
+  UrdfdomErrors(const UrdfdomErrors&) = delete;
+  UrdfdomErrors& operator=(const UrdfdomErrors&) = delete;
+  void log(const std::string& text, console_bridge::LogLevel level, const char* filename, int line) override {
+    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_ERROR)
+      errors_ += (errors_.empty() ? "" : "; ") + text;
+    else if (previous_ != nullptr && level >= level_)
+      previous_->log(text, level, filename, line);
+  }
+  const std::string& errors() const noexcept { return errors_; }
+
+ private:
+  static std::mutex& mutex() {
+    static std::mutex m;
+    return m;
+  }
+  std::lock_guard<std::mutex> lock_;
+  console_bridge::OutputHandler* previous_;
+  console_bridge::LogLevel level_;
+  std::string errors_;
+};
+
+template <typename Parse>
+urdf::ModelInterfaceSharedPtr parse_strictly(Parse&& parse, const std::string& what) {
+  UrdfdomErrors errors;
+  urdf::ModelInterfaceSharedPtr model = parse();
+  if (!model)
+    throw std::invalid_argument("urdfdom could not " + what + ": " +
+                                (errors.errors().empty() ? std::string("no reason given") : errors.errors()));
+  if (!errors.errors().empty())
+    throw std::invalid_argument("urdfdom could not " + what + " as written (it would load the rest): " +
+                                errors.errors());
+  return model;
+}
+
+}  // namespace urdf_detail
+
+/// chain_from_urdf_model on a URDF string (urdf::parseURDF); a file about which urdfdom
+/// reports any error is refused with its words.
 inline ChainDescription chain_from_urdf_string(const std::string& xml, const std::string& base_link,
                                                const std::string& tip_link, std::map<std::string, double> locked = {},
                                                const Eigen::Vector3d& gravity = Eigen::Vector3d(0.0, 0.0, -9.81),
                                                std::vector<std::string>* notes = nullptr) {
-  const urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(xml);
-  if (!model)
-    throw std::invalid_argument("urdfdom could not parse the URDF (its reason is on stderr: malformed XML, a missing "
-                                "link, a link with two parents, a missing <limit>, ...)");
+  const urdf::ModelInterfaceSharedPtr model =
+      urdf_detail::parse_strictly([&] { return urdf::parseURDF(xml); }, "parse the URDF");
   return chain_from_urdf_model(*model, base_link, tip_link, std::move(locked), gravity, notes);
 }
 
-/// chain_from_urdf_model on a URDF file (urdf::parseURDFFile).
+/// chain_from_urdf_model on a URDF file (urdf::parseURDFFile), as above.
 inline ChainDescription chain_from_urdf_file(const std::string& path, const std::string& base_link,
                                              const std::string& tip_link, std::map<std::string, double> locked = {},
                                              const Eigen::Vector3d& gravity = Eigen::Vector3d(0.0, 0.0, -9.81),
                                              std::vector<std::string>* notes = nullptr) {
-  const urdf::ModelInterfaceSharedPtr model = urdf::parseURDFFile(path);
-  if (!model)
-    throw std::invalid_argument("urdfdom could not read or parse '" + path + "' (its reason is on stderr: a missing "
-                                "file, malformed XML, a missing link, a link with two parents, a missing <limit>, ...)");
+  const urdf::ModelInterfaceSharedPtr model =
+      urdf_detail::parse_strictly([&] { return urdf::parseURDFFile(path); }, "read or parse '" + path + "'");
   return chain_from_urdf_model(*model, base_link, tip_link, std::move(locked), gravity, notes);
 }
 
