@@ -6,7 +6,7 @@
 # malloc (test_no_alloc) skip themselves under ASan (exit code 77, CTest "skipped").
 set(RAC_SANITIZE "" CACHE STRING "Sanitizers for the C++ tests, e.g. address,undefined (empty: none)")
 if(RAC_SANITIZE)
-  add_compile_options(-fsanitize=${RAC_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all -g)
+  add_compile_options(-fsanitize=${RAC_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all -g1)
   add_link_options(-fsanitize=${RAC_SANITIZE})
 endif()
 set(RAC_CPP_TESTS test_model test_plant test_controller test_simulation test_no_alloc)

@@ -25,6 +25,7 @@
 #pragma once
 
 #include <array>
+#include <limits>
 
 #include "rac/chain/crba.hpp"
 #include "rac/chain/rnea.hpp"
@@ -239,7 +240,11 @@ inline JointVec<N> aba(const SerialChain<N>& model, ChainData<N>& data, const Jo
   return aba(model, data, model.parameters(), q, qd, tau);
 }
 
-/// qdd by CRBA + Cholesky, with the inertial parameters theta (M left in data.M).
+/// qdd by CRBA + Cholesky, with the inertial parameters theta (M left in data.M). When
+/// M is not positive definite (a parameter set that is not physical, or one that
+/// overflows) there is no qdd: every entry is NaN, never the solve of a partial factor,
+/// so that a caller's finiteness check sees it (rac.Arm names theta; the closed loops
+/// report divergence).
 template <int N>
 inline JointVec<N> forward_dynamics_crba(const SerialChain<N>& model, ChainData<N>& data, const ChainParamsIn<N>& theta,
                                          const JointVecIn<N>& q, const JointVecIn<N>& qd,
@@ -247,6 +252,8 @@ inline JointVec<N> forward_dynamics_crba(const SerialChain<N>& model, ChainData<
   crba(model, data, theta, q, data.M);
   data.tmp = tau - rnea(model, data, theta, q, qd, JointVec<N>(JointVec<N>::Zero(model.dof())));
   data.llt.compute(data.M);
+  if (data.llt.info() != Eigen::Success)
+    return JointVec<N>::Constant(model.dof(), std::numeric_limits<double>::quiet_NaN());
   return data.llt.solve(data.tmp);
 }
 

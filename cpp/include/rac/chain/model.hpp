@@ -322,8 +322,18 @@ struct ChainData {
   JointVec<N> D = zero_or_empty<JointVec<N>>(), u = zero_or_empty<JointVec<N>>();
   // CRBA + Cholesky
   JointMat<N> M = zero_or_empty<JointMat<N>>();
-  Eigen::LLT<JointMat<N>> llt{kMaxDof};
+  Eigen::LLT<JointMat<N>> llt = identity_factor();  ///< factored from construction: copyable (below)
   JointVec<N> tmp = zero_or_empty<JointVec<N>>();
+
+ private:
+  // Eigen leaves a default-constructed LLT's status unset, and copying it (a ChainData is
+  // copied with its model, e.g. into a TaskController) reads that indeterminate value:
+  // undefined behaviour, which UBSan reports (fuzz_chain). The factor of an identity of
+  // the storage bound's smallest size sets it, without allocation.
+  static Eigen::LLT<JointMat<N>> identity_factor() {
+    const int n = N == kDynamicJoints ? 1 : N;
+    return Eigen::LLT<JointMat<N>>(JointMat<N>(JointMat<N>::Identity(n, n)));
+  }
 };
 
 }  // namespace rac
