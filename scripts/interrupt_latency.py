@@ -113,10 +113,16 @@ def cases() -> List[Case]:
              note="tuned, 20000 s, every sample logged (2e7 rows, as `rac report --duration 20000` runs it)"),
         Case("simulate_panda_payload", "rac.simulate('panda_payload', duration=400.0)",
              note="C++ ChainTaskSimulation through racpy::watch (about 18 s)"),
+        Case("simulate_panda_full_log", "rac.simulate('panda_payload', duration=7000.0)",
+             note="panda_payload, 7000 s: a log of about 3 GB (the budget is 4 GiB), which takes seconds to fault "
+                  "in: sized in chunks that read the stop flag"),
         Case("simulate_ur5_pose", "rac.simulate('ur5_pose', duration=400.0)", note="as panda_payload (about 10 s)"),
         Case("simulate_many_two_link", "rac.simulate_many([sc] * 6, threads=2, progress=False)",
              "sc = rac.scenario('tuned'); sc.duration = 5000.0; sc.log_every = 1000",
              note="6 runs of 5000 s: rac._core.simulate_batch through racpy::watch"),
+        Case("simulate_many_two_link_full_log", "rac.simulate_many([sc] * 2, threads=2, progress=False)",
+             "sc = rac.scenario('tuned'); sc.duration = 20000.0",
+             note="2 runs of 20000 s, every sample logged (3 GB each), on 2 threads: each log sized in chunks"),
         Case("simulate_many_arms", "rac.simulate_many([sc] * 8, progress=False)",
              "sc = rac.scenario('panda_payload'); sc.duration = 60.0",
              note="8 panda_payload runs of 60 s, one after the other from Python"),
@@ -183,27 +189,12 @@ def cases() -> List[Case]:
 
 
 #: The cheap cases of tests/python/test_interrupt_latency.py (each child well under 15 s).
-QUICK = ("simulate_two_link", "simulate_panda_payload", "arm_base_parameters", "urdf_load_20000_links",
-         "cli_simulate_tuned")
+QUICK = ("simulate_two_link", "simulate_two_link_full_log", "simulate_panda_payload", "arm_base_parameters",
+         "urdf_load_20000_links", "cli_simulate_tuned")
 
 
 #: Why a case misses 0.5 s (written into the document under its figure).
-CAUSES = {
-    "simulate_two_link_full_log": (
-        "C++, not mended here. `rac._core.simulate` builds its `Simulation` with the GIL held "
-        "(python/src/bindings.cpp:683, `sim.emplace(s, LogPool::get().take(s.log_rows()))`, commented "
-        "\"GIL held while it allocates\"), and the constructor zero-fills the whole log "
-        "(cpp/include/rac/simulation.hpp:238, `log_.resize_rows(rows_)`: 2e7 rows x 156 bytes = 3.1 GB, "
-        "several seconds). The 20 ms signal poll (bindings.cpp:691-705) starts only after it, so a Ctrl-C "
-        "during the allocation waits for its end. Mend: build the Simulation (or call resize_rows) "
-        "inside the released-GIL block or through racpy::watch (python/src/support.hpp), translating "
-        "std::bad_alloc to the same MemoryError afterwards. The same pattern, smaller, is "
-        "python/src/bind_task.cpp:64 (`sim.emplace(sc)` before the watch) for the N-joint arms."),
-    "cli_report_two_link": (
-        "The same cause as simulate_two_link_full_log: `rac report` runs the two-link scenarios with every "
-        "sample logged (python/rac/cli.py `simulate(name, duration=args.duration)`), and each run's log "
-        "is allocated with the GIL held (python/src/bindings.cpp:683, cpp/include/rac/simulation.hpp:238)."),
-}
+CAUSES: dict = {}  # none at present; the two-link log allocation (7 s for 3 GB) was mended
 
 
 def survey_env() -> dict:

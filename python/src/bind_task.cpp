@@ -60,16 +60,32 @@ struct SimulateOp {
   static py::object run(const py::dict& spec) {
     const ChainTaskScenario<N, TaskT> sc = racpy::scenario_from_dict<N, TaskT>(spec);
     std::optional<ChainTaskSimulation<N, TaskT>> sim;
+    const auto out_of_memory = [&sc]() {
+      racpy::raise(PyExc_MemoryError, "simulate: the log of " + std::to_string(sc.steps() + 1) +
+                                          " rows cannot be allocated (shorten the duration)");
+    };
     try {
-      sim.emplace(sc);
+      sim.emplace(sc, DeferLog{});
     } catch (const std::invalid_argument& e) {
       throw py::value_error(e.what());
     } catch (const std::bad_alloc&) {
-      racpy::raise(PyExc_MemoryError, "simulate: the log of " + std::to_string(sc.steps() + 1) +
-                                          " rows cannot be allocated (shorten the duration)");
+      out_of_memory();
     }
-    racpy::watch([&](std::atomic<bool>& stop, std::atomic<std::size_t>&) { sim->run(&stop); }, 1, py::none(),
-                 "simulate");
+    // The log (up to Scenario.max_log_bytes, seconds to fault in) is sized with the GIL
+    // released and in chunks that read the stop flag, so that Ctrl-C need not wait for it.
+    bool oom = false;
+    racpy::watch(
+        [&](std::atomic<bool>& stop, std::atomic<std::size_t>&) {
+          try {
+            if (!sim->size_log(&stop)) return;
+          } catch (const std::bad_alloc&) {
+            oom = true;
+            return;
+          }
+          sim->run(&stop);
+        },
+        1, py::none(), "simulate");
+    if (oom) out_of_memory();
     racpy::TaskLogInfo info = racpy::task_log_info(sim->scenario(), sim->truth());
     info.observer_intensity = sim->observer_intensities();
     return racpy::task_log_dict(sim->log(), info);

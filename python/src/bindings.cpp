@@ -678,32 +678,51 @@ PYBIND11_MODULE(_core, m) {
         [](const py::handle& scenario) {
           const Scenario& s = racpy::to_object<Scenario>(scenario, "scenario");
           s.validate();  // ValueError before log_rows() is asked of it
-          std::optional<Simulation> sim;
-          try {
-            sim.emplace(s, LogPool::get().take(s.log_rows()));  // GIL held while it allocates
-          } catch (const std::bad_alloc&) {
+          // Ctrl-C: the log's fill and the run ask `poll` (every 2^16 rows, every kPollPeriods
+          // periods); every 20 ms of wall time it takes the GIL for PyErr_CheckSignals (main
+          // thread only; a no-op elsewhere). It is called with the GIL released.
+          std::optional<py::error_already_set> pyerr;
+          auto last = std::chrono::steady_clock::now();
+          auto poll = [&]() noexcept {
+            const auto now = std::chrono::steady_clock::now();
+            if (now - last < std::chrono::milliseconds(20)) return false;
+            last = now;
+            py::gil_scoped_acquire acquire;
+            if (PyErr_CheckSignals() == 0) return false;
+            try {
+              pyerr.emplace();
+            } catch (...) {
+            }
+            return true;
+          };
+          const auto out_of_memory = [&s]() {
             racpy::raise(PyExc_MemoryError, "simulate: the log of " + std::to_string(s.log_rows()) + " rows (" +
                                                 std::to_string(s.log_rows() * kLogBytesPerRow) +
                                                 " bytes) cannot be allocated");
-          }
-          // Ctrl-C: the run asks every kPollPeriods periods; every 20 ms of wall time it
-          // takes the GIL for PyErr_CheckSignals (main thread only; a no-op elsewhere).
-          std::optional<py::error_already_set> pyerr;
+          };
+          // A log of gigabytes takes seconds to fault in: it is sized here, without the GIL and
+          // in chunks that poll, so that Simulation's constructor finds it sized.
+          SimulationLog storage = LogPool::get().take(s.log_rows());
+          bool oom = false;
           {
             py::gil_scoped_release release;
-            auto last = std::chrono::steady_clock::now();
-            sim->run([&]() noexcept {
-              const auto now = std::chrono::steady_clock::now();
-              if (now - last < std::chrono::milliseconds(20)) return false;
-              last = now;
-              py::gil_scoped_acquire acquire;
-              if (PyErr_CheckSignals() == 0) return false;
-              try {
-                pyerr.emplace();
-              } catch (...) {
-              }
-              return true;
-            });
+            try {
+              storage.resize_rows(s.log_rows(), poll);
+            } catch (const std::bad_alloc&) {
+              oom = true;
+            }
+          }
+          if (pyerr) throw std::move(*pyerr);
+          if (oom) out_of_memory();
+          std::optional<Simulation> sim;
+          try {
+            sim.emplace(s, std::move(storage));
+          } catch (const std::bad_alloc&) {
+            out_of_memory();
+          }
+          {
+            py::gil_scoped_release release;
+            sim->run(poll);
           }
           if (pyerr) throw std::move(*pyerr);
           return log_to_dict(std::move(sim->log()));
@@ -732,8 +751,11 @@ PYBIND11_MODULE(_core, m) {
                 run_batch(
                     n, threads, stop,
                     [&](std::size_t i) {
+                      const auto stopped = [&stop]() noexcept { return stop.load(std::memory_order_relaxed); };
+                      // sized in chunks that poll (a log of gigabytes takes seconds to fault in)
+                      if (!storage[i].resize_rows(scs[i].log_rows(), stopped)) return;
                       Simulation sim(scs[i], std::move(storage[i]));
-                      sim.run([&stop]() noexcept { return stop.load(std::memory_order_relaxed); });
+                      sim.run(stopped);
                       logs[i] = std::move(sim.log());
                     },
                     &done);

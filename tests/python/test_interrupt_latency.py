@@ -1,7 +1,8 @@
 """Ctrl-C answers the long calls promptly (issue 22), through scripts/interrupt_latency.py's own runner.
 
-Five of its cheap cases (scripts/interrupt_latency.py QUICK: a long two-link run, a long
-panda_payload run, a loop of Arm.base_parameters(2000), a 20000-link URDF being loaded, and
+Six of its cheap cases (scripts/interrupt_latency.py QUICK: a long two-link run, one whose
+full log is 3 GB (the Ctrl-C lands while the log is being faulted in), a long panda_payload
+run, a loop of Arm.base_parameters(2000), a 20000-link URDF being loaded, and
 `rac simulate` from the command line), each in a child interpreter that imports the rac this
 test imports (the installed package in CI: the script's survey_env), SIGINT 1 s after the
 call began.

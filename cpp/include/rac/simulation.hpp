@@ -4,6 +4,7 @@
 // logged into buffers sized once for the run, divergence detected and reported.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -177,6 +178,35 @@ struct SimulationLog {
     P_hat.resize(5 * rows);
     V.resize(rows);
     status.resize(rows);
+  }
+  /// The same, for a log that may be gigabytes: each signal's storage is reserved in one
+  /// allocation (not touched, so it costs no page faults), then grown and zero-filled
+  /// 2^16 rows at a time, asking `stop()` (noexcept) between two chunks whether to give
+  /// up: a Ctrl-C need not wait seconds for the fill. Returns false when stopped (the
+  /// sizes are then those reached). May throw std::bad_alloc from the reservation.
+  template <typename Stop>
+  bool resize_rows(std::size_t rows, Stop&& stop) {
+    if (t.size() >= rows) {
+      resize_rows(rows);
+      return true;
+    }
+    t.reserve(rows);
+    q.reserve(2 * rows);
+    qd.reserve(2 * rows);
+    X.reserve(2 * rows);
+    Xd.reserve(2 * rows);
+    e.reserve(2 * rows);
+    tau.reserve(2 * rows);
+    P_hat.reserve(5 * rows);
+    V.reserve(rows);
+    status.reserve(rows);
+    constexpr std::size_t kChunkRows = std::size_t{1} << 16;
+    for (std::size_t r = t.size(); r < rows;) {
+      r = std::min(rows, r + kChunkRows);
+      resize_rows(r);
+      if (r < rows && stop()) return false;
+    }
+    return true;
   }
   /// Bytes the vectors hold (their capacity), e.g. to bound a pool of recycled logs.
   std::size_t capacity_bytes() const noexcept {

@@ -33,6 +33,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Eigenvalues>
@@ -232,6 +233,30 @@ struct ChainTaskLog {
   /// non-finite, and frozen (repeated bitwise); 0 without an identifier.
   std::uint64_t identifier_faulted = 0, identifier_stale = 0;
   double dt = 0.0;
+
+  /// Size every signal for `rows` rows (payload_id too when `identified`; the rows' widths
+  /// from `dof_` and `params`), zeroed. A log of gigabytes takes seconds to fault in, so
+  /// each signal's storage is reserved in one allocation (untouched) and then zero-filled
+  /// 2^16 rows at a time, reading *stop (if given) between two chunks: false when stopped
+  /// (the sizes are then those reached). May throw std::bad_alloc.
+  bool size_rows(std::size_t rows, int dof_, int params, bool identified, const std::atomic<bool>* stop = nullptr) {
+    dof = dof_;
+    num_parameters = params;
+    const std::size_t N = static_cast<std::size_t>(dof_), P = static_cast<std::size_t>(params);
+    const std::pair<std::vector<double>*, std::size_t> signals[] = {
+        {&t, 1}, {&q, N}, {&qd, N}, {&tau, N}, {&p, 3}, {&p_d, 3}, {&e_p, 3}, {&e_o, 3}, {&P_hat, P},
+        {&payload_id, identified ? std::size_t{10} : std::size_t{0}}};
+    for (const auto& s : signals) s.first->reserve(s.second * rows);
+    status.reserve(rows);
+    constexpr std::size_t kChunkRows = std::size_t{1} << 16;
+    for (std::size_t r = 0; r < rows;) {
+      r = std::min(rows, r + kChunkRows);
+      for (const auto& s : signals) s.first->resize(s.second * r);
+      status.resize(r);
+      if (r < rows && stop != nullptr && stop->load(std::memory_order_relaxed)) return false;
+    }
+    return true;
+  }
 };
 
 /// The true arm of scenario `sc` as the plant its closed loop integrates (the one place
@@ -255,6 +280,9 @@ ChainPlant<N> scenario_plant(const ChainTaskScenario<N, TaskT>& sc, const Serial
   return plant;
 }
 
+/// Tag of ChainTaskSimulation's constructor that leaves the log to size_log().
+struct DeferLog {};
+
 /// The closed loop: construct (validates, allocates the log), then run().
 template <int N, template <class> class TaskT>
 class ChainTaskSimulation {
@@ -262,7 +290,11 @@ class ChainTaskSimulation {
   using Scenario = ChainTaskScenario<N, TaskT>;
   using Controller = typename Scenario::Controller;
 
-  explicit ChainTaskSimulation(const Scenario& sc)
+  explicit ChainTaskSimulation(const Scenario& sc) : ChainTaskSimulation(sc, DeferLog{}) { size_log(); }
+
+  /// As above, but the log is not sized: call size_log() before run() (run() of an unsized
+  /// log writes nothing). For a caller that sizes a large log where it can be interrupted.
+  ChainTaskSimulation(const Scenario& sc, DeferLog)
       : sc_(sc.sized()),
         truth_((sc_.validate(), sc_.arm)),
         data_(truth_),
@@ -271,23 +303,10 @@ class ChainTaskSimulation {
     const int N_ = truth_.dof();
     sc_.substeps = plant_.config().substeps;
     steps_ = sc_.steps();
-    const std::size_t rows = steps_ + 1;
     L_.dof = N_;
     L_.num_parameters = ctrl_.num_parameters();
-    const std::size_t P = static_cast<std::size_t>(L_.num_parameters);
-    L_.t.resize(rows);
-    L_.q.resize(N_ * rows);
-    L_.qd.resize(N_ * rows);
-    L_.tau.resize(N_ * rows);
-    L_.p.resize(3 * rows);
-    L_.p_d.resize(3 * rows);
-    L_.e_p.resize(3 * rows);
-    L_.e_o.resize(3 * rows);
-    L_.P_hat.resize(P * rows);
-    L_.status.resize(rows);
     if (sc_.identify) {
       id_.emplace(sc_.nominal_model(), sc_.identifier);
-      L_.payload_id.resize(10 * rows);
       L_.load_events.reserve(adaptation::LoadIdentifier<N>::kMaxEvents);
     }
     // the sensor's estimators, their derived parameters resolved once (rac/sensor.hpp)
@@ -357,9 +376,22 @@ class ChainTaskSimulation {
     return k;
   }
 
+  /// Size the log for the run (the constructor does, unless given DeferLog), reading *stop
+  /// between chunks of 2^16 rows (ChainTaskLog::size_rows): false when stopped. May throw
+  /// std::bad_alloc.
+  bool size_log(const std::atomic<bool>* stop = nullptr) {
+    log_sized_ = L_.size_rows(steps_ + 1, truth_.dof(), ctrl_.num_parameters(), sc_.identify, stop);
+    return log_sized_;
+  }
+
   /// Run from the initial state; returns the log (rows 0..n-1 written); ends early once
-  /// *stop is true (read every period). noexcept, no allocation.
+  /// *stop is true (read every period). noexcept, no allocation. An unsized log (DeferLog,
+  /// size_log() stopped) is returned with no row.
   const ChainTaskLog& run(const std::atomic<bool>* stop = nullptr) noexcept {
+    if (!log_sized_) {
+      L_.n = 0;
+      return L_;
+    }
     const double dt = sc_.controller.dt;
     ctrl_.reset();
     plant_.reset(sc_.q0, sc_.qd0, 0.0);  // validated at construction: does not throw here
@@ -566,6 +598,7 @@ class ChainTaskSimulation {
   Params10 payload_ = Params10::Zero(), payload_raw_ = Params10::Zero();  ///< identifier_payload()'s cache
   int payload_events_ = -1;                                              ///< its event count (-1: empty)
   std::size_t steps_ = 0;
+  bool log_sized_ = false;
   long prior_run_ = 0;  ///< samples in a row with the identifier beyond its prior
   ChainTaskLog L_;
 };
