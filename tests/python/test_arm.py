@@ -296,3 +296,19 @@ def test_plant_payload_switches_at_its_time(panda):
     plant.step(np.zeros(7))  # starts at t = 0.003 >= 0.0025
     assert plant.payload_attached
     np.testing.assert_allclose(plant.parameters(), panda.with_payload(parameters=p10).parameters(), rtol=1e-15)
+
+
+def test_crba_forward_dynamics_is_nan_on_a_singular_mass_matrix():
+    """C++ forward_dynamics_crba (rac/chain/aba.hpp) on a parameter set whose M is not
+    positive definite returns NaN in every entry, never the solve of a partial Cholesky
+    factor (it returned finite numbers before); rac.Arm names theta."""
+    arm = rac.Arm.panda()
+    z = np.zeros(7)
+    massless_end = arm.parameters().copy()
+    massless_end[60:70] = 0.0
+    for theta in (massless_end, np.zeros(70)):
+        assert np.all(np.isnan(arm._chain.forward_dynamics_crba(z, z, z, theta)))
+        with pytest.raises(ValueError, match="theta"):
+            arm.forward_dynamics(z, z, z, method="crba", theta=theta)
+    np.testing.assert_allclose(arm._chain.forward_dynamics_crba(z, z, z, arm.parameters()),
+                               arm.forward_dynamics(z, z, z), rtol=0, atol=1e-9)
