@@ -168,7 +168,7 @@ def mutate(text: str, rng) -> str:
 
 
 def test_cpp_loader_fuzzed_against_python_loader(urdf_to_json, tmp_path):
-    """300 seeded mutations of the shipped arms through both loaders: neither crashes (the
+    """1000 seeded mutations of the shipped arms through both loaders: neither crashes (the
     C++ program exits 0 or 2; the Python loader raises ValueError only); where both load,
     the descriptions are equal; the C++ loader accepts what the Python loader refuses only
     where the Python loader's reason is the XML ("not a readable URDF": urdfdom's tinyxml2
@@ -179,7 +179,7 @@ def test_cpp_loader_fuzzed_against_python_loader(urdf_to_json, tmp_path):
 
     rng = random.Random(20261224)
     counts = {"both load, equal": 0, "both refuse": 0, "C++ lenient XML": 0, "C++ stricter": 0}
-    for i in range(300):
+    for i in range(1000):
         name, base, tip, locked = rng.choice(FUZZED_ARMS)
         text = mutate((ROBOTS / name).read_text(), rng)
         path = tmp_path / f"m{i}.urdf"
@@ -204,8 +204,8 @@ def test_cpp_loader_fuzzed_against_python_loader(urdf_to_json, tmp_path):
         else:
             assert p.stderr.startswith("error: "), p.stderr
             counts["C++ stricter"] += 1
-    print("C++ loader against the Python loader on 300 mutated URDFs:", counts)
-    assert counts["both load, equal"] >= 20 and counts["both refuse"] >= 150
+    print("C++ loader against the Python loader on 1000 mutated URDFs:", counts)
+    assert counts["both load, equal"] >= 100 and counts["both refuse"] >= 500
 
 
 CONSUMER_CMAKE = """cmake_minimum_required(VERSION 3.18)

@@ -25,7 +25,8 @@
 //   collected from its logger, is the message), a file about which urdfdom reports any
 //   error although it would load the rest (it drops an <inertial> it cannot parse, a
 //   mass "nan" say: the link would weigh nothing), base_link or
-//   tip_link missing, tip_link not below base_link, floating/planar/mimic/zero-axis
+//   tip_link missing, a kinematic loop (a <joint> with two <parent>s, which urdfdom
+//   reads by its first), tip_link not below base_link, floating/planar/mimic/zero-axis
 //   joints in the chain, an unlocked movable joint on a branch, a locked joint that
 //   does not exist, is fixed or is outside its limits, a negative or non-finite mass,
 //   a non-zero inertia with zero mass, a rotational inertia about the centre of mass
@@ -36,14 +37,16 @@
 // - Known differences (tests/python/test_urdf_cpp.py fuzzes both loaders on the same
 //   files): urdfdom's XML parser (tinyxml2) reads some text that is not well-formed XML
 //   (a control character in a comment, a "<" in an attribute value), which the Python
-//   loader refuses; urdfdom requires <inertia> in an <inertial> and effort and
-//   velocity in every <limit>, which the Python loader reads as zero and +inf.
+//   loader refuses; urdfdom requires <inertia> in an <inertial>, effort and velocity
+//   in every <limit>, and readable numbers where the Python loader reads nothing (the
+//   base's <inertial>, <safety_controller>), which the Python loader takes as zero,
+//   +inf or ignores. A <limit> without lower or upper reads -inf or +inf with a note,
+//   as in the Python loader (urdfdom's own default is 0, which it says in its log).
 // - Defaults, one sentence each in `notes` (if given): an effort or velocity limit of
 //   0 reads +inf; continuous joints have limits -inf..+inf.
 #pragma once
 
 #include <cmath>
-#include <functional>
 #include <algorithm>
 #include <map>
 #include <memory>
@@ -52,6 +55,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -115,12 +119,19 @@ inline Eigen::Vector3d unit_axis(const urdf::Joint& j) {
   return a / n;
 }
 
-inline void limits_of(const urdf::Joint& j, double& lo, double& hi) {
+/// Joints whose <limit> has no lower or no upper attribute: urdfdom reads 0 for it (and
+/// says so in its log), the Python loader -inf or +inf with a note; the loader follows the
+/// Python loader when it knows (chain_from_urdf_string/_file collect these from the log).
+struct MissingLimits {
+  std::set<std::string> lower, upper;
+};
+
+inline void limits_of(const urdf::Joint& j, double& lo, double& hi, const MissingLimits& missing) {
   lo = -INFINITY;
   hi = INFINITY;
   if (j.type != urdf::Joint::CONTINUOUS && j.limits) {
-    lo = j.limits->lower;
-    hi = j.limits->upper;
+    if (!missing.lower.count(j.name)) lo = j.limits->lower;
+    if (!missing.upper.count(j.name)) hi = j.limits->upper;
   }
 }
 
@@ -147,6 +158,11 @@ inline Eigen::Matrix<double, 10, 1> link_parameters(const urdf::Link& link, cons
   Ic << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
   if (!std::isfinite(m) || m < 0.0) throw std::invalid_argument(where + ": mass must be finite and >= 0 (got " + num(m) + ")");
   if (!Ic.allFinite()) throw std::invalid_argument(where + ": <inertial> has a non-finite entry");
+  const double reach = std::max({std::abs(in.origin.position.x), std::abs(in.origin.position.y),
+                                  std::abs(in.origin.position.z)});
+  if (!(reach <= chain_detail::kMaxLength))
+    throw std::invalid_argument(where + ": <inertial> origin " + num(reach) + " m from the link frame, beyond " +
+                                num(chain_detail::kMaxLength) + " m");
   if (m == 0.0) {
     if (!Ic.isZero(0.0))
       throw std::invalid_argument(where + ": mass is 0 but the rotational inertia is not (a massless link must have zero inertia)");
@@ -159,11 +175,6 @@ inline Eigen::Matrix<double, 10, 1> link_parameters(const urdf::Link& link, cons
                                 num(e[0]) + ")");
   if (e[0] + e[1] < e[2] - tol)
     throw std::invalid_argument(where + ": rotational inertia breaks the triangle inequality I1 + I2 >= I3: not a physical body");
-  const double reach = std::max({std::abs(in.origin.position.x), std::abs(in.origin.position.y),
-                                  std::abs(in.origin.position.z)});
-  if (!(reach <= chain_detail::kMaxLength))
-    throw std::invalid_argument(where + ": <inertial> origin " + num(reach) + " m from the link frame, beyond " +
-                                num(chain_detail::kMaxLength) + " m");
   const Transform com = compose(T, pose(in.origin));
   const Eigen::Vector3d c = com.p;
   const Eigen::Matrix3d I = com.R * Ic * com.R.transpose() + m * (c.squaredNorm() * Eigen::Matrix3d::Identity() - c * c.transpose());
@@ -171,19 +182,65 @@ inline Eigen::Matrix<double, 10, 1> link_parameters(const urdf::Link& link, cons
   return p;
 }
 
+/// Refuses a model whose parent links form a loop (urdfdom reads a <joint> with two
+/// <parent> elements by its first and does not look for loops; every walk below would
+/// then run forever). Linear time: each link is followed up once, with no recursion.
+inline void check_no_loop(const urdf::ModelInterface& model) {
+  std::map<std::string, int> state;  // absent: not seen; 1: on the walk being followed; 2: reaches a root
+  std::vector<std::string> walk;
+  for (const auto& kv : model.links_) {
+    walk.clear();
+    std::string ln = kv.first;
+    for (;;) {
+      const auto it = state.find(ln);
+      if (it != state.end()) {
+        if (it->second == 1)
+          throw std::invalid_argument("kinematic loop through link '" + ln + "' (a link may have one parent joint)");
+        break;
+      }
+      state[ln] = 1;
+      walk.push_back(ln);
+      const urdf::LinkConstSharedPtr l = model.getLink(ln);
+      if (!l || !l->parent_joint) break;
+      ln = l->parent_joint->parent_link_name;
+    }
+    for (const std::string& w : walk) state[w] = 2;
+  }
+}
+
+}  // namespace urdf_detail
+
+namespace urdf_detail {
+
+inline ChainDescription chain_from_model(const urdf::ModelInterface& model, const std::string& base_link,
+                                         const std::string& tip_link, std::map<std::string, double> locked,
+                                         const Eigen::Vector3d& gravity, std::vector<std::string>* notes,
+                                         const MissingLimits& missing);
+
 }  // namespace urdf_detail
 
 /// The chain base_link -> tip_link of a parsed urdfdom model (rules in the header comment).
 /// `locked`: joint name -> position [rad or m]; `gravity` [m/s^2] in the base_link frame;
-/// `notes`, if given, receives the defaults used. Throws std::invalid_argument.
+/// `notes`, if given, receives the defaults used. Throws std::invalid_argument. (A <limit>
+/// without lower or upper reads urdfdom's 0 here: only the string and file loaders see
+/// urdfdom's log, where it says so.)
 inline ChainDescription chain_from_urdf_model(const urdf::ModelInterface& model, const std::string& base_link,
                                               const std::string& tip_link,
                                               std::map<std::string, double> locked = {},
                                               const Eigen::Vector3d& gravity = Eigen::Vector3d(0.0, 0.0, -9.81),
                                               std::vector<std::string>* notes = nullptr) {
-  using namespace urdf_detail;
+  return urdf_detail::chain_from_model(model, base_link, tip_link, std::move(locked), gravity, notes, {});
+}
+
+namespace urdf_detail {
+
+inline ChainDescription chain_from_model(const urdf::ModelInterface& model, const std::string& base_link,
+                                         const std::string& tip_link, std::map<std::string, double> locked,
+                                         const Eigen::Vector3d& gravity, std::vector<std::string>* notes,
+                                         const MissingLimits& missing) {
   using JointPtr = urdf::JointConstSharedPtr;
   const std::string robot = model.getName();
+  check_no_loop(model);
   for (const auto& kv : {std::make_pair(std::string("base_link"), base_link), std::make_pair(std::string("tip_link"), tip_link)})
     if (!model.getLink(kv.second))
       throw std::invalid_argument(kv.first + " '" + kv.second + "' is not a link of robot '" + robot + "'");
@@ -207,16 +264,19 @@ inline ChainDescription chain_from_urdf_model(const urdf::ModelInterface& model,
     if (!movable(*j))
       throw std::invalid_argument("locked_joints: joint '" + kv.first + "' is " + type_name(*j) +
                                   "; only revolute, continuous and prismatic joints can be locked");
+    unit_axis(*j);  // a locked joint's axis is read too (at a lock value of 0, only here)
     double lo, hi;
-    limits_of(*j, lo, hi);
+    limits_of(*j, lo, hi, missing);
     if (!std::isfinite(kv.second) || !(lo <= kv.second && kv.second <= hi))
       throw std::invalid_argument("locked_joints['" + kv.first + "'] = " + num(kv.second) + " is outside the joint's limits [" +
                                   num(lo) + ", " + num(hi) + "]");
   }
   for (const auto& kv : model.joints_) {
     const urdf::Joint& j = *kv.second;
-    if (j.mimic && !locked.count(j.name) && locked.count(j.mimic->joint_name) && movable(j))
+    if (j.mimic && !locked.count(j.name) && locked.count(j.mimic->joint_name) && movable(j)) {
+      unit_axis(j);
       locked[j.name] = j.mimic->multiplier * locked[j.mimic->joint_name] + j.mimic->offset;
+    }
   }
   auto fold = [&](const urdf::Joint& j) {
     const Transform o = pose(j.parent_to_joint_origin_transform);
@@ -251,22 +311,28 @@ inline ChainDescription chain_from_urdf_model(const urdf::ModelInterface& model,
   std::set<std::string> moving_names;
   for (const JointPtr& j : moving) moving_names.insert(j->name);
 
-  // bodies rigidly attached to a moving link
-  std::function<void(const urdf::Link&, const Transform&, Eigen::Matrix<double, 10, 1>&)> collect =
-      [&](const urdf::Link& link, const Transform& T, Eigen::Matrix<double, 10, 1>& acc) {
-        acc += link_parameters(link, T);
-        for (const auto& cj : link.child_joints) {
-          if (moving_names.count(cj->name)) continue;
-          if (cj->type == urdf::Joint::FIXED || locked.count(cj->name)) {
-            collect(*model.getLink(cj->child_link_name), compose(T, fold(*cj)), acc);
-          } else {
-            throw std::invalid_argument("joint '" + cj->name + "' (" + (cj->mimic ? "mimic " : "") + type_name(*cj) +
-                                        ", child of link '" + cj->parent_link_name +
-                                        "') is movable and lies on a branch rigidly attached to the chain: lock it with "
-                                        "locked_joints={'" + cj->name + "': value}");
-          }
+  // bodies rigidly attached to a moving link: depth first on an explicit stack (a branch
+  // may be thousands of links deep), children in file order
+  auto collect = [&](const urdf::Link& root, Eigen::Matrix<double, 10, 1>& acc) {
+    std::vector<std::pair<const urdf::Link*, Transform>> stack{{&root, Transform()}};
+    while (!stack.empty()) {
+      const auto [link, T] = stack.back();
+      stack.pop_back();
+      acc += link_parameters(*link, T);
+      for (auto it = link->child_joints.rbegin(); it != link->child_joints.rend(); ++it) {
+        const JointPtr& cj = *it;
+        if (moving_names.count(cj->name)) continue;
+        if (cj->type == urdf::Joint::FIXED || locked.count(cj->name)) {
+          stack.emplace_back(model.getLink(cj->child_link_name).get(), compose(T, fold(*cj)));
+        } else {
+          throw std::invalid_argument("joint '" + cj->name + "' (" + (cj->mimic ? "mimic " : "") + type_name(*cj) +
+                                      ", child of link '" + cj->parent_link_name +
+                                      "') is movable and lies on a branch rigidly attached to the chain: lock it with "
+                                      "locked_joints={'" + cj->name + "': value}");
         }
-      };
+      }
+    }
+  };
   // transform from link `from` along the path to the parent frame of `until` (nullptr: to tip_link)
   auto between = [&](const std::string& from, const urdf::Joint* until) {
     Transform T;
@@ -297,11 +363,13 @@ inline ChainDescription chain_from_urdf_model(const urdf::ModelInterface& model,
     jd.type = j.type == urdf::Joint::PRISMATIC ? JointType::prismatic : JointType::revolute;
     jd.placement = compose(prev == j.parent_link_name ? Transform() : between(prev, &j), pose(j.parent_to_joint_origin_transform));
     jd.axis = unit_axis(j);
-    limits_of(j, jd.lower, jd.upper);
+    limits_of(j, jd.lower, jd.upper, missing);
     if (jd.lower > jd.upper)
       throw std::invalid_argument("joint '" + j.name + "': <limit> lower " + num(jd.lower) + " > upper " + num(jd.upper));
     if (j.type == urdf::Joint::CONTINUOUS && notes)
       notes->push_back("joint '" + j.name + "' is continuous: position limits -inf..+inf");
+    else if ((missing.lower.count(j.name) || missing.upper.count(j.name)) && notes)
+      notes->push_back("joint '" + j.name + "' (" + type_name(j) + ") gives no position limits: -inf..+inf");
     double vel = j.limits ? j.limits->velocity : 0.0, eff = j.limits ? j.limits->effort : 0.0;
     if (std::isnan(vel) || vel < 0.0) throw std::invalid_argument("joint '" + j.name + "': <limit> velocity must be >= 0 (got " + num(vel) + ")");
     if (std::isnan(eff) || eff < 0.0) throw std::invalid_argument("joint '" + j.name + "': <limit> effort must be >= 0 (got " + num(eff) + ")");
@@ -321,7 +389,7 @@ inline ChainDescription chain_from_urdf_model(const urdf::ModelInterface& model,
       throw std::invalid_argument("joint '" + j.name + "': <dynamics> damping must be finite and >= 0 (got " + num(jd.damping) + ")");
     if (!std::isfinite(jd.friction) || jd.friction < 0.0)
       throw std::invalid_argument("joint '" + j.name + "': <dynamics> friction must be finite and >= 0 (got " + num(jd.friction) + ")");
-    collect(*model.getLink(j.child_link_name), Transform(), jd.inertia);
+    collect(*model.getLink(j.child_link_name), jd.inertia);
     if (!(jd.inertia[0] > 0.0))
       throw std::invalid_argument("link '" + j.child_link_name + "' (moved by joint '" + j.name +
                                   "') has no mass, counting every body rigidly attached to it: a moving link needs mass > 0");
@@ -351,8 +419,6 @@ inline ChainDescription chain_from_urdf_model(const urdf::ModelInterface& model,
   return d;
 }
 
-namespace urdf_detail {
-
 /// urdfdom reports through console_bridge, and some of what it reports as an error it
 /// also survives: an <inertial> it cannot parse is dropped and the rest of the file
 /// loaded (the link then weighs nothing). While one of these is alive, urdfdom's errors
@@ -363,7 +429,7 @@ class UrdfdomErrors : public console_bridge::OutputHandler {
  public:
   UrdfdomErrors() : lock_(mutex()), previous_(console_bridge::getOutputHandler()),
       level_(console_bridge::getLogLevel()) {
-    if (level_ > console_bridge::CONSOLE_BRIDGE_LOG_ERROR) console_bridge::setLogLevel(console_bridge::CONSOLE_BRIDGE_LOG_ERROR);
+    if (level_ > console_bridge::CONSOLE_BRIDGE_LOG_INFO) console_bridge::setLogLevel(console_bridge::CONSOLE_BRIDGE_LOG_INFO);
     console_bridge::useOutputHandler(this);
   }
   ~UrdfdomErrors() override {
@@ -373,12 +439,21 @@ class UrdfdomErrors : public console_bridge::OutputHandler {
   UrdfdomErrors(const UrdfdomErrors&) = delete;
   UrdfdomErrors& operator=(const UrdfdomErrors&) = delete;
   void log(const std::string& text, console_bridge::LogLevel level, const char* filename, int line) override {
-    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_ERROR)
+    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_ERROR) {
       errors_ += (errors_.empty() ? "" : "; ") + text;
-    else if (previous_ != nullptr && level >= level_)
-      previous_->log(text, level, filename, line);
+      return;
+    }
+    // "urdfdom.joint_limit: joint [NAME] has no lower, defaults to 0.000000" (INFO)
+    for (const auto& [what, into] : {std::make_pair("] has no lower", &missing_.lower),
+                                     std::make_pair("] has no upper", &missing_.upper)}) {
+      const std::size_t end = text.find(what), begin = text.find("joint [");
+      if (end != std::string::npos && begin != std::string::npos && begin + 7 <= end)
+        into->insert(text.substr(begin + 7, end - begin - 7));
+    }
+    if (previous_ != nullptr && level >= level_) previous_->log(text, level, filename, line);
   }
   const std::string& errors() const noexcept { return errors_; }
+  const MissingLimits& missing_limits() const noexcept { return missing_; }
 
  private:
   static std::mutex& mutex() {
@@ -389,18 +464,30 @@ class UrdfdomErrors : public console_bridge::OutputHandler {
   console_bridge::OutputHandler* previous_;
   console_bridge::LogLevel level_;
   std::string errors_;
+  MissingLimits missing_;
 };
 
 template <typename Parse>
-urdf::ModelInterfaceSharedPtr parse_strictly(Parse&& parse, const std::string& what) {
+urdf::ModelInterfaceSharedPtr parse_strictly(Parse&& parse, const std::string& what, MissingLimits& missing) {
   UrdfdomErrors errors;
   urdf::ModelInterfaceSharedPtr model = parse();
+  missing = errors.missing_limits();
   if (!model)
     throw std::invalid_argument("urdfdom could not " + what + ": " +
                                 (errors.errors().empty() ? std::string("no reason given") : errors.errors()));
   if (!errors.errors().empty())
     throw std::invalid_argument("urdfdom could not " + what + " as written (it would load the rest): " +
                                 errors.errors());
+  try {
+    check_no_loop(*model);
+  } catch (const std::invalid_argument&) {
+    // urdfdom's links own their children (shared_ptr): a loop would never be freed
+    for (auto& kv : model->links_) {
+      kv.second->child_links.clear();
+      kv.second->child_joints.clear();
+    }
+    throw;
+  }
   return model;
 }
 
@@ -412,9 +499,10 @@ inline ChainDescription chain_from_urdf_string(const std::string& xml, const std
                                                const std::string& tip_link, std::map<std::string, double> locked = {},
                                                const Eigen::Vector3d& gravity = Eigen::Vector3d(0.0, 0.0, -9.81),
                                                std::vector<std::string>* notes = nullptr) {
+  urdf_detail::MissingLimits missing;
   const urdf::ModelInterfaceSharedPtr model =
-      urdf_detail::parse_strictly([&] { return urdf::parseURDF(xml); }, "parse the URDF");
-  return chain_from_urdf_model(*model, base_link, tip_link, std::move(locked), gravity, notes);
+      urdf_detail::parse_strictly([&] { return urdf::parseURDF(xml); }, "parse the URDF", missing);
+  return urdf_detail::chain_from_model(*model, base_link, tip_link, std::move(locked), gravity, notes, missing);
 }
 
 /// chain_from_urdf_model on a URDF file (urdf::parseURDFFile), as above.
@@ -422,9 +510,10 @@ inline ChainDescription chain_from_urdf_file(const std::string& path, const std:
                                              const std::string& tip_link, std::map<std::string, double> locked = {},
                                              const Eigen::Vector3d& gravity = Eigen::Vector3d(0.0, 0.0, -9.81),
                                              std::vector<std::string>* notes = nullptr) {
+  urdf_detail::MissingLimits missing;
   const urdf::ModelInterfaceSharedPtr model =
-      urdf_detail::parse_strictly([&] { return urdf::parseURDFFile(path); }, "read or parse '" + path + "'");
-  return chain_from_urdf_model(*model, base_link, tip_link, std::move(locked), gravity, notes);
+      urdf_detail::parse_strictly([&] { return urdf::parseURDFFile(path); }, "read or parse '" + path + "'", missing);
+  return urdf_detail::chain_from_model(*model, base_link, tip_link, std::move(locked), gravity, notes, missing);
 }
 
 }  // namespace rac
