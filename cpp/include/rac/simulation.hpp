@@ -168,16 +168,7 @@ struct SimulationLog {
   /// zeroed again (a recycled log is written over by the run); rows from n on carry no
   /// meaning.
   void resize_rows(std::size_t rows) {
-    t.resize(rows);
-    q.resize(2 * rows);
-    qd.resize(2 * rows);
-    X.resize(2 * rows);
-    Xd.resize(2 * rows);
-    e.resize(2 * rows);
-    tau.resize(2 * rows);
-    P_hat.resize(5 * rows);
-    V.resize(rows);
-    status.resize(rows);
+    for_each_signal(*this, [rows](auto& v, std::size_t width) { v.resize(width * rows); });
   }
   /// The same, for a log that may be gigabytes: each signal's storage is reserved in one
   /// allocation (not touched, so it costs no page faults), then grown and zero-filled
@@ -190,16 +181,7 @@ struct SimulationLog {
       resize_rows(rows);
       return true;
     }
-    t.reserve(rows);
-    q.reserve(2 * rows);
-    qd.reserve(2 * rows);
-    X.reserve(2 * rows);
-    Xd.reserve(2 * rows);
-    e.reserve(2 * rows);
-    tau.reserve(2 * rows);
-    P_hat.reserve(5 * rows);
-    V.reserve(rows);
-    status.reserve(rows);
+    for_each_signal(*this, [rows](auto& v, std::size_t width) { v.reserve(width * rows); });
     constexpr std::size_t kChunkRows = std::size_t{1} << 16;
     for (std::size_t r = t.size(); r < rows;) {
       r = std::min(rows, r + kChunkRows);
@@ -210,14 +192,31 @@ struct SimulationLog {
   }
   /// Bytes the vectors hold (their capacity), e.g. to bound a pool of recycled logs.
   std::size_t capacity_bytes() const noexcept {
-    return sizeof(double) * (t.capacity() + q.capacity() + qd.capacity() + X.capacity() + Xd.capacity() +
-                             e.capacity() + tau.capacity() + P_hat.capacity() + V.capacity()) +
-           sizeof(std::uint32_t) * status.capacity();
+    std::size_t b = 0;
+    for_each_signal(*this, [&b](const auto& v, std::size_t) { b += sizeof(v[0]) * v.capacity(); });
+    return b;
   }
   /// Trim to the first `rows` rows (the capacity stays).
   void shrink(std::size_t rows) {
     n = rows;
     resize_rows(rows);
+  }
+
+ private:
+  /// f(signal, values per row) for every logged signal of `L` (const or not), in the
+  /// order above.
+  template <typename Log, typename F>
+  static void for_each_signal(Log& L, F&& f) {
+    f(L.t, 1);
+    f(L.q, 2);
+    f(L.qd, 2);
+    f(L.X, 2);
+    f(L.Xd, 2);
+    f(L.e, 2);
+    f(L.tau, 2);
+    f(L.P_hat, 5);
+    f(L.V, 1);
+    f(L.status, 1);
   }
 };
 
