@@ -380,6 +380,14 @@ class Arm:
         in one recursive pass (rac/chain/regressor.hpp)."""
         return self._finite("regressor_slotine_li", self._chain.regressor_slotine_li, ("q", "qd", "v", "a"), (q, qd, v, a))
 
+    def momentum_regressors(self, q, qd):
+        """(Y_M, Y_2), each (N, 10N): Y_M @ parameters() = M(q) qd and Y_2 @ parameters() =
+        g(q) - C(q, qd)^T qd, the filtered torque model of composite adaptation, in one
+        recursive pass (rac/chain/momentum_regressor.hpp)."""
+        Y = self._finite("momentum_regressors", lambda q, qd: np.stack(self._chain.momentum_regressors(q, qd)),
+                         ("q", "qd"), (q, qd))
+        return Y[0], Y[1]
+
     def forward_dynamics(self, q, qd, tau, method: str = "aba", theta=None) -> np.ndarray:
         """qdd = M(q)^-1 (tau - C(q, qd) qd - g(q)) (N,), by the articulated-body algorithm
         (method='aba') or CRBA + Cholesky ('crba') (rac/chain/aba.hpp). Joint friction is

@@ -114,6 +114,12 @@ void bind_n(py::module_& m) {
                                   read_vector<V>(a, "a", c.model.dof()), Y);
              return out_mat(Y);
            }, py::arg("q"), py::arg("qd"), py::arg("v"), py::arg("a"))
+      .def("momentum_regressors", [](C& c, py::handle q, py::handle qd) {
+             ChainRegressor<N> YM, Y2;
+             momentum_regressors(c.model, c.data, read_vector<V>(q, "q", c.model.dof()), read_vector<V>(qd, "qd", c.model.dof()),
+                                 YM, Y2);
+             return py::make_tuple(out_mat(YM), out_mat(Y2));
+           }, py::arg("q"), py::arg("qd"))
       .def("mass_matrix", [](C& c, py::handle q, py::handle theta) {
              JointMat<N> M;
              crba(c.model, c.data, c.theta_or_model(theta), read_vector<V>(q, "q", c.model.dof()), M);

@@ -51,6 +51,19 @@ struct EnumNames<rac::JointEstimator> {
   static constexpr const char* names[] = {"auto", "filter", "observer"};
 };
 
+template <>
+struct EnumNames<rac::Estimator> {
+  static constexpr const char* names[] = {"gradient", "composite"};
+};
+template <>
+struct EnumNames<rac::adaptation::GainUpdate> {
+  static constexpr const char* names[] = {"constant", "bounded_forgetting"};
+};
+template <>
+struct EnumNames<rac::adaptation::Leakage> {
+  static constexpr const char* names[] = {"none", "sigma", "e_modification"};
+};
+
 template <class E>
 const char* enum_name(E e) {
   return EnumNames<E>::names[static_cast<int>(e)];
@@ -143,6 +156,19 @@ py::dict controller_to_dict(const Config& c) {
   d["posture_amplitude"] = out(c.posture_amplitude);
   d["posture_omega"] = out(c.posture_omega);
   d["posture_phase"] = out(c.posture_phase);
+  d["estimator"] = enum_name(c.estimator);
+  d["prediction_bandwidth"] = c.prediction_bandwidth;
+  d["prediction_gain"] = c.prediction_gain;
+  d["prediction_normalisation"] = c.prediction_normalisation;
+  d["gain_update"] = enum_name(c.gain_update);
+  d["forgetting"] = c.forgetting;
+  d["gain_bound"] = c.gain_bound;
+  d["dead_zone"] = c.dead_zone;
+  d["leakage"] = enum_name(c.leakage);
+  d["leakage_gain"] = c.leakage_gain;
+  d["Gamma_joint"] = out(c.Gamma_joint);
+  d["joint_max"] = out(c.joint_max);
+  d["coulomb_velocity"] = c.coulomb_velocity;
   return d;
 }
 
@@ -185,6 +211,19 @@ void controller_from_dict(const py::dict& d, Config& c, int n, int P, int M, con
   read_into(d, "posture_amplitude", c.posture_amplitude, n, w);
   read_into(d, "posture_omega", c.posture_omega, n, w);
   read_into(d, "posture_phase", c.posture_phase, n, w);
+  c.estimator = enum_of(d, "estimator", c.estimator, w);
+  c.prediction_bandwidth = get_real(d, "prediction_bandwidth", c.prediction_bandwidth, w);
+  c.prediction_gain = get_real(d, "prediction_gain", c.prediction_gain, w);
+  c.prediction_normalisation = get_real(d, "prediction_normalisation", c.prediction_normalisation, w);
+  c.gain_update = enum_of(d, "gain_update", c.gain_update, w);
+  c.forgetting = get_real(d, "forgetting", c.forgetting, w);
+  c.gain_bound = get_real(d, "gain_bound", c.gain_bound, w);
+  c.dead_zone = get_real(d, "dead_zone", c.dead_zone, w);
+  c.leakage = enum_of(d, "leakage", c.leakage, w);
+  c.leakage_gain = get_real(d, "leakage_gain", c.leakage_gain, w);
+  read_into(d, "Gamma_joint", c.Gamma_joint, 3 * n, w);
+  read_into(d, "joint_max", c.joint_max, 3 * n, w);
+  c.coulomb_velocity = get_real(d, "coulomb_velocity", c.coulomb_velocity, w);
 }
 
 inline py::dict path_to_dict(const rac::TaskPath& p) {

@@ -23,8 +23,10 @@ Eigen::Vector3d vee(const Eigen::Matrix3d& A) {
 
 struct Worst {
   double ident = 0, rnea = 0, christ = 0, skew = 0, jac = 0, jdot = 0, fd = 0, inv = 0, sym = 0, theta = 0,
-         payload = 0, grav = 0;
+         payload = 0, grav = 0, momentum = 0, lagrange = 0, dT = 0;
   void print(int n) const {
+    std::printf("  N=%d worst: Y_M theta|M qd %.1e, Y_2 theta|g - C^T qd %.1e, Y_2 theta|g - dT/dq (differences) %.1e\n",
+                n, momentum, lagrange, dT);
     std::printf(
         "  N=%d worst: Y theta|rnea_sl|Ma+Cv+g %.1e, rnea %.1e, C(x)y-C(y)x %.1e, Mdot-2C skew %.1e, J %.1e, "
         "Jdot qd %.1e, aba|crba-chol %.1e, rnea(aba) %.1e, M asym %.1e, theta-variant %.1e, payload %.1e, g %.1e\n",
@@ -127,6 +129,35 @@ void test_random_chains(int chains, int states) {
           M.llt().solve(tau - rnea(model, data, s.q, s.qd, JointVec<N>::Zero().eval()));
       w.fd = std::max({w.fd, rel_err(x1, x3), rel_err(x2, x3)});
       w.inv = std::max(w.inv, rel_err(rnea(model, data, s.q, s.qd, x1), tau));
+      // the filtered torque model's regressors (momentum_regressor.hpp), on the model's
+      // and on arbitrary parameters: Y_M theta = M qd, Y_2 theta = g - C^T qd, and
+      // g - dT/dq with dT/dq_j = 1/2 qd^T dM/dq_j qd by central differences (h^2)
+      {
+        ChainRegressor<N> YM, Y2;
+        momentum_regressors(model, data, s.q, s.qd, YM, Y2);
+        const ChainParams<N> th0 = model.parameters();
+        w.momentum = std::max(w.momentum, rel_err(JointVec<N>(YM * th0), JointVec<N>(M * s.qd)));
+        w.lagrange = std::max(w.lagrange, rel_err(JointVec<N>(Y2 * th0), JointVec<N>(gq - C.transpose() * s.qd)));
+        JointVec<N> dT;
+        for (int j = 0; j < N; ++j) {
+          JointVec<N> dq = JointVec<N>::Zero();
+          dq[j] = h;
+          crba(model, data, JointVec<N>(s.q + dq), Mp);
+          crba(model, data, JointVec<N>(s.q - dq), Mm);
+          dT[j] = 0.5 * s.qd.dot((Mp - Mm) * s.qd) / (2 * h);
+        }
+        w.dT = std::max(w.dT, rel_err(JointVec<N>(Y2 * th0), JointVec<N>(gq - dT)));
+        const ChainParams<N> thr = ChainParams<N>::Random();
+        JointMat<N> Mr, Cr;
+        crba(model, data, thr, s.q, Mr);
+        coriolis_matrix(model, data, thr, s.q, s.qd, Cr);
+        w.momentum = std::max(w.momentum, rel_err(JointVec<N>(YM * thr), JointVec<N>(Mr * s.qd)));
+        w.lagrange = std::max(w.lagrange, rel_err(JointVec<N>(Y2 * thr),
+                                                  JointVec<N>(gravity_torque(model, data, thr, s.q) - Cr.transpose() * s.qd)));
+        for (int i = 0; i < N; ++i)
+          for (int j = i + 1; j < N; ++j)
+            CHECK((YM.template block<1, 10>(j, 10 * i).isZero(0.0) && Y2.template block<1, 10>(j, 10 * i).isZero(0.0)));
+      }
       // the theta variants on arbitrary (not physical) parameters equal Y theta
       const ChainParams<N> th = ChainParams<N>::Random();
       const JointVec<N> yth = Y * th;
@@ -170,6 +201,9 @@ void test_random_chains(int chains, int states) {
              1e-14);
   }
   w.print(N);
+  CHECK_LE(w.momentum, 1e-12);
+  CHECK_LE(w.lagrange, 1e-12);
+  CHECK_LE(w.dT, 1e-7);
   CHECK_LE(w.ident, 1e-12);
   CHECK_LE(w.rnea, 1e-13);
   CHECK_LE(w.grav, 1e-13);

@@ -105,7 +105,49 @@ void compare_closed_loop(const ChainTaskScenario<N, TaskT>& fsc, double duration
 
 }  // namespace
 
+// The composite law on the Panda (panda_identify_scenario, 60 s): the tracking claim
+// with the parameter box off, and the base parameters of theta_k + P_hat against the
+// truth's. What is asserted is what holds (docs/sensors.md has the whole table): every
+// base parameter of magnitude >= 0.02 (SI units) within 2 %, at least 28 of the 43
+// within 10 %, and the estimate nearer the truth than the nominal model in norm by 10x.
+void identify_outcome() {
+  auto sc = panda_identify_scenario();
+  ChainTaskSimulation<7, Position3> sim(sc);
+  const auto& L = sim.run();
+  CHECK(!L.diverged);
+  double emax = 0.0;
+  for (std::size_t k = 0; k < L.n; ++k)
+    if (L.t[k] >= 1.0) emax = std::max(emax, Eigen::Map<const Eigen::Vector3d>(&L.e_p[3 * k]).norm());
+  CHECK_LE(emax, 1e-3);
+  const SerialChain<7> truth(sc.arm), nominal = sc.nominal_model();
+  const BaseParameters<7> bp(truth, 200);
+  const ChainParams<7> est = nominal.parameters() + Eigen::Map<const ChainParams<7>>(&L.P_hat[70 * (L.n - 1)]);
+  BaseParameters<7>::BaseVec bt, be, b0;
+  bp.to_base(truth.parameters(), bt);
+  bp.to_base(est, be);
+  bp.to_base(nominal.parameters(), b0);
+  int within10 = 0, large = 0, large_ok = 0;
+  for (int i = 0; i < bt.size(); ++i) {
+    const double rel = std::abs(be[i] - bt[i]) / std::abs(bt[i]);
+    within10 += rel <= 0.1;
+    if (std::abs(bt[i]) >= 0.02) {
+      ++large;
+      large_ok += rel <= 0.02;
+    }
+  }
+  const double shrink = (b0 - bt).norm() / (be - bt).norm();
+  std::printf("  panda_identify (composite law, 60 s): max e from 1 s %.3f mm; base parameters %d, within 10 %% %d; "
+              "|b| >= 0.02 within 2 %%: %d of %d; |b_nominal - b| / |b_hat - b| = %.1f\n",
+              emax * 1e3, int(bt.size()), within10, large_ok, large, shrink);
+  CHECK_EQ_INT(bt.size(), 43);
+  CHECK_EQ_INT(large_ok, large);
+  CHECK_LE(28, within10);
+  CHECK_LE(10.0, shrink);
+}
+
 void closed_loops() {
   compare_closed_loop(panda_payload_scenario(), 10.0, "panda_payload");
   compare_closed_loop(ur5_pose_scenario(), 10.0, "ur5_pose");
+  compare_closed_loop(panda_identify_scenario(), 2.0, "panda_identify");
+  identify_outcome();
 }

@@ -36,8 +36,10 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include "rac/adaptation/gradient.hpp"
+#include "rac/joint_count.hpp"
 
 namespace rac {
 namespace adaptation {
@@ -56,9 +58,9 @@ enum class GainUpdate : int {
 /// (tests/cpp/test_adaptation.cpp): Eigen solves a matrix right-hand side with its
 /// blocked triangular solver, ~1 k instructions for 2 x 12. A zero or non-finite pivot
 /// takes Eigen's own path.
-template <int N, int C>
-inline void symmetric_solve_in_place(const Eigen::Matrix<double, N, N>& S, Eigen::Matrix<double, N, C>& X) noexcept {
-  if constexpr (N == 2) {
+template <class MatS, class MatX>
+inline void symmetric_solve_in_place(const MatS& S, MatX& X) noexcept {
+  if constexpr (MatS::RowsAtCompileTime == 2) {
     double d0 = S(0, 0), d1 = S(1, 1);
     const bool swap = std::abs(d1) > std::abs(d0);
     if (swap) std::swap(d0, d1);
@@ -81,28 +83,38 @@ inline void symmetric_solve_in_place(const Eigen::Matrix<double, N, N>& S, Eigen
       return;
     }
   }
-  const Eigen::LDLT<Eigen::Matrix<double, N, N>> ldlt(S);
+  const Eigen::LDLT<MatS> ldlt(S);
   ldlt.solveInPlace(X);
 }
 
-template <int N, int P>
+/// N joints, P parameters; either may be Eigen::Dynamic with storage for MaxN, MaxP
+/// inline (the sizes are then Config::Gamma's and the arguments'; no heap).
+template <int N, int P, int MaxN = N, int MaxP = P>
 class CompositeLaw {
  public:
-  using VecP = ParamVec<P>;
-  using MatP = ParamMat<P>;
-  using MatNP = Eigen::Matrix<double, N, P>;
-  using VecN = Eigen::Matrix<double, N, 1>;
+  using VecP = ParamVec<P, MaxP>;
+  /// P x P: fixed for a fixed P; for P = Dynamic on the heap, sized once by configure()
+  /// (156 x 156 inline would exceed Eigen's stack bound, EIGEN_STACK_ALLOCATION_LIMIT),
+  /// never resized by update() or reset().
+  using MatP = std::conditional_t<P == Eigen::Dynamic, Eigen::MatrixXd, ParamMat<P, MaxP>>;
+  using MatNP = BoundedMatrix<N, P, MaxN, MaxP>;
+  using VecN = BoundedMatrix<N, 1, MaxN, 1>;
+  static constexpr int kN1 = N == Eigen::Dynamic ? Eigen::Dynamic : N + 1;
+  static constexpr int kP1 = P == Eigen::Dynamic ? Eigen::Dynamic : P + 1;
+  using MatPN1 = BoundedMatrix<P, kN1, MaxP, MaxN + 1>;   // [Gamma r, Gamma W_f^T]
+  using MatN1P = BoundedMatrix<N, kP1, MaxN, MaxP + 1>;   // [eps, (Gamma W_f^T)^T]
+  using MatNN = BoundedMatrix<N, N, MaxN, MaxN>;
 
   struct Config {
-    MatP Gamma = MatP::Identity();  ///< initial (or constant) gain, symmetric positive semi-definite
+    MatP Gamma = identity_or_empty<MatP>();  ///< initial (or constant) gain, symmetric positive semi-definite
     double prediction_gain = 1.0;   ///< kappa [1/(N m)^2 per unit drive]; 0 = gradient law
     double normalisation = 0.0;     ///< nu >= 0
     GainUpdate gain_update = GainUpdate::constant;
     double forgetting = 1.0;        ///< lambda_0 [1/s]
     double gain_bound = 1e3;        ///< k_0: bound on |Gamma|_F
     RobustModification modification;
-    ParameterBox<P> box;
-    VecP center = VecP::Zero();     ///< P_0 of the leakage
+    ParameterBox<P, MaxP> box;
+    VecP center = zero_or_empty<VecP>();  ///< P_0 of the leakage
 
     void validate(const std::string& where) const {
       auto need = [&](bool ok, const char* name, const char* rule) {
@@ -120,6 +132,8 @@ class CompositeLaw {
       modification.validate(where);
       box.validate(where);
       need(center.allFinite(), "center", "must be finite");
+      need(Gamma.rows() == Gamma.cols() && center.size() == Gamma.rows() && box.lo.size() == Gamma.rows(), "Gamma",
+           "center and box must have one size");
     }
   };
 
@@ -132,14 +146,19 @@ class CompositeLaw {
   /// Gain back to its configured value, Gram matrix cleared.
   void reset() noexcept {
     Gamma_ = cfg_.Gamma;
+    p_ = static_cast<int>(Gamma_.rows());
+    if constexpr (MatP::SizeAtCompileTime == Eigen::Dynamic) {
+      gram_.resize(p_, p_);
+      T_.resize(p_, p_);
+    }
     // The parameters with gain: row or column of Gamma not zero. The others keep a zero
     // row and column under every update (their terms are exact zeros) and are skipped.
     n_gain_ = 0;
-    for (int i = 0; i < P; ++i)
+    for (int i = 0; i < p_; ++i)
       if (!(Gamma_.row(i).array() == 0.0).all() || !(Gamma_.col(i).array() == 0.0).all()) gain_rows_[n_gain_++] = i;
     gram_.setZero();
     gram_time_ = 0.0;
-    last_eps_.setZero();
+    last_eps_.setZero();  // sized by the first update (N = Dynamic)
   }
 
   /// One period. W, s: tracking regressor and variable; W_f, y_f: filtered regressor and
@@ -175,18 +194,18 @@ class CompositeLaw {
       P_hat.noalias() += dt * gamma_times(r);
     } else {
       // Gamma r and Gamma W_f^T in one pass over Gamma's columns with gain.
-      Eigen::Matrix<double, P, N + 1> GR;
+      MatPN1 GR(p_, W_f.rows() + 1);
       gamma_times_cols(r, W_f, GR);
       P_hat.noalias() += dt * GR.col(0);
       // Prediction part by backward Euler (it is linear in P_hat and stiff when Gamma
       // W_f^T W_f dt is large): P+ = P + dt k Gamma W_f^T S^-1 eps, S = 1 + dt k W_f Gamma W_f^T.
-      const Eigen::Matrix<double, P, N> GWt = GR.template rightCols<N>();
-      Eigen::Matrix<double, N, N> S = (dt * k) * (W_f * GWt);
+      const MatPN GWt = last_cols<N>(GR, W_f.rows());
+      MatNN S = (dt * k) * (W_f * GWt);
       S.diagonal().array() += 1.0;
       // X = S^-1 [eps_now, GWt^T] (N x (1 + P)), one factorisation.
-      Eigen::Matrix<double, N, 1 + P> X;
+      MatN1P X(W_f.rows(), p_ + 1);
       X.col(0).noalias() = y_f - W_f * P_hat;
-      X.template rightCols<P>() = GWt.transpose();
+      last_cols<P>(X, p_) = GWt.transpose();
       symmetric_solve_in_place(S, X);
       const VecN x0 = X.col(0);
       P_hat.noalias() += (dt * k) * (GWt * x0);
@@ -197,10 +216,11 @@ class CompositeLaw {
         // T is formed whole: its norm is Eigen's reduction over all P x P entries, as
         // before; the symmetric part 0.5 (f T + f T^T) is formed on the upper triangle
         // and mirrored (the same sums: addition commutes).
-        const MatP T = Gamma_ - (dt * k) * GWt.lazyProduct(X.template rightCols<P>());
+        MatP& T = T_;
+        T = Gamma_ - (dt * k) * GWt.lazyProduct(last_cols<P>(X, p_));
         const double lam = cfg_.forgetting * std::max(0.0, 1.0 - T.norm() / cfg_.gain_bound);
         const double f = 1.0 + dt * lam;
-        for (int j = 0; j < P; ++j) {
+        for (int j = 0; j < p_; ++j) {
           for (int i = 0; i < j; ++i) Gamma_(j, i) = Gamma_(i, j) = 0.5 * (T(i, j) * f + T(j, i) * f);
           Gamma_(j, j) = 0.5 * (T(j, j) * f + T(j, j) * f);
         }
@@ -209,7 +229,7 @@ class CompositeLaw {
     info.projected = cfg_.box.clamp(P_hat);
 
     // Gram matrix: upper triangle, each entry dt (sum_n W_f(n, i) W_f(n, j)), mirrored.
-    for (int j = 0; j < P; ++j) {
+    for (int j = 0; j < p_; ++j) {
       for (int i = 0; i < j; ++i) gram_(j, i) = gram_(i, j) += dt * W_f.col(i).dot(W_f.col(j));
       gram_(j, j) += dt * W_f.col(j).squaredNorm();
     }
@@ -224,9 +244,18 @@ class CompositeLaw {
   const Config& config() const noexcept { return cfg_; }
 
  private:
+  // The last C columns of m (C fixed: a fixed-size block, as before the sizes were
+  // generalised, so that fixed-size results stay bitwise; C = Dynamic: c columns).
+  template <int C, class Mt>
+  static auto last_cols(Mt& m, Eigen::Index c) noexcept {
+    if constexpr (C == Eigen::Dynamic)
+      return m.rightCols(c);
+    else
+      return m.template rightCols<C>();
+  }
   // Gamma v, over the columns with gain (Gamma's column j times v_j).
   VecP gamma_times(const VecP& v) const noexcept {
-    VecP out = VecP::Zero();
+    VecP out = VecP::Zero(p_);
     for (int b = 0; b < n_gain_; ++b) {
       const int j = gain_rows_[b];
       out.noalias() += Gamma_.col(j) * v[j];
@@ -234,23 +263,26 @@ class CompositeLaw {
     return out;
   }
   // [Gamma r, Gamma W_f^T] (P x (1 + N)) in one pass over the columns with gain.
-  void gamma_times_cols(const VecP& r, const MatNP& W_f, Eigen::Matrix<double, P, N + 1>& out) const noexcept {
+  void gamma_times_cols(const VecP& r, const MatNP& W_f, MatPN1& out) const noexcept {
     out.setZero();
     for (int b = 0; b < n_gain_; ++b) {
       const int j = gain_rows_[b];
-      Eigen::Matrix<double, 1, N + 1> w;
+      BoundedMatrix<1, kN1, 1, MaxN + 1> w(1, W_f.rows() + 1);
       w << r[j], W_f.col(j).transpose();
       out.noalias() += Gamma_.col(j) * w;
     }
   }
 
+  using MatPN = BoundedMatrix<P, N, MaxP, MaxN>;
   Config cfg_;
-  int gain_rows_[P] = {};
+  int p_ = P == Eigen::Dynamic ? 0 : P;  // parameter count (Gamma's size)
+  int gain_rows_[MaxP] = {};
   int n_gain_ = 0;
-  MatP Gamma_ = MatP::Identity();
-  MatP gram_ = MatP::Zero();
+  MatP Gamma_ = identity_or_empty<MatP>();
+  MatP gram_ = zero_or_empty<MatP>();
+  MatP T_ = zero_or_empty<MatP>();  // the gain update's workspace (P x P: too large for the stack at P = 156)
   double gram_time_ = 0.0;
-  VecN last_eps_ = VecN::Zero();
+  VecN last_eps_ = zero_or_empty<VecN>();
 };
 
 }  // namespace adaptation

@@ -40,22 +40,37 @@
 
 #include <Eigen/Core>
 
+#include "rac/joint_count.hpp"
 #include "rac/types.hpp"
 
 namespace rac {
 namespace adaptation {
 
 /// The filtered torque model of an N-joint arm with P parameters. Allocation-free.
-template <int N, int P>
+/// N or P may be Eigen::Dynamic with storage for MaxN x MaxP inline: configure() then
+/// takes the sizes.
+template <int N, int P, int MaxN = N, int MaxP = P>
 class FilteredRegressor {
  public:
-  using MatNP = Eigen::Matrix<double, N, P>;
-  using VecN = Eigen::Matrix<double, N, 1>;
+  using MatNP = BoundedMatrix<N, P, MaxN, MaxP>;
+  using VecN = BoundedMatrix<N, 1, MaxN, 1>;
 
-  /// lambda [rad/s] > 0 and dt [s] > 0 (validated by the owner).
-  void configure(double lambda, double dt) noexcept {
+  /// lambda [rad/s] > 0 and dt [s] > 0 (validated by the owner); rows x cols the sizes
+  /// (ignored for fixed sizes).
+  void configure(double lambda, double dt, int rows = N, int cols = P) noexcept {
     lambda_ = lambda;
     a_ = std::exp(-lambda * dt);
+    if constexpr (MatNP::SizeAtCompileTime == Eigen::Dynamic) {
+      zM_.resize(rows, cols);
+      z2_.resize(rows, cols);
+      YM_prev_.resize(rows, cols);
+      Y2_prev_.resize(rows, cols);
+      W_f_.resize(rows, cols);
+      tau_f_.resize(rows);
+    } else {
+      (void)rows;
+      (void)cols;
+    }
     reset();
   }
   void reset() noexcept {
@@ -94,9 +109,9 @@ class FilteredRegressor {
  private:
   double lambda_ = 10.0, a_ = 0.99;
   bool started_ = false;
-  MatNP zM_ = MatNP::Zero(), z2_ = MatNP::Zero(), YM_prev_ = MatNP::Zero(), Y2_prev_ = MatNP::Zero(),
-        W_f_ = MatNP::Zero();
-  VecN tau_f_ = VecN::Zero();
+  MatNP zM_ = zero_or_empty<MatNP>(), z2_ = zero_or_empty<MatNP>(), YM_prev_ = zero_or_empty<MatNP>(),
+        Y2_prev_ = zero_or_empty<MatNP>(), W_f_ = zero_or_empty<MatNP>();
+  VecN tau_f_ = zero_or_empty<VecN>();
 };
 
 /// Y_M(q, qd) of the two-link arm: Y_M theta = M(q) qd (eq. 45 parameters).

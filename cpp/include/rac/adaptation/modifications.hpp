@@ -28,13 +28,16 @@
 
 #include <Eigen/Core>
 
+#include "rac/joint_count.hpp"
+
 namespace rac {
 namespace adaptation {
 
-template <int P>
-using ParamVec = Eigen::Matrix<double, P, 1>;
-template <int P>
-using ParamMat = Eigen::Matrix<double, P, P>;
+/// P values, or P = Eigen::Dynamic with storage for MaxP inline (no heap).
+template <int P, int MaxP = P>
+using ParamVec = Eigen::Matrix<double, P, 1, 0, MaxP, 1>;
+template <int P, int MaxP = P>
+using ParamMat = Eigen::Matrix<double, P, P, 0, MaxP, MaxP>;
 
 /// Leakage that keeps an estimate from drifting under a persistent drive.
 enum class Leakage : int {
@@ -75,26 +78,28 @@ struct RobustModification {
   }
 };
 
-/// Component-wise bounds lo <= P_hat <= hi (projection of the law).
-template <int P>
+/// Component-wise bounds lo <= P_hat <= hi (projection of the law). For P = Dynamic
+/// the owner sizes lo and hi (they start empty).
+template <int P, int MaxP = P>
 struct ParameterBox {
   bool enabled = false;
-  ParamVec<P> lo = ParamVec<P>::Constant(-1e3);
-  ParamVec<P> hi = ParamVec<P>::Constant(1e3);
+  ParamVec<P, MaxP> lo = constant_or_empty<ParamVec<P, MaxP>>(-1e3);
+  ParamVec<P, MaxP> hi = constant_or_empty<ParamVec<P, MaxP>>(1e3);
 
   void validate(const std::string& where) const {
-    for (int i = 0; i < P; ++i)
+    if (lo.size() != hi.size()) throw std::invalid_argument(where + "bounds lo and hi must have one size");
+    for (int i = 0; i < int(lo.size()); ++i)
       if (!(std::isfinite(lo[i]) && std::isfinite(hi[i]) && lo[i] <= hi[i]))
         throw std::invalid_argument(where + "bounds must be finite with lo <= hi (component " + std::to_string(i) + ")");
   }
-  bool contains(const ParamVec<P>& v) const noexcept {
+  bool contains(const ParamVec<P, MaxP>& v) const noexcept {
     return (v.array() >= lo.array()).all() && (v.array() <= hi.array()).all();
   }
   /// Clip v into the box when enabled; returns true when a component moved.
-  bool clamp(ParamVec<P>& v) const noexcept {
+  bool clamp(ParamVec<P, MaxP>& v) const noexcept {
     if (!enabled) return false;
     bool acted = false;
-    for (int i = 0; i < P; ++i) {
+    for (int i = 0; i < int(v.size()); ++i) {
       const double c = std::min(std::max(v[i], lo[i]), hi[i]);
       acted |= c != v[i];
       v[i] = c;

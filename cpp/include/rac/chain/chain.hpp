@@ -59,6 +59,7 @@
 #include "rac/chain/limits.hpp"
 #include "rac/chain/link_torques.hpp"
 #include "rac/chain/model.hpp"
+#include "rac/chain/momentum_regressor.hpp"
 #include "rac/chain/plant.hpp"
 #include "rac/chain/regressor.hpp"
 #include "rac/chain/rnea.hpp"

@@ -23,6 +23,27 @@
 
 namespace rac {
 
+namespace chain_detail {
+/// row += c * r(s, x), r(s, x) pi = s^T I(pi) x (the row of the header comment,
+/// spatial.hpp's parameter order).
+template <typename Row>
+inline void inertia_row(Row& row, double c, const spatial::Motion& s, const spatial::Motion& x) noexcept {
+  const Eigen::Vector3d hv = x.v.cross(s.w) - x.w.cross(s.v);
+  const Eigen::Vector3d& sw = s.w;
+  const Eigen::Vector3d& xw = x.w;
+  row[0] += c * s.v.dot(x.v);
+  row[1] += c * hv[0];
+  row[2] += c * hv[1];
+  row[3] += c * hv[2];
+  row[4] += c * (sw[0] * xw[0]);
+  row[5] += c * (sw[0] * xw[1] + sw[1] * xw[0]);
+  row[6] += c * (sw[1] * xw[1]);
+  row[7] += c * (sw[0] * xw[2] + sw[2] * xw[0]);
+  row[8] += c * (sw[1] * xw[2] + sw[2] * xw[1]);
+  row[9] += c * (sw[2] * xw[2]);
+}
+}  // namespace chain_detail
+
 /// Y_sl(q, qd, v, a) into Y (N x 10N); column block i = link i's 10 parameters.
 template <int N>
 inline void regressor_slotine_li(const SerialChain<N>& model, ChainData<N>& data, const JointVecIn<N>& q,

@@ -43,25 +43,6 @@ enum class Unknown : int {
 };
 
 namespace task_detail {
-/// row += c * r(s, x), r(s, x) pi = s^T I(pi) x (the row of rac/chain/regressor.hpp's
-/// header comment, spatial.hpp's parameter order).
-template <typename Row>
-inline void inertia_row(Row& row, double c, const spatial::Motion& s, const spatial::Motion& x) noexcept {
-  const Eigen::Vector3d hv = x.v.cross(s.w) - x.w.cross(s.v);
-  const Eigen::Vector3d& sw = s.w;
-  const Eigen::Vector3d& xw = x.w;
-  row[0] += c * s.v.dot(x.v);
-  row[1] += c * hv[0];
-  row[2] += c * hv[1];
-  row[3] += c * hv[2];
-  row[4] += c * (sw[0] * xw[0]);
-  row[5] += c * (sw[0] * xw[1] + sw[1] * xw[0]);
-  row[6] += c * (sw[1] * xw[1]);
-  row[7] += c * (sw[0] * xw[2] + sw[2] * xw[0]);
-  row[8] += c * (sw[1] * xw[2] + sw[2] * xw[1]);
-  row[9] += c * (sw[2] * xw[2]);
-}
-
 /// Link block `i` of Y_sl (N x 10) without the other blocks: row j = s_j in F_i
 /// (j <= i), the same row formula as rac/chain/regressor.hpp. Needs data.v, w, a of
 /// slotine_li_forward and data.oMi of forward_kinematics.
@@ -92,9 +73,9 @@ inline void regressor_block(const SerialChain<N>& model, const ChainData<N>& dat
     }
     const Motion s = motion_to_child(oMi, s0);
     Eigen::Matrix<double, 1, 10> row = Eigen::Matrix<double, 1, 10>::Zero();
-    inertia_row(row, 1.0, s, ai);
-    inertia_row(row, -0.5, cross(vi, s), wi);
-    inertia_row(row, -0.5, cross(wi, s), vi);
+    chain_detail::inertia_row(row, 1.0, s, ai);
+    chain_detail::inertia_row(row, -0.5, cross(vi, s), wi);
+    chain_detail::inertia_row(row, -0.5, cross(wi, s), vi);
     Y.row(j) = row;
   }
 }
@@ -124,6 +105,8 @@ class ChainModel {
     J_.setZero(6, n);
     Jd_.setZero(6, n);
     Y_.setZero(n, 10 * n);
+    YM_.setZero(n, 10 * n);
+    Y2_.setZero(n, 10 * n);
     Yb_.setZero(n, 10);
     rac::forward_kinematics(model_, data_, VecN(VecN::Zero(n)));
   }
@@ -189,6 +172,33 @@ class ChainModel {
     }
   }
 
+  /// The filtered torque model of the composite law (rac/adaptation/filtered_regressor.hpp)
+  /// at the q of update() and the velocity qd, in the parameters of `unknown` (as W of
+  /// dynamics()): Y_M P the unknown part of M(q) qd, Y_2 P of g(q) - C(q, qd)^T qd
+  /// (rac/chain/momentum_regressor.hpp, one pass), and the nominal model's parts
+  /// m_k = M_k qd, l_k = g_k - C_k^T qd. Overwrites the kinematics workspace.
+  void torque_model(const VecN& qd, Regressor& Y_M, Regressor& Y_2, VecN& m_k, VecN& l_k) noexcept {
+    const int n = model_.dof();
+    momentum_regressors(model_, data_, q_, qd, YM_, Y2_);
+    m_k.noalias() = YM_ * theta_k_;
+    l_k.noalias() = Y2_ * theta_k_;
+    if (unknown_ == Unknown::all_links) {
+      Y_M = YM_;
+      Y_2 = Y2_;
+      return;
+    }
+    Y_M.resize(n, num_parameters());
+    Y_2.resize(n, num_parameters());
+    Y_M.template leftCols<10>().noalias() = YM_.template rightCols<10>() * T_;
+    Y_2.template leftCols<10>().noalias() = Y2_.template rightCols<10>() * T_;
+    if (unknown_ == Unknown::payload_and_link_scales) {
+      for (int i = 0; i < n - 1; ++i) {
+        Y_M.col(10 + i).noalias() = YM_.template middleCols<10>(10 * i) * theta_k_.template segment<10>(10 * i);
+        Y_2.col(10 + i).noalias() = Y2_.template middleCols<10>(10 * i) * theta_k_.template segment<10>(10 * i);
+      }
+    }
+  }
+
   /// g_k(q) (the safe torque on a fault). Overwrites the kinematics workspace.
   VecN gravity_nominal(const VecN& q) noexcept { return gravity_torque(model_, data_, theta_k_, q); }
   VecN effort_limit() const noexcept { return model_.effort_limit(); }
@@ -205,6 +215,7 @@ class ChainModel {
   VecN q_, qd_;              // sized (zero) by the constructor
   ChainJacobian<N> J_, Jd_;
   ChainRegressor<N> Y_;
+  ChainRegressor<N> YM_, Y2_;  // torque_model's full regressors
   JointRowsMat<N, 10> Yb_;
 };
 

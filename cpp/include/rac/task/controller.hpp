@@ -92,6 +92,15 @@ template <class M>
 struct has_filtered_torque_model<M, std::void_t<decltype(std::declval<const M&>().momentum_regressor()),
                                                 decltype(std::declval<const M&>().lagrange_regressor())>>
     : std::bool_constant<(M::ParamVector::RowsAtCompileTime > 0)> {};
+/// Models whose filtered torque model is computed on request, with the nominal model's
+/// part given apart (ChainModel: torque_model(qd, Y_M, Y_2, m_k, l_k), any parameter count).
+template <class M, class = void>
+struct has_torque_model : std::false_type {};
+template <class M>
+struct has_torque_model<M, std::void_t<decltype(std::declval<M&>().torque_model(
+                               std::declval<const typename M::VecN&>(), std::declval<typename M::Regressor&>(),
+                               std::declval<typename M::Regressor&>(), std::declval<typename M::VecN&>(),
+                               std::declval<typename M::VecN&>()))>> : std::true_type {};
 }  // namespace task_detail
 
 /// Configuration of TaskController<Model, Task>; validated once at construction
@@ -109,7 +118,8 @@ struct TaskControllerConfig {
   using ParamMatrix = typename Model::ParamMatrix;
   /// Joint terms, in the order [b_1 .. b_N, F_v,1 .. F_v,N, F_c,1 .. F_c,N].
   using JointVector = BoundedMatrix<per_joint_v<N, 3>, 1, max_per_joint_v<N, 3>, 1>;
-  static constexpr bool kExtendedLaw = task_detail::has_filtered_torque_model<Model>::value;
+  static constexpr bool kExtendedLaw =
+      task_detail::has_filtered_torque_model<Model>::value || task_detail::has_torque_model<Model>::value;
 
   Law law = Law::proposed;
   double alpha = 20.0;                     ///< eq. (11) [1/s]
@@ -358,8 +368,8 @@ struct TaskControllerConfig {
     adaptation::validate_law_options(*this, need);  // estimator, composite law, joint terms
     if (uses_extended_law()) {
       need(kExtendedLaw, "estimator",
-           "composite adaptation, joint terms, dead_zone and leakage need a model with a fixed parameter vector and a "
-           "filtered torque model (TwoLinkModel); this model offers the gradient law of eq. (36) only");
+           "composite adaptation, joint terms, dead_zone and leakage need a model with a filtered torque model "
+           "(TwoLinkModel, ChainModel); this model offers the gradient law of eq. (36) only");
       need(consistent_block < 0, "consistent_block",
            "must be -1 with composite adaptation, joint terms, dead_zone or leakage");
       if (gain_update == adaptation::GainUpdate::bounded_forgetting)
@@ -805,22 +815,35 @@ class TaskController {
   }
 
   // ---- the composite law, joint terms, dead zone, leakage (kExtendedLaw models) ----
+  // The law runs on x = [P_hat; joint terms] (P + 3N values). For a model with a fixed
+  // parameter vector and N the sizes are fixed; otherwise (ChainModel) bounded dynamic.
+  static constexpr bool kTorqueModel = task_detail::has_torque_model<Model>::value;
   static constexpr int kP = ParamVector::RowsAtCompileTime;
-  static constexpr int kPX = kExtendedLaw ? kP + 3 * N : 1;
+  static constexpr int kMaxP = ParamVector::MaxRowsAtCompileTime;
+  static constexpr int kMaxN = max_joints_v<N>;
+  static constexpr int kPX = !kExtendedLaw ? 1 : (kP == Eigen::Dynamic || N == kDynamicJoints) ? Eigen::Dynamic : kP + 3 * N;
+  static constexpr int kMaxPX = !kExtendedLaw ? 1 : kMaxP + 3 * kMaxN;
+  using VecPX = BoundedMatrix<kPX, 1, kMaxPX, 1>;
+  using MatNPX = BoundedMatrix<N, kPX, kMaxN, kMaxPX>;
   struct NoExtendedLaw {};
   struct ExtendedLaw {
-    adaptation::CompositeLaw<N, kPX> law;
-    adaptation::FilteredRegressor<N, kPX> filt;
-    Eigen::Matrix<double, N, kPX> W = Eigen::Matrix<double, N, kPX>::Zero();  // [W, joint columns at qd_p]
-    VecN y_f = VecN::Zero();
+    adaptation::CompositeLaw<N, kPX, kMaxN, kMaxPX> law;
+    adaptation::FilteredRegressor<N, kPX, kMaxN, kMaxPX> filt;
+    adaptation::FilteredRegressor<N, 1, kMaxN, 1> known;  // the nominal model's part (kTorqueModel)
+    MatNPX W = zero_or_empty<MatNPX>();  // [W, joint columns at qd_p]
+    MatNPX YM = zero_or_empty<MatNPX>(), Y2 = zero_or_empty<MatNPX>();
+    Regressor YMu = zero_or_empty<Regressor>(), Y2u = zero_or_empty<Regressor>();
+    VecN y_f = zero_or_empty<VecN>(), m_k = zero_or_empty<VecN>(), l_k = zero_or_empty<VecN>();
+    VecPX x = zero_or_empty<VecPX>();
   };
 
   void configure_extended() noexcept {
     if constexpr (kExtendedLaw) {
-      typename adaptation::CompositeLaw<N, kPX>::Config c;
-      c.Gamma.setZero();
-      c.Gamma.template topLeftCorner<kP, kP>() = cfg_.Gamma;
-      c.Gamma.template bottomRightCorner<3 * N, 3 * N>().diagonal() = cfg_.Gamma_joint;
+      const int n = dof(), px = np_ + 3 * n;
+      typename adaptation::CompositeLaw<N, kPX, kMaxN, kMaxPX>::Config c;
+      c.Gamma.setZero(px, px);
+      c.Gamma.topLeftCorner(np_, np_) = cfg_.Gamma;
+      c.Gamma.bottomRightCorner(3 * n, 3 * n).diagonal() = cfg_.Gamma_joint;
       c.prediction_gain = cfg_.estimator == Estimator::composite ? cfg_.prediction_gain : 0.0;
       c.normalisation = cfg_.prediction_normalisation;
       c.gain_update = cfg_.gain_update;
@@ -830,25 +853,46 @@ class TaskController {
       c.modification.leakage = cfg_.leakage;
       c.modification.leakage_gain = cfg_.leakage_gain;
       c.box.enabled = cfg_.projection;
-      c.box.lo << cfg_.P_min, -cfg_.joint_max.template head<N>(), VecN::Zero(), VecN::Zero();
+      c.box.lo.resize(px);
+      c.box.hi.resize(px);
+      c.center.resize(px);
+      c.box.lo << cfg_.P_min, -cfg_.joint_max.head(n), VecN::Zero(n), VecN::Zero(n);
       c.box.hi << cfg_.P_max, cfg_.joint_max;
-      c.center << cfg_.P_hat0, JointVector::Zero();
+      c.center << cfg_.P_hat0, JointVector::Zero(3 * n);
       ext_.law.configure(c);
-      ext_.filt.configure(cfg_.prediction_bandwidth, cfg_.dt);
-      ext_.W.setZero();
-      ext_.y_f.setZero();
+      ext_.filt.configure(cfg_.prediction_bandwidth, cfg_.dt, n, px);
+      ext_.known.configure(cfg_.prediction_bandwidth, cfg_.dt, n, 1);
+      ext_.W.setZero(n, px);
+      ext_.YM.setZero(n, px);
+      ext_.Y2.setZero(n, px);
+      ext_.YMu.setZero(n, np_);
+      ext_.Y2u.setZero(n, np_);
+      ext_.y_f.setZero(n);
+      ext_.m_k.setZero(n);
+      ext_.l_k.setZero(n);
+      ext_.x.setZero(px);
     }
   }
 
-  // Joint-term columns at velocity v: [I, diag(v), diag(tanh(v / v_c))] (N x 3N; kExtendedLaw models).
-  BoundedMatrix<N, per_joint_v<N, 3>, max_joints_v<N>, max_per_joint_v<N, 3>> joint_columns(const VecN& v) const noexcept {
-    Eigen::Matrix<double, N, 3 * N> Y = Eigen::Matrix<double, N, 3 * N>::Zero();
-    for (int i = 0; i < N; ++i) {
+  // The last 3N columns (the joint terms'): a fixed-size block for a fixed N.
+  template <class Mt>
+  static auto joint_cols(Mt& m, int n) noexcept {
+    if constexpr (N == kDynamicJoints)
+      return m.rightCols(3 * n);
+    else
+      return m.template rightCols<3 * N>();
+  }
+  // Joint-term columns at velocity v: [I, diag(v), diag(tanh(v / v_c))] into the last 3N
+  // columns of Y (kExtendedLaw models).
+  template <class Cols>
+  void joint_columns(const VecN& v, Cols&& Y) const noexcept {
+    const int n = dof();
+    Y.setZero();
+    for (int i = 0; i < n; ++i) {
       Y(i, i) = 1.0;
-      Y(i, N + i) = v[i];
-      Y(i, 2 * N + i) = std::tanh(v[i] / cfg_.coulomb_velocity);
+      Y(i, n + i) = v[i];
+      Y(i, 2 * n + i) = std::tanh(v[i] / cfg_.coulomb_velocity);
     }
-    return Y;
   }
 
   // Tracking regressor [W, joint columns at qd_p] (u_a gains the joint terms) and, for
@@ -856,19 +900,31 @@ class TaskController {
   // over the last period (out_.tau still holds it here).
   EIGEN_DONT_INLINE void extended_prepare(const VecN& qd, Output& o) noexcept {
     if constexpr (kExtendedLaw) {
-      ext_.W.template leftCols<kP>() = W_;
+      const int n = dof();
+      ext_.W.leftCols(np_) = W_;
       if (cfg_.estimates_joint_terms()) {
-        ext_.W.template rightCols<3 * N>() = joint_columns(o.q_dot_p);
-        o.u_a += ext_.W.template rightCols<3 * N>() * d_hat_;
+        joint_columns(o.q_dot_p, joint_cols(ext_.W, n));
+        o.u_a += joint_cols(ext_.W, n) * d_hat_;
       }
       if (cfg_.estimator == Estimator::composite) {
-        using MatNPX = Eigen::Matrix<double, N, kPX>;
-        MatNPX YM = MatNPX::Zero(), Y2 = MatNPX::Zero();
-        YM.template leftCols<kP>() = model_.momentum_regressor();
-        Y2.template leftCols<kP>() = model_.lagrange_regressor();
-        if (cfg_.estimates_joint_terms()) Y2.template rightCols<3 * N>() = joint_columns(qd);
+        MatNPX& YM = ext_.YM;
+        MatNPX& Y2 = ext_.Y2;
+        if constexpr (kTorqueModel) {
+          model_.torque_model(qd, ext_.YMu, ext_.Y2u, ext_.m_k, ext_.l_k);
+          YM.leftCols(np_) = ext_.YMu;
+          Y2.leftCols(np_) = ext_.Y2u;
+        } else {
+          YM.leftCols(np_) = model_.momentum_regressor();
+          Y2.leftCols(np_) = model_.lagrange_regressor();
+        }
+        if (cfg_.estimates_joint_terms()) joint_columns(qd, joint_cols(Y2, n));
         ext_.filt.update(YM, Y2, o.tau);
-        ext_.y_f = ext_.filt.tau_f() - ext_.filt.W_f().template leftCols<kP>() * model_.theta_known();
+        if constexpr (kTorqueModel) {
+          ext_.known.update(ext_.m_k, ext_.l_k, o.tau);
+          ext_.y_f = ext_.filt.tau_f() - ext_.known.W_f();
+        } else {
+          ext_.y_f = ext_.filt.tau_f() - ext_.filt.W_f().template leftCols<kP>() * model_.theta_known();
+        }
       }
     } else {
       (void)qd;
@@ -879,11 +935,12 @@ class TaskController {
   // One update of [P_hat; joint terms] into P_next_, d_next_; true when the box acted.
   EIGEN_DONT_INLINE bool extended_update(const Output& o, bool freeze) noexcept {
     if constexpr (kExtendedLaw) {
-      Eigen::Matrix<double, kPX, 1> x;
+      const int n = dof();
+      VecPX& x = ext_.x;
       x << P_hat_, d_hat_;
       const adaptation::UpdateInfo info = ext_.law.update(x, ext_.W, o.Z_q, ext_.filt.W_f(), ext_.y_f, cfg_.dt, freeze);
-      P_next_ = x.template head<kP>();
-      d_next_ = x.template tail<3 * N>();
+      P_next_ = x.head(np_);
+      d_next_ = x.tail(3 * n);
       return info.projected;
     } else {
       (void)o;

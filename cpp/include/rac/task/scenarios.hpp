@@ -223,4 +223,53 @@ inline Ur5PoseScenario ur5_pose_scenario() {
   return sc;
 }
 
+/// The composite law on the Panda (issue 21): every link's 10 parameters adapted
+/// (Unknown::all_links, P = 70) by tracking plus the filtered-torque prediction error
+/// (rac/adaptation/composite.hpp on ChainModel's torque_model, rac/chain/
+/// momentum_regressor.hpp), with a constant torque, viscous and Coulomb term per joint,
+/// on panda_payload's circle with a null-space multi-sine (0.5 rad per joint at 1.3 ..
+/// 5.3 rad/s: J (I - J^+ J) = 0 keeps it out of the task), no payload, no parameter box,
+/// 60 s. The prior, from the nominal model only (URDF x 0.8): each link parameter within
+/// range_i of its nominal value, range = 0.5 |theta_k,i| plus 0.05 m_k,i for a first
+/// moment and 0.0025 m_k,i for an inertia entry (the nominal says 0 for many of them);
+/// Gamma_i = gamma range_i^2 with gamma = 0.02 1/s (the two-link `tuned` rule: each
+/// parameter crosses its range at the same normalised rate), joint terms gamma x 1;
+/// kappa = 1000, filter 20 rad/s, bounded-gain forgetting 0.2 1/s, k_0 = 1e3. What it
+/// identifies: the base parameters (rac/chain/base_parameters.hpp) of theta_k + P_hat
+/// against the truth's, tests/cpp/test_chain_dynamic_loops.cpp and docs/sensors.md.
+inline PandaPayloadScenario panda_identify_scenario() {
+  PandaPayloadScenario sc = panda_payload_scenario();
+  sc.name = "panda_identify";
+  sc.payload_enabled = false;
+  sc.identify = false;
+  sc.unknown = Unknown::all_links;
+  sc.duration = 60.0;
+  auto& c = sc.controller;
+  const SerialChain<7> nom = sc.nominal_model();
+  const ChainParams<7> th = nom.parameters();
+  c.resize_parameters(70);
+  c.projection = false;
+  Eigen::Matrix<double, 70, 1> range;
+  for (int i = 0; i < 7; ++i) {
+    const double m = th[10 * i];
+    range[10 * i] = 0.5 * m;
+    for (int k = 1; k < 4; ++k) range[10 * i + k] = 0.5 * std::abs(th[10 * i + k]) + 0.05 * m;
+    for (int k = 4; k < 10; ++k) range[10 * i + k] = 0.5 * std::abs(th[10 * i + k]) + 0.0025 * m;
+  }
+  constexpr double gamma = 0.02;
+  c.Gamma.setZero();
+  c.Gamma.diagonal() = gamma * range.cwiseProduct(range);
+  c.estimator = Estimator::composite;
+  c.prediction_bandwidth = 20.0;
+  c.prediction_gain = 1000.0;
+  c.gain_update = adaptation::GainUpdate::bounded_forgetting;
+  c.forgetting = 0.2;
+  c.gain_bound = 1e3;
+  c.Gamma_joint.setConstant(gamma);
+  c.joint_max.setConstant(10.0);
+  c.posture_amplitude.setConstant(0.5);
+  c.posture_omega << 1.3, 1.7, 2.3, 2.9, 3.7, 4.3, 5.3;
+  return sc;
+}
+
 }  // namespace rac
