@@ -1802,6 +1802,8 @@ class SerialChain:
         """
     def mass_matrix(self, q: numpy.typing.ArrayLike, theta: numpy.typing.ArrayLike | None = None) -> numpy.typing.NDArray[numpy.float64]:
         ...
+    def momentum_regressors(self, q: numpy.typing.ArrayLike, qd: numpy.typing.ArrayLike) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
+        ...
     def parameters(self) -> numpy.typing.NDArray[numpy.float64]:
         """
         The 10N inertial parameters.

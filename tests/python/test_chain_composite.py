@@ -41,7 +41,7 @@ def _composite_panda(duration):
         Gamma=np.diag(0.02 * rng**2), P_hat0=np.zeros(70), P_min=np.full(70, -1e3), P_max=np.full(70, 1e3),
         projection=False, estimator="composite", prediction_bandwidth=20.0, prediction_gain=1000.0,
         gain_update="bounded_forgetting", forgetting=0.2, gain_bound=1e3, Gamma_joint=np.full(21, 0.02),
-        joint_max=np.full(21, 10.0), posture_amplitude=np.full(7, 0.5),
+        joint_max=np.full(21, 10.0), posture_amplitude=np.full(7, 1.0),
         posture_omega=np.array([1.3, 1.7, 2.3, 2.9, 3.7, 4.3, 5.3]))
     return sc, th
 
@@ -72,14 +72,16 @@ def test_python_loop_with_the_composite_law_reproduces_simulate():
     sc, _ = _composite_panda(1.0)
     ctrl, plant = rac.TaskController(sc), sc.make_plant()
     n, dt = sc.steps(), sc.dt
-    tau = np.empty((n + 1, sc.arm.dof))
+    tau, P = np.empty((n + 1, sc.arm.dof)), np.empty((n + 1, 70))
     for k in range(n + 1):
+        P[k] = ctrl.P_hat  # the estimate used at t (as the log records it)
         tau[k] = ctrl.step(plant.q, plant.qd, k * dt)
         if k < n:
             plant.step(tau[k])
     r = rac.simulate(sc)
     assert np.abs(tau - r.tau).max() <= 1e-9 * np.abs(r.tau).max()
-    assert np.abs(ctrl.P_hat - r.P_hat[-1]).max() <= 1e-9 * max(np.abs(r.P_hat[-1]).max(), 1.0)
+    assert np.abs(P - r.P_hat).max() <= 1e-9 * np.abs(r.P_hat).max()
+    assert np.abs(r.P_hat[-1]).max() > 1e-3  # the law moved the estimate
 
 
 def test_composite_fields_are_checked_by_name():

@@ -227,9 +227,9 @@ inline Ur5PoseScenario ur5_pose_scenario() {
 /// (Unknown::all_links, P = 70) by tracking plus the filtered-torque prediction error
 /// (rac/adaptation/composite.hpp on ChainModel's torque_model, rac/chain/
 /// momentum_regressor.hpp), with a constant torque, viscous and Coulomb term per joint,
-/// on panda_payload's circle with a null-space multi-sine (0.5 rad per joint at 1.3 ..
-/// 5.3 rad/s: J (I - J^+ J) = 0 keeps it out of the task), no payload, no parameter box,
-/// 60 s. The prior, from the nominal model only (URDF x 0.8): each link parameter within
+/// on panda_payload's circle with a null-space multi-sine (1 rad per joint at 1.3 ..
+/// 5.3 rad/s: J (I - J^+ J) = 0 keeps it out of the task; every joint stays inside its
+/// limits, tested), no payload, no parameter box, 60 s. The prior, from the nominal model only (URDF x 0.8): each link parameter within
 /// range_i of its nominal value, range = 0.5 |theta_k,i| plus 0.05 m_k,i for a first
 /// moment and 0.0025 m_k,i for an inertia entry (the nominal says 0 for many of them);
 /// Gamma_i = gamma range_i^2 with gamma = 0.02 1/s (the two-link `tuned` rule: each
@@ -267,7 +267,7 @@ inline PandaPayloadScenario panda_identify_scenario() {
   c.gain_bound = 1e3;
   c.Gamma_joint.setConstant(gamma);
   c.joint_max.setConstant(10.0);
-  c.posture_amplitude.setConstant(0.5);
+  c.posture_amplitude.setConstant(1.0);
   c.posture_omega << 1.3, 1.7, 2.3, 2.9, 3.7, 4.3, 5.3;
   return sc;
 }
