@@ -82,6 +82,14 @@ def test_python_loop_with_the_composite_law_reproduces_simulate():
     assert np.abs(tau - r.tau).max() <= 1e-9 * np.abs(r.tau).max()
     assert np.abs(P - r.P_hat).max() <= 1e-9 * np.abs(r.P_hat).max()
     assert np.abs(r.P_hat[-1]).max() > 1e-3  # the law moved the estimate
+    # reset() restarts the law and both filtered torque models: the same run again
+    ctrl.reset()
+    plant = sc.make_plant()
+    for k in range(n + 1):
+        t2 = ctrl.step(plant.q, plant.qd, k * dt)
+        assert np.array_equal(t2, tau[k]), k
+        if k < n:
+            plant.step(t2)
 
 
 def test_composite_fields_are_checked_by_name():

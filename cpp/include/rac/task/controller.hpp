@@ -444,6 +444,7 @@ class TaskController {
     d_hat_.setZero();
     if constexpr (kExtendedLaw) {
       ext_.filt.reset();
+      ext_.known.reset();
       ext_.law.reset();
     }
     qd_prev_.setZero();
