@@ -107,10 +107,10 @@ void compare_closed_loop(const ChainTaskScenario<N, TaskT>& fsc, double duration
 
 // The composite law on the Panda (panda_identify_scenario, 60 s): the tracking claim
 // with the parameter box off, and the base parameters of theta_k + P_hat against the
-// truth's. What is asserted is what holds (docs/sensors.md has the whole table): every
-// base parameter of magnitude >= 0.02 (SI units) within 2 %, at least 38 of the 43
-// within 10 %, the estimate nearer the truth than the nominal model in norm by 10x, and
-// the excitation inside every joint's limits (the run is one a real Panda can make).
+// truth's: every one of the 43 within 10 % (the smallest, 1.2e-4 kg m^2, is the marginal
+// one: docs/adaptation.md), those of magnitude >= 0.02 (SI units) within 2 %, the
+// estimate nearer the truth than the nominal model in norm by 10x, and the excitation
+// inside every joint's position and velocity limits (the run is one a real Panda can make).
 void identify_outcome() {
   auto sc = panda_identify_scenario();
   ChainTaskSimulation<7, Position3> sim(sc);
@@ -126,6 +126,10 @@ void identify_outcome() {
     for (int i = 0; i < 7; ++i)
       margin = std::min({margin, L.q[7 * k + i] - truth.lower()[i], truth.upper()[i] - L.q[7 * k + i]});
   CHECK(margin > 0.0);
+  double speed = 0.0;  // the largest |qd_i| / velocity limit_i over the run
+  for (std::size_t k = 0; k < L.n; ++k)
+    for (int i = 0; i < 7; ++i) speed = std::max(speed, std::abs(L.qd[7 * k + i]) / truth.velocity_limit()[i]);
+  CHECK_LE(speed, 1.0);
   const BaseParameters<7> bp(truth, 200);
   const ChainParams<7> est = nominal.parameters() + Eigen::Map<const ChainParams<7>>(&L.P_hat[70 * (L.n - 1)]);
   BaseParameters<7>::BaseVec bt, be, b0;
@@ -143,14 +147,15 @@ void identify_outcome() {
   }
   const double shrink = (b0 - bt).norm() / (be - bt).norm();
   std::printf("  panda_identify (composite law, 60 s): max e from 1 s %.3f mm; base parameters %d, within 10 %% %d; "
-              "|b| >= 0.02 within 2 %%: %d of %d; |b_nominal - b| / |b_hat - b| = %.1f; nearest joint limit %.3f rad\n",
-              emax * 1e3, int(bt.size()), within10, large_ok, large, shrink, margin);
+              "|b| >= 0.02 within 2 %%: %d of %d; |b_nominal - b| / |b_hat - b| = %.1f; nearest joint limit %.3f rad; "
+              "largest |qd_i| / velocity limit %.2f\n",
+              emax * 1e3, int(bt.size()), within10, large_ok, large, shrink, margin, speed);
   for (int i = 0; i < bt.size(); ++i)
     std::printf("    base %2d: truth %+.5e  estimate %+.5e  nominal %+.5e  error %.1f %%\n", i, bt[i], be[i], b0[i],
                 100.0 * std::abs(be[i] - bt[i]) / std::abs(bt[i]));
   CHECK_EQ_INT(bt.size(), 43);
   CHECK_EQ_INT(large_ok, large);
-  CHECK_LE(38, within10);
+  CHECK_EQ_INT(within10, 43);
   CHECK_LE(10.0, shrink);
 }
 

@@ -60,6 +60,7 @@ struct ControllerConfig {
   JointTerms Gamma_joint = JointTerms::Zero();  ///< gains of the joint terms (0 = not estimated)
   JointTerms joint_max = JointTerms::Constant(10.0);  ///< with projection: |b| <= max, 0 <= F_v, F_c <= max
   double coulomb_velocity = 0.05;           ///< F_c column uses tanh(qd / coulomb_velocity) [rad/s]
+  double prediction_gate_velocity = 0.0;    ///< composite: joint i's prediction row only while |qd_i| >= it (rac/task/controller.hpp) [rad/s]; 0 = off
   bool torque_limit = false;                 ///< clip tau to [-tau_max, tau_max]
   Vec2 tau_max = Vec2(1e3, 1e3);             ///< [N m]
   bool freeze_adaptation_when_saturated = false;  ///< skip the P_hat update on saturated samples

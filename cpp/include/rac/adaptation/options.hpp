@@ -17,7 +17,7 @@ namespace adaptation {
 
 /// Config: estimator, prediction_bandwidth, prediction_gain, prediction_normalisation,
 /// gain_update, forgetting, gain_bound, dead_zone, leakage, leakage_gain, Gamma_joint,
-/// joint_max, coulomb_velocity, regressor, dt and adapts(). Need: callable
+/// joint_max, coulomb_velocity, prediction_gate_velocity, regressor, dt and adapts(). Need: callable
 /// need(bool ok, field, rule) that throws std::invalid_argument naming the field.
 template <class Config, class Need>
 void validate_law_options(const Config& c, const Need& need) {
@@ -41,6 +41,8 @@ void validate_law_options(const Config& c, const Need& need) {
   need(all_finite(c.Gamma_joint) && (c.Gamma_joint.array() >= 0.0).all(), "Gamma_joint", "must be finite and >= 0");
   need(all_finite(c.joint_max) && (c.joint_max.array() >= 0.0).all(), "joint_max", "must be finite and >= 0");
   need(std::isfinite(c.coulomb_velocity) && c.coulomb_velocity > 0.0, "coulomb_velocity", "must be finite and > 0");
+  need(std::isfinite(c.prediction_gate_velocity) && c.prediction_gate_velocity >= 0.0, "prediction_gate_velocity",
+       "must be finite and >= 0");
   if (c.adapts() && (c.estimator == Estimator::composite || (c.Gamma_joint.array() != 0.0).any()))
     need(c.regressor == RegressorForm::slotine_li, "estimator",
          "composite adaptation and joint terms need regressor = slotine_li");

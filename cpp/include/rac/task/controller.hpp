@@ -35,6 +35,15 @@
 //   terms [b, F_v, F_c] appended to W (columns 1, qd_p, tanh(qd_p / v_c) per joint) and
 //   the composite law of rac/adaptation/composite.hpp (tracking plus filtered-torque
 //   prediction error, bounded-gain forgetting, dead zone, leakage) on [P_hat; joint terms].
+//   Velocity gate of the prediction error (prediction_gate_velocity v_g > 0): row i of
+//   W_f and y_f (joint i's filtered torque) enters the composite law only when
+//   |qd_i| >= v_g has held for the last 5 / lambda_f s (the filter's memory to e^-5):
+//       eps_i, W_f,i <- 0   unless   |qd_i(t')| >= v_g for all t' in [t - 5 / lambda_f, t].
+//   Near a velocity reversal the Coulomb column tanh(qd / v_c) is only a guess at the
+//   friction's shape (Stribeck effect, the true smoothing velocity): there its error is
+//   of the order of F_c, larger than the torque of small inertia parameters, and it
+//   biases them (docs/adaptation.md, panda_identify). With v_g = 3 v_c the model is
+//   within 1 % of sign(qd) F_c wherever a row is used. The tracking part is not gated.
 //
 // How the proof carries over to a redundant arm (docs/task.md). With an undamped
 // J^+ (full row rank), J J^+ = I and J (I - J^+ J) = 0, so J qd_p = X_dot_p and
@@ -183,6 +192,7 @@ struct TaskControllerConfig {
   JointVector Gamma_joint = zero_or_empty<JointVector>();        ///< gains of the joint terms (0 = not estimated)
   JointVector joint_max = constant_or_empty<JointVector>(10.0);  ///< with projection: |b| <= max, 0 <= F_v, F_c <= max
   double coulomb_velocity = 0.05;           ///< F_c column uses tanh(qd / coulomb_velocity) [rad/s]
+  double prediction_gate_velocity = 0.0;    ///< composite: joint i's prediction row only while |qd_i| >= it (header) [rad/s]; 0 = off
 
   explicit TaskControllerConfig(int num_parameters = ParamVector::RowsAtCompileTime > 0
                                                          ? int(ParamVector::RowsAtCompileTime)
@@ -210,7 +220,7 @@ struct TaskControllerConfig {
         prediction_normalisation(o.prediction_normalisation), gain_update(o.gain_update),
         forgetting(o.forgetting), gain_bound(o.gain_bound), dead_zone(o.dead_zone), leakage(o.leakage),
         leakage_gain(o.leakage_gain), Gamma_joint(o.Gamma_joint), joint_max(o.joint_max),
-        coulomb_velocity(o.coulomb_velocity) {}
+        coulomb_velocity(o.coulomb_velocity), prediction_gate_velocity(o.prediction_gate_velocity) {}
   /// P parameters and `dof` joints (the joint fields at their defaults): the constructor
   /// for N = kDynamicJoints; for a fixed N, dof must be N (std::invalid_argument).
   TaskControllerConfig(int num_parameters, int dof) {
@@ -446,6 +456,7 @@ class TaskController {
       ext_.filt.reset();
       ext_.known.reset();
       ext_.law.reset();
+      for (int& k : ext_.moving) k = 0;
     }
     qd_prev_.setZero();
     qdd_hat_.setZero();
@@ -836,6 +847,9 @@ class TaskController {
     Regressor YMu = zero_or_empty<Regressor>(), Y2u = zero_or_empty<Regressor>();
     VecN y_f = zero_or_empty<VecN>(), m_k = zero_or_empty<VecN>(), l_k = zero_or_empty<VecN>();
     VecPX x = zero_or_empty<VecPX>();
+    MatNPX W_g = zero_or_empty<MatNPX>();  // W_f and y_f with the gated rows zeroed
+    VecN y_g = zero_or_empty<VecN>();
+    int moving[kMaxN] = {};  // periods since |qd_i| was last below the gate velocity
   };
 
   void configure_extended() noexcept {
@@ -872,6 +886,8 @@ class TaskController {
       ext_.m_k.setZero(n);
       ext_.l_k.setZero(n);
       ext_.x.setZero(px);
+      ext_.W_g.setZero(n, px);
+      ext_.y_g.setZero(n);
     }
   }
 
@@ -920,6 +936,9 @@ class TaskController {
         }
         if (cfg_.estimates_joint_terms()) joint_columns(qd, joint_cols(Y2, n));
         ext_.filt.update(YM, Y2, o.tau);
+        if (cfg_.prediction_gate_velocity > 0.0)
+          for (int i = 0; i < n; ++i)
+            ext_.moving[i] = std::abs(qd[i]) >= cfg_.prediction_gate_velocity ? std::min(ext_.moving[i] + 1, 1 << 30) : 0;
         if constexpr (kTorqueModel) {
           ext_.known.update(ext_.m_k, ext_.l_k, o.tau);
           ext_.y_f = ext_.filt.tau_f() - ext_.known.W_f();
@@ -939,7 +958,21 @@ class TaskController {
       const int n = dof();
       VecPX& x = ext_.x;
       x << P_hat_, d_hat_;
-      const adaptation::UpdateInfo info = ext_.law.update(x, ext_.W, o.Z_q, ext_.filt.W_f(), ext_.y_f, cfg_.dt, freeze);
+      adaptation::UpdateInfo info;
+      if (cfg_.prediction_gate_velocity > 0.0 && cfg_.estimator == Estimator::composite) {
+        // The velocity gate (header): rows of joints that reversed within the filter's memory are zeroed.
+        ext_.W_g = ext_.filt.W_f();
+        ext_.y_g = ext_.y_f;
+        const double hold = 5.0 / cfg_.prediction_bandwidth;
+        for (int i = 0; i < n; ++i)
+          if (ext_.moving[i] * cfg_.dt < hold) {
+            ext_.W_g.row(i).setZero();
+            ext_.y_g[i] = 0.0;
+          }
+        info = ext_.law.update(x, ext_.W, o.Z_q, ext_.W_g, ext_.y_g, cfg_.dt, freeze);
+      } else {
+        info = ext_.law.update(x, ext_.W, o.Z_q, ext_.filt.W_f(), ext_.y_f, cfg_.dt, freeze);
+      }
       P_next_ = x.head(np_);
       d_next_ = x.tail(3 * n);
       return info.projected;

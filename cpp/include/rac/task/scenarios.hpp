@@ -227,16 +227,22 @@ inline Ur5PoseScenario ur5_pose_scenario() {
 /// (Unknown::all_links, P = 70) by tracking plus the filtered-torque prediction error
 /// (rac/adaptation/composite.hpp on ChainModel's torque_model, rac/chain/
 /// momentum_regressor.hpp), with a constant torque, viscous and Coulomb term per joint,
-/// on panda_payload's circle with a null-space multi-sine (1 rad per joint at 1.3 ..
-/// 5.3 rad/s: J (I - J^+ J) = 0 keeps it out of the task; every joint stays inside its
-/// limits, tested), no payload, no parameter box, 60 s. The prior, from the nominal model only (URDF x 0.8): each link parameter within
+/// on panda_payload's circle with a null-space multi-sine (J (I - J^+ J) = 0 keeps it out
+/// of the task), no payload, no parameter box, 60 s. What a real Panda can run: joint i's
+/// amplitude a_i = min(0.6 d_i, 0.5 v_i / w_i), d_i the start's distance to the nearer
+/// position limit, v_i the URDF velocity limit, w_i = 0.91 .. 3.71 rad/s; every joint
+/// stays inside its position and velocity limits (tested: |qd_i| <= 0.74 v_i).
+/// The prior, from the nominal model only (URDF x 0.8): each link parameter within
 /// range_i of its nominal value, range = 0.5 |theta_k,i| plus 0.05 m_k,i for a first
 /// moment and 0.0025 m_k,i for an inertia entry (the nominal says 0 for many of them);
 /// Gamma_i = gamma range_i^2 with gamma = 0.02 1/s (the two-link `tuned` rule: each
 /// parameter crosses its range at the same normalised rate), joint terms gamma x 1;
-/// kappa = 1000, filter 20 rad/s, bounded-gain forgetting 0.2 1/s, k_0 = 1e3. What it
+/// kappa = 1000, filter 20 rad/s, bounded-gain forgetting 0.5 1/s (the two-link
+/// `identify`'s), k_0 = 1e3; the prediction rows gated at 3 v_c = 0.15 rad/s
+/// (rac/task/controller.hpp: the Coulomb column's shape is a guess near reversals; the
+/// plant's friction is tanh(qd / 0.02), the controller's tanh(qd / 0.05)). What it
 /// identifies: the base parameters (rac/chain/base_parameters.hpp) of theta_k + P_hat
-/// against the truth's, tests/cpp/test_chain_dynamic_loops.cpp and docs/sensors.md.
+/// against the truth's, tests/cpp/test_chain_dynamic_loops.cpp and docs/adaptation.md.
 inline PandaPayloadScenario panda_identify_scenario() {
   PandaPayloadScenario sc = panda_payload_scenario();
   sc.name = "panda_identify";
@@ -263,12 +269,16 @@ inline PandaPayloadScenario panda_identify_scenario() {
   c.prediction_bandwidth = 20.0;
   c.prediction_gain = 1000.0;
   c.gain_update = adaptation::GainUpdate::bounded_forgetting;
-  c.forgetting = 0.2;
+  c.forgetting = 0.5;
   c.gain_bound = 1e3;
   c.Gamma_joint.setConstant(gamma);
   c.joint_max.setConstant(10.0);
-  c.posture_amplitude.setConstant(1.0);
-  c.posture_omega << 1.3, 1.7, 2.3, 2.9, 3.7, 4.3, 5.3;
+  c.prediction_gate_velocity = 3.0 * c.coulomb_velocity;
+  c.posture_omega << 0.91, 1.19, 1.61, 2.03, 2.59, 3.01, 3.71;
+  for (int i = 0; i < 7; ++i) {
+    const double d = std::min(sc.q0[i] - nom.lower()[i], nom.upper()[i] - sc.q0[i]);
+    c.posture_amplitude[i] = std::min(0.6 * d, 0.5 * nom.velocity_limit()[i] / c.posture_omega[i]);
+  }
   return sc;
 }
 

@@ -66,6 +66,7 @@ inline TwoLinkTaskController::Config two_link_task_config(const ControllerConfig
   t.Gamma_joint = c.Gamma_joint;
   t.joint_max = c.joint_max;
   t.coulomb_velocity = c.coulomb_velocity;
+  t.prediction_gate_velocity = c.prediction_gate_velocity;
   return t;
 }
 
