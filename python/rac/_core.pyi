@@ -1092,6 +1092,14 @@ class ControllerConfig:
     def prediction_gain(self, arg1: float) -> None:
         ...
     @property
+    def prediction_gate_velocity(self) -> float:
+        """
+        composite: joint i's prediction row only while |qd_i| >= it over the filter's memory [rad/s]; 0 = off
+        """
+    @prediction_gate_velocity.setter
+    def prediction_gate_velocity(self, arg1: float) -> None:
+        ...
+    @property
     def prediction_normalisation(self) -> float:
         """
         composite: nu of m^2 = 1 + nu |W_f|^2

@@ -22,7 +22,9 @@ def _plt():
 
 
 def save_task_figures(r, outdir) -> List[Path]:
-    """Write ``<name>_path.png``, ``_errors.png``, ``_torques.png``, ``_payload.png``; return the paths."""
+    """Write ``<name>_path.png``, ``_errors.png``, ``_torques.png`` and ``_payload.png`` (or, when
+    every link's parameters are the unknown, ``_parameters.png``: :func:`base_parameter_figure`);
+    return the paths."""
     plt = _plt()
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
@@ -57,6 +59,13 @@ def save_task_figures(r, outdir) -> List[Path]:
     fig.savefig(files[-1], dpi=110, bbox_inches="tight")
     plt.close(fig)
 
+    if getattr(r, "meta", {}).get("unknown") == "all_links" and isinstance(r.meta.get("scenario"), dict):
+        fig = base_parameter_figure(r)
+        files.append(out / f"{r.name}_parameters.png")
+        fig.savefig(files[-1], dpi=110, bbox_inches="tight")
+        plt.close(fig)
+        return files
+
     fig, axs = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
     identified = len(getattr(r, "payload_id", ())) == len(t)
     if identified:
@@ -83,6 +92,47 @@ def save_task_figures(r, outdir) -> List[Path]:
     fig.savefig(files[-1], dpi=110, bbox_inches="tight")
     plt.close(fig)
     return files
+
+
+def base_parameter_errors(r, every: int = 1):
+    """(t, relative error) of the base parameters (rac.Arm.base_parameters) of the nominal
+    model plus P_hat against the true arm's, for a run whose unknown is every link's
+    parameters: error[k, i] = |b_hat_i(t_k) - b_i| / |b_i|, t every ``every``-th sample."""
+    from .arm_scenario import ArmScenario
+
+    sc = ArmScenario.from_dict(r.meta["scenario"])
+    arm = sc.arm
+    scale = np.repeat(np.broadcast_to(np.asarray(sc.nominal_scale, dtype=float), (arm.dof,)), 10)
+    nominal = arm.parameters() * scale
+    bp = arm.base_parameters()
+    truth = bp.to_base(arm.parameters())
+    ks = np.arange(0, len(r.t), max(1, int(every)))
+    if ks[-1] != len(r.t) - 1:
+        ks = np.append(ks, len(r.t) - 1)
+    est = np.array([bp.to_base(nominal + r.P_hat[k]) for k in ks])
+    return r.t[ks], np.abs(est - truth) / np.abs(truth)
+
+
+def base_parameter_figure(r):
+    """Each base parameter's relative error over the run (log scale) with the 10 % line;
+    the title counts those within 10 % at the end. Returns the matplotlib figure."""
+    plt = _plt()
+    t, err = base_parameter_errors(r, every=max(1, len(r.t) // 600))
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    final = err[-1]
+    worst = np.argsort(final)[-3:]
+    for i in range(err.shape[1]):
+        if i not in worst:
+            ax.semilogy(t, np.maximum(err[:, i], 1e-6), color="0.6", lw=0.6)
+    for j, i in enumerate(worst):
+        ax.semilogy(t, np.maximum(err[:, i], 1e-6), color=f"C{j}", lw=1.2, label=f"base {i} ({100 * final[i]:.1f} % at the end)")
+    ax.axhline(0.1, color="r", ls=":", lw=1, label="10 %")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("|b_hat - b| / |b|")
+    ax.legend(fontsize=7, loc="upper right")
+    ax.set_title(f"{r.name}: {int(np.sum(final <= 0.1))} of {len(final)} base parameters within 10 % at "
+                 f"{t[-1]:g} s")
+    return fig
 
 
 def error_figure(r):

@@ -75,6 +75,13 @@ def _ur5_pose():
                                  Payload(mass=1.5, com=(0.0, 0.0, 0.04), time=0.0, size=(0.06, 0.06, 0.08)))
 
 
+def _panda_identify():
+    from .arm import Arm
+    from .arm_scenario import ArmScenario
+
+    return ArmScenario.from_spec(_core.chain_scenario("panda_identify"), Arm.panda())
+
+
 #: name -> (factory, one-line description)
 SCENARIOS: dict[str, tuple[Callable[[], object], str]] = {
     "paper": (_core.paper_scenario,
@@ -91,6 +98,9 @@ SCENARIOS: dict[str, tuple[Callable[[], object], str]] = {
                       "Panda, 3-D circle r 0.15 m in a tilted plane, 20 % nominal error, friction, 2 kg payload "
                       "(CoM 5 cm) attached unannounced at 4 s; payload adapted, load identifier"),
     "ur5_pose": (_ur5_pose, "UR5, 6-D pose: 0.1 m circle plus +-15 deg oscillation, unknown 1.5 kg tool; payload adapted"),
+    "panda_identify": (_panda_identify,
+                       "Panda, all 70 link parameters unknown, composite law, null-space multi-sine within the "
+                       "joint limits, box off, 60 s: what the law identifies (docs/adaptation.md)"),
 }
 
 #: The scenarios on the paper's two-link arm (the rest run on N-joint arms, rac.arm_scenario).
@@ -110,6 +120,7 @@ SCENARIO_LABELS: dict[str, str] = {
     "tuned_lissajous": "tuned, figure-eight path",
     "panda_payload": "Panda, 2 kg payload at 4 s",
     "ur5_pose": "UR5, pose task, 1.5 kg tool",
+    "panda_identify": "Panda, every link unknown, composite law",
 }
 
 
@@ -119,13 +130,13 @@ def scenario_names() -> list[str]:
 
 
 def is_arm_scenario_name(name) -> bool:
-    """True for a shipped scenario on an N-joint arm (panda_payload, ur5_pose)."""
+    """True for a shipped scenario on an N-joint arm (panda_payload, ur5_pose, panda_identify)."""
     return isinstance(name, str) and name in SCENARIOS and name not in TWO_LINK_SCENARIOS
 
 
 def scenario(name: str):
     """A fresh copy of the named scenario (edit it freely): a ``rac.Scenario`` (the paper's
-    two-link arm, or an N-joint arm for panda_payload and ur5_pose)."""
+    two-link arm, or an N-joint arm for panda_payload, ur5_pose and panda_identify)."""
     if not isinstance(name, str):
         raise TypeError(f"scenario name must be a str (got {type(name).__name__}); see rac.scenario_names()")
     try:

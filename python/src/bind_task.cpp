@@ -319,7 +319,8 @@ void bind_loop(py::module_& m) {
 py::dict shipped_scenario(const std::string& name) {
   if (name == "panda_payload") return racpy::scenario_to_dict(panda_payload_scenario());
   if (name == "ur5_pose") return racpy::scenario_to_dict(ur5_pose_scenario());
-  throw py::value_error("chain scenario must be one of panda_payload, ur5_pose (got '" + name + "')");
+  if (name == "panda_identify") return racpy::scenario_to_dict(panda_identify_scenario());
+  throw py::value_error("chain scenario must be one of panda_payload, ur5_pose, panda_identify (got '" + name + "')");
 }
 
 /// IK start and path walk for a description of any compiled joint count (configuration time).
@@ -365,7 +366,7 @@ void bind_task(py::module_& m) {
   m.def("scenario_plant", [](const py::dict& spec) { return dispatch<PlantOp>(spec); }, py::arg("scenario"),
         "The true arm of a chain scenario as a ChainPlant (friction, payload events, substeps, initial state: "
         "what its closed loop integrates).");
-  m.def("task_scenario_names", []() { return std::vector<std::string>{"panda_payload", "ur5_pose"}; },
+  m.def("task_scenario_names", []() { return std::vector<std::string>{"panda_payload", "ur5_pose", "panda_identify"}; },
         "Names of the shipped task-space scenarios on chains (rac/task/scenarios.hpp, rac.scenarios registers them).");
   m.def("chain_scenario", &shipped_scenario, py::arg("name"),
         "A shipped chain scenario (rac/task/scenarios.hpp) as the dict rac.Scenario reads.");

@@ -461,7 +461,9 @@ PYBIND11_MODULE(_core, m) {
       .def_property("leakage", RAC_FIELD(ControllerConfig, leakage), "none, sigma or e_modification")
       .def_property("leakage_gain", RAC_FIELD(ControllerConfig, leakage_gain), "sigma of the leakage")
       .def_property("coulomb_velocity", RAC_FIELD(ControllerConfig, coulomb_velocity),
-                    "joint Coulomb column tanh(qd / coulomb_velocity) [rad/s]");
+                    "joint Coulomb column tanh(qd / coulomb_velocity) [rad/s]")
+      .def_property("prediction_gate_velocity", RAC_FIELD(ControllerConfig, prediction_gate_velocity),
+                    "composite: joint i's prediction row only while |qd_i| >= it over the filter's memory [rad/s]; 0 = off");
   RAC_VEC_PROP(cc, ControllerConfig, 6, Gamma_joint,
                "gains of the joint terms [b1, b2, Fv1, Fv2, Fc1, Fc2] (0 = not estimated)");
   RAC_VEC_PROP(cc, ControllerConfig, 6, joint_max, "projection bounds of the joint terms (|b| <= max, 0 <= F <= max)");

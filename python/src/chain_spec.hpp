@@ -169,6 +169,7 @@ py::dict controller_to_dict(const Config& c) {
   d["Gamma_joint"] = out(c.Gamma_joint);
   d["joint_max"] = out(c.joint_max);
   d["coulomb_velocity"] = c.coulomb_velocity;
+  d["prediction_gate_velocity"] = c.prediction_gate_velocity;
   return d;
 }
 
@@ -224,6 +225,7 @@ void controller_from_dict(const py::dict& d, Config& c, int n, int P, int M, con
   read_into(d, "Gamma_joint", c.Gamma_joint, 3 * n, w);
   read_into(d, "joint_max", c.joint_max, 3 * n, w);
   c.coulomb_velocity = get_real(d, "coulomb_velocity", c.coulomb_velocity, w);
+  c.prediction_gate_velocity = get_real(d, "prediction_gate_velocity", c.prediction_gate_velocity, w);
 }
 
 inline py::dict path_to_dict(const rac::TaskPath& p) {

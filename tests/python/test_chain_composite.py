@@ -26,24 +26,26 @@ def test_momentum_regressors_of_an_arm(arm):
 
 
 def _composite_panda(duration):
-    """panda_payload with every link's parameters unknown and the composite law: the
-    C++ factory rac::panda_identify_scenario's settings, written as scenario data."""
-    sc = rac.scenario("panda_payload")
-    sc.payload, sc.identify, sc.unknown, sc.duration = None, False, "all_links", duration
-    th = sc.arm.parameters() * sc.nominal_scale  # the nominal model's, all the user knows
-    rng = np.empty(70)
-    for i in range(7):
-        m = th[10 * i]
-        rng[10 * i] = 0.5 * m
-        rng[10 * i + 1:10 * i + 4] = 0.5 * np.abs(th[10 * i + 1:10 * i + 4]) + 0.05 * m
-        rng[10 * i + 4:10 * i + 10] = 0.5 * np.abs(th[10 * i + 4:10 * i + 10]) + 0.0025 * m
-    sc.controller.update(
-        Gamma=np.diag(0.02 * rng**2), P_hat0=np.zeros(70), P_min=np.full(70, -1e3), P_max=np.full(70, 1e3),
-        projection=False, estimator="composite", prediction_bandwidth=20.0, prediction_gain=1000.0,
-        gain_update="bounded_forgetting", forgetting=0.2, gain_bound=1e3, Gamma_joint=np.full(21, 0.02),
-        joint_max=np.full(21, 10.0), posture_amplitude=np.full(7, 1.0),
-        posture_omega=np.array([1.3, 1.7, 2.3, 2.9, 3.7, 4.3, 5.3]))
-    return sc, th
+    """rac.scenario("panda_identify") (the C++ factory rac::panda_identify_scenario as
+    data): every link's parameters unknown, the composite law; and the nominal model's
+    parameters, all the user knows."""
+    sc = rac.scenario("panda_identify")
+    sc.duration = duration
+    return sc, sc.arm.parameters() * sc.nominal_scale
+
+
+def test_panda_identify_is_a_run_a_panda_can_make():
+    sc, _ = _composite_panda(60.0)
+    c = sc.controller
+    assert sc.unknown == "all_links" and sc.payload is None and not c["projection"]
+    assert c["estimator"] == "composite" and c["prediction_gate_velocity"] == pytest.approx(3 * c["coulomb_velocity"])
+    # the multi-sine's reference speed a_i w_i is half the velocity limit at most, its
+    # amplitude 0.6 of the start's distance to the nearer position limit
+    lo, hi, vmax = sc.arm.lower, sc.arm.upper, sc.arm.velocity_limit
+    a, w = np.asarray(c["posture_amplitude"]), np.asarray(c["posture_omega"])
+    assert np.all(a * w <= 0.5 * vmax * (1 + 1e-12))
+    q0 = np.asarray(sc.q0)
+    assert np.all(a <= 0.6 * np.minimum(q0 - lo, hi - q0) * (1 + 1e-12))
 
 
 def test_composite_law_on_a_chain_from_python(tmp_path):
@@ -105,3 +107,24 @@ def test_composite_fields_are_checked_by_name():
     sc.controller["Gamma_joint"] = np.full(20, 0.02)
     with pytest.raises(ValueError, match="Gamma_joint"):
         sc.validate()
+    sc.controller["Gamma_joint"] = np.full(21, 0.02)
+    sc.controller["prediction_gate_velocity"] = -0.1
+    with pytest.raises(ValueError, match="prediction_gate_velocity"):
+        sc.validate()
+    with pytest.raises(ValueError, match="prediction_gate_velocity"):
+        rac.ControllerConfig(prediction_gate_velocity=float("nan"))
+
+
+def test_panda_identify_figure_counts_the_base_parameters(tmp_path):
+    from rac import plots_task
+
+    sc, th = _composite_panda(1.0)
+    r = rac.simulate(sc)
+    files = [f.name for f in plots_task.save_task_figures(r, tmp_path)]
+    assert "panda_identify_parameters.png" in files and "panda_identify_payload.png" not in files
+    t, err = plots_task.base_parameter_errors(r)
+    bp = sc.arm.base_parameters()
+    truth = bp.to_base(sc.arm.parameters())
+    assert err.shape == (len(r.t), len(truth)) and t[-1] == r.t[-1]
+    np.testing.assert_allclose(err[-1], np.abs(bp.to_base(th + r.P_hat[-1]) - truth) / np.abs(truth), rtol=1e-12)
+    np.testing.assert_allclose(err[0], np.abs(bp.to_base(th) - truth) / np.abs(truth), rtol=1e-12)
