@@ -387,19 +387,27 @@ class ArmScenario:
 
     # ---- what the C++ loop reads ---------------------------------------------------------
 
-    def _nominal(self):
-        """(nominal_scale for C++, nominal_arm description or None)."""
+    def _nominal_scales(self) -> np.ndarray:
+        """nominal_scale per link, checked (ValueError naming it)."""
         s = self.nominal_scale
         lo, hi = NOMINAL_SCALE_RANGE
         if np.ndim(s) == 0:
-            return _real(s, "nominal_scale", lo, hi), None
+            return np.full(self.arm.dof, _real(s, "nominal_scale", lo, hi))
         sv = _vec(s, self.arm.dof, "nominal_scale")
         if not (sv.min() >= lo and sv.max() <= hi):
             raise ValueError(f"nominal_scale must be in [{lo:g}, {hi:g}] per link (got {sv.tolist()})")
-        theta = self.arm.parameters().copy()
-        for i in range(self.arm.dof):
-            theta[10 * i:10 * i + 10] = sv[i] * theta[10 * i:10 * i + 10]
-        return 1.0, self.arm.chain.with_parameters(theta).description()
+        return sv
+
+    def nominal_parameters(self) -> np.ndarray:
+        """The controller's nominal model, theta_k (10 per link): each link's 10 true
+        parameters times its nominal_scale (what the C++ loop's nominal model is)."""
+        return self.arm.parameters() * np.repeat(self._nominal_scales(), 10)
+
+    def _nominal(self):
+        """(nominal_scale for C++, nominal_arm description or None)."""
+        if np.ndim(self.nominal_scale) == 0:
+            return float(self._nominal_scales()[0]), None
+        return 1.0, self.arm.chain.with_parameters(self.nominal_parameters()).description()
 
     def to_spec(self) -> dict:
         """The dict the C++ loop reads (python/src/chain_spec.hpp); ValueError / TypeError

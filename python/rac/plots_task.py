@@ -102,8 +102,7 @@ def base_parameter_errors(r, every: int = 1):
 
     sc = ArmScenario.from_dict(r.meta["scenario"])
     arm = sc.arm
-    scale = np.repeat(np.broadcast_to(np.asarray(sc.nominal_scale, dtype=float), (arm.dof,)), 10)
-    nominal = arm.parameters() * scale
+    nominal = sc.nominal_parameters()
     bp = arm.base_parameters()
     truth = bp.to_base(arm.parameters())
     ks = np.arange(0, len(r.t), max(1, int(every)))

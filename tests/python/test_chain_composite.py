@@ -31,7 +31,7 @@ def _composite_panda(duration):
     parameters, all the user knows."""
     sc = rac.scenario("panda_identify")
     sc.duration = duration
-    return sc, sc.arm.parameters() * sc.nominal_scale
+    return sc, sc.nominal_parameters()
 
 
 def test_panda_identify_is_a_run_a_panda_can_make():
@@ -128,3 +128,20 @@ def test_panda_identify_figure_counts_the_base_parameters(tmp_path):
     assert err.shape == (len(r.t), len(truth)) and t[-1] == r.t[-1]
     np.testing.assert_allclose(err[-1], np.abs(bp.to_base(th + r.P_hat[-1]) - truth) / np.abs(truth), rtol=1e-12)
     np.testing.assert_allclose(err[0], np.abs(bp.to_base(th) - truth) / np.abs(truth), rtol=1e-12)
+
+
+def test_nominal_parameters_are_the_loops_nominal_model():
+    sc = rac.scenario("panda_payload")
+    th = sc.arm.parameters()
+    assert np.array_equal(sc.nominal_parameters(), th * 0.8)
+    scales = np.linspace(0.7, 1.3, 7)
+    sc.nominal_scale = scales
+    # per link: the nominal arm the C++ loop reads carries the same parameters, bitwise
+    spec = sc.to_spec()
+    assert spec["nominal_scale"] == 1.0
+    expected = th * np.repeat(scales, 10)
+    assert np.array_equal(sc.nominal_parameters(), expected)
+    assert np.array_equal(np.asarray(rac._core.serial_chain(spec["nominal_arm"]).parameters()), expected)
+    sc.nominal_scale = np.full(6, 0.8)
+    with pytest.raises(ValueError, match="nominal_scale"):
+        sc.nominal_parameters()
