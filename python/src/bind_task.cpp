@@ -18,6 +18,7 @@
 #include "rac/task/scenarios.hpp"
 #include "support.hpp"
 #include "task_log.hpp"
+#include "task_study.hpp"
 
 namespace py = pybind11;
 using namespace rac;
@@ -397,4 +398,5 @@ void bind_task(py::module_& m) {
         return dispatch<LoopOp>(scenario.cast<py::dict>());
       }, py::arg("scenario"),
       "The controller, load identifier and reference of a chain scenario (a name or a dict), stepped from Python.");
+  racpy::bind_task_study(m);
 }

@@ -17,7 +17,7 @@
 #include <string>
 #include <thread>
 
-#include "rac/study.hpp"
+#include "rac/batch.hpp"
 #include "values.hpp"
 
 namespace racpy {

@@ -69,7 +69,7 @@ struct Scenario {
   double duration = 10.0;            ///< [s]
   int log_every = 1;                 ///< keep every n-th sample (decimation for long runs)
   double max_joint_speed = 100.0;    ///< |qd| beyond this counts as divergence [rad/s]
-  double max_log_bytes = 4294967296.0;  ///< memory budget of the run's log [bytes] (4 GiB); validate() refuses more
+  double max_log_bytes = kDefaultMaxLogBytes;  ///< memory budget of the run's log [bytes] (4 GiB); validate() refuses more
 
   /// Controller periods of the run (a validated scenario).
   std::size_t steps() const noexcept {

@@ -8,6 +8,10 @@
 
 namespace rac {
 
+/// Default memory budget of one closed-loop run's log [bytes] (4 GiB): Scenario::max_log_bytes
+/// and the chain study's runs.
+constexpr double kDefaultMaxLogBytes = 4294967296.0;
+
 using Vec2 = Eigen::Matrix<double, 2, 1>;
 using Mat2 = Eigen::Matrix<double, 2, 2>;
 using Vec5 = Eigen::Matrix<double, 5, 1>;
