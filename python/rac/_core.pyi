@@ -2271,7 +2271,7 @@ def study_run_metrics(scenarios: typing.Any, threads: int = 2, threshold_mm: flo
     """
 def study_task_run_metrics(specs: typing.Any, threads: int = 2, t_from_s: typing.Any = 1.0, recovery_window_s: typing.Any = 0.5, bound_mm: typing.Any = 1.0, bound_deg: typing.Any = 0.1, chattering_max: typing.Any = 0.05, progress: typing.Any | None = None) -> dict:
     """
-    Run task-scenario specs (dicts of TaskStudySpec fields: scenario, law, conditions) on a std::thread pool (GIL released) keeping only the claim's metrics (python/src/bind_study.cpp: TaskStudySpec, task_run_metrics); returns a dict of numpy columns.
+    Run task-scenario specs (dicts of TaskStudySpec fields: scenario, law, conditions) on a std::thread pool (GIL released) keeping only the claim's metrics (python/src/task_study.hpp: TaskStudySpec, task_run_metrics); returns a dict of numpy columns.
     """
 def study_task_simulate(specs: typing.Any, threads: int = 2, t_from_s: typing.Any = 1.0, recovery_window_s: typing.Any = 0.5, bound_mm: typing.Any = 1.0, bound_deg: typing.Any = 0.1, chattering_max: typing.Any = 0.05, progress: typing.Any | None = None) -> list:
     """

@@ -482,7 +482,7 @@ inline void bind_task_study(py::module_& m) {
       py::arg("bound_mm") = 1.0, py::arg("bound_deg") = 0.1, py::arg("chattering_max") = 0.05,
       py::arg("progress") = py::none(),
       "Run task-scenario specs (dicts of TaskStudySpec fields: scenario, law, conditions) on a std::thread pool "
-      "(GIL released) keeping only the claim's metrics (python/src/bind_study.cpp: TaskStudySpec, task_run_metrics); returns a dict of numpy columns.");
+      "(GIL released) keeping only the claim's metrics (python/src/task_study.hpp: TaskStudySpec, task_run_metrics); returns a dict of numpy columns.");
 
   m.def(
       "study_task_simulate",

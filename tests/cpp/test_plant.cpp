@@ -8,7 +8,11 @@
 #include <random>
 
 #include "check.hpp"
-#include "rac/rac.hpp"
+#include "rac/arm_parameters.hpp"
+#include "rac/dynamics.hpp"
+#include "rac/kinematics.hpp"
+#include "rac/path.hpp"
+#include "rac/plant.hpp"
 
 using namespace rac;
 

@@ -9,7 +9,8 @@
 #include "check.hpp"
 #include "rac/chain/chain.hpp"
 #include "rac/chain/urdf_loader.hpp"
-#include "rac/rac.hpp"
+#include "rac/arm_parameters.hpp"
+#include "rac/dynamics.hpp"
 
 namespace {
 

@@ -63,7 +63,7 @@ def _refuse_config(p, a) -> None:
     """--config: the study cannot start from a scenario file (one line naming the option, exit 2).
 
     Its runs are plain-dict specs naming a shipped base: on an N-joint arm the C++
-    ``TaskStudySpec`` (python/src/bind_study.cpp) builds ``panda_payload`` or ``ur5_pose``
+    ``TaskStudySpec`` (python/src/task_study.hpp) builds ``panda_payload`` or ``ur5_pose``
     and nothing else, so a URDF arm cannot be studied without a C++ change; a two-link
     file has no name ``law_scenario`` can rebuild on a worker."""
     if not getattr(a, "config", None):
