@@ -32,7 +32,10 @@
 
 #include "check.hpp"
 #include "fuzz_rng.hpp"
-#include "rac/rac.hpp"
+#include "rac/controller.hpp"
+#include "rac/dynamics.hpp"
+#include "rac/kinematics.hpp"
+#include "rac/path.hpp"
 #include "rac/task/chain_model.hpp"
 #include "rac/task/controller.hpp"
 #include "rac/task/pose.hpp"

@@ -12,7 +12,11 @@
 #include <Eigen/LU>  // determinant(), inverse() of the 2x2 references
 
 #include "check.hpp"
-#include "rac/rac.hpp"
+#include "rac/arm_parameters.hpp"
+#include "rac/dynamics.hpp"
+#include "rac/kinematics.hpp"
+#include "rac/regressor.hpp"
+#include "rac/unstructured.hpp"
 
 using namespace rac;
 
@@ -278,15 +282,6 @@ void test_all_finite(Rng& rng) {
   CHECK(cases > 500);
 }
 
-void test_initial_state() {
-  const Scenario sc = paper_scenario();
-  const Vec2 X0 = forward_kinematics(1.0, 1.0, sc.initial.q);
-  const Vec2 e0 = sc.path(0.0).Xd - X0;
-  CHECK_NEAR(e0[0], 0.045, 1e-12);
-  CHECK_NEAR(e0[1], 0.026, 1e-12);
-  CHECK(sc.initial.q[1] > 0.0);
-  CHECK(sc.initial.qd == Vec2::Zero());
-}
 
 }  // namespace
 
@@ -301,6 +296,5 @@ int main() {
   test_inverse_kinematics(rng);
   test_trig_shift(rng);
   test_all_finite(rng);
-  test_initial_state();
   return rac_test::finish("test_model");
 }

@@ -258,9 +258,22 @@ void test_sensor_pieces() {
   CHECK_THROWS_WITH(js.validate("S"), "S.q_noise_std");
 }
 
+/// The paper scenario starts 0.045 m, 0.026 m off the path, elbow up, at rest (moved here
+/// from test_model.cpp, which no longer includes the closed loop).
+void test_initial_state() {
+  const Scenario sc = paper_scenario();
+  const Vec2 X0 = forward_kinematics(1.0, 1.0, sc.initial.q);
+  const Vec2 e0 = sc.path(0.0).Xd - X0;
+  CHECK_NEAR(e0[0], 0.045, 1e-12);
+  CHECK_NEAR(e0[1], 0.026, 1e-12);
+  CHECK(sc.initial.q[1] > 0.0);
+  CHECK(sc.initial.qd == Vec2::Zero());
+}
+
 }  // namespace
 
 int main() {
+  test_initial_state();
   test_determinism();
   test_paper();
   test_paper_literal();
