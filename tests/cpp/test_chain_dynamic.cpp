@@ -18,7 +18,12 @@
 #include "check.hpp"
 #include "test_chain_fixtures.hpp"
 
-#include "rac/task/scenarios.hpp"
+#include "rac/task/chain_simulation.hpp"
+#include "rac/task/pose.hpp"
+#include "rac/task/position3.hpp"
+#include "rac/task/inverse_kinematics.hpp"
+#include "rac/task/robots/panda.hpp"
+#include "rac/task/robots/ur5.hpp"
 
 #if !defined(__GLIBC__)
 #error "test_chain_dynamic interposes glibc's allocator; build it on glibc"
