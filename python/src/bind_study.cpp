@@ -31,19 +31,6 @@ namespace py = pybind11;
 
 using namespace rac;
 
-namespace {
-
-
-template <typename T>
-py::array column(const std::vector<RunMetrics>& r, T (*get)(const RunMetrics&)) {
-  py::array_t<T> a(static_cast<py::ssize_t>(r.size()));
-  T* p = a.mutable_data();
-  for (std::size_t i = 0; i < r.size(); ++i) p[i] = get(r[i]);
-  return a;
-}
-
-}  // namespace
-
 void bind_study(py::module_& m) {
   py::enum_<XFilterKind>(m, "XFilterKind", "Filter stage on the measured X (rac/filters.hpp).")
       .value("none", XFilterKind::none)
@@ -105,21 +92,21 @@ void bind_study(py::module_& m) {
                          std::atomic<std::size_t>& done) { run_metrics_batch(scs, o, threads, out, &done, &stop); },
                      n, progress, "study_run_metrics:");
         py::dict d;
-        d["success"] = column<bool>(out, [](const RunMetrics& r) { return r.success; });
-        d["settle_time_s"] = column<double>(out, [](const RunMetrics& r) { return r.settle_time_s; });
-        d["max_error_x_mm"] = column<double>(out, [](const RunMetrics& r) { return r.max_error_mm[0]; });
-        d["max_error_y_mm"] = column<double>(out, [](const RunMetrics& r) { return r.max_error_mm[1]; });
-        d["rms_error_x_mm"] = column<double>(out, [](const RunMetrics& r) { return r.rms_error_mm[0]; });
-        d["rms_error_y_mm"] = column<double>(out, [](const RunMetrics& r) { return r.rms_error_mm[1]; });
-        d["peak_tau_1_Nm"] = column<double>(out, [](const RunMetrics& r) { return r.peak_tau_Nm[0]; });
-        d["peak_tau_2_Nm"] = column<double>(out, [](const RunMetrics& r) { return r.peak_tau_Nm[1]; });
-        d["chattering_1_Nm"] = column<double>(out, [](const RunMetrics& r) { return r.chattering_Nm[0]; });
-        d["chattering_2_Nm"] = column<double>(out, [](const RunMetrics& r) { return r.chattering_Nm[1]; });
-        d["diverged"] = column<bool>(out, [](const RunMetrics& r) { return r.diverged; });
-        d["divergence_time_s"] = column<double>(out, [](const RunMetrics& r) { return r.divergence_time_s; });
-        d["fault_samples"] = column<std::int64_t>(out, [](const RunMetrics& r) { return r.fault_samples; });
-        d["status_union"] = column<std::uint32_t>(out, [](const RunMetrics& r) { return r.status_union; });
-        d["duration_s"] = column<double>(out, [](const RunMetrics& r) { return r.duration_s; });
+        d["success"] = racpy::column<bool>(out, [](const RunMetrics& r) { return r.success; });
+        d["settle_time_s"] = racpy::column<double>(out, [](const RunMetrics& r) { return r.settle_time_s; });
+        d["max_error_x_mm"] = racpy::column<double>(out, [](const RunMetrics& r) { return r.max_error_mm[0]; });
+        d["max_error_y_mm"] = racpy::column<double>(out, [](const RunMetrics& r) { return r.max_error_mm[1]; });
+        d["rms_error_x_mm"] = racpy::column<double>(out, [](const RunMetrics& r) { return r.rms_error_mm[0]; });
+        d["rms_error_y_mm"] = racpy::column<double>(out, [](const RunMetrics& r) { return r.rms_error_mm[1]; });
+        d["peak_tau_1_Nm"] = racpy::column<double>(out, [](const RunMetrics& r) { return r.peak_tau_Nm[0]; });
+        d["peak_tau_2_Nm"] = racpy::column<double>(out, [](const RunMetrics& r) { return r.peak_tau_Nm[1]; });
+        d["chattering_1_Nm"] = racpy::column<double>(out, [](const RunMetrics& r) { return r.chattering_Nm[0]; });
+        d["chattering_2_Nm"] = racpy::column<double>(out, [](const RunMetrics& r) { return r.chattering_Nm[1]; });
+        d["diverged"] = racpy::column<bool>(out, [](const RunMetrics& r) { return r.diverged; });
+        d["divergence_time_s"] = racpy::column<double>(out, [](const RunMetrics& r) { return r.divergence_time_s; });
+        d["fault_samples"] = racpy::column<std::int64_t>(out, [](const RunMetrics& r) { return r.fault_samples; });
+        d["status_union"] = racpy::column<std::uint32_t>(out, [](const RunMetrics& r) { return r.status_union; });
+        d["duration_s"] = racpy::column<double>(out, [](const RunMetrics& r) { return r.duration_s; });
         return d;
       },
       py::arg("scenarios"), py::arg("threads") = 2, py::arg("threshold_mm") = 1.0, py::arg("after_s") = 1.0,

@@ -16,6 +16,7 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "rac/batch.hpp"
 #include "values.hpp"
@@ -114,6 +115,15 @@ std::vector<S> to_objects(const py::handle& seq, const std::string& name) {
   out.reserve(s.size());
   for (std::size_t i = 0; i < s.size(); ++i) out.push_back(to_object<S>(s[i], name + "[" + std::to_string(i) + "]"));
   return out;
+}
+
+/// A numpy column of get(row) for each row of a batch's results (T: the column's dtype).
+template <typename T, typename Row, typename Get>
+py::array column(const std::vector<Row>& rows, Get&& get) {
+  py::array_t<T> a(static_cast<py::ssize_t>(rows.size()));
+  T* p = a.mutable_data();
+  for (std::size_t i = 0; i < rows.size(); ++i) p[i] = get(rows[i]);
+  return a;
 }
 
 }  // namespace racpy

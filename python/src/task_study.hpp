@@ -316,14 +316,6 @@ namespace racpy {
 namespace task_study_detail {
 using namespace rac;
 
-template <typename T>
-inline py::array task_column(const std::vector<TaskRunMetrics>& r, T (*get)(const TaskRunMetrics&)) {
-  py::array_t<T> a(static_cast<py::ssize_t>(r.size()));
-  T* p = a.mutable_data();
-  for (std::size_t i = 0; i < r.size(); ++i) p[i] = get(r[i]);
-  return a;
-}
-
 const char* const kSpecFields =
     "scenario, law, duration, model_scale, link_mass_scale, payload_mass, payload_scale, payload_time, "
     "friction_scale, effort_scale, torque_limit, x_noise_std, rate_hz, alpha, boundary_layer, seed";
@@ -455,27 +447,27 @@ inline void bind_task_study(py::module_& m) {
         }, specs.size(), progress, "study_task_run_metrics:");
         using R = TaskRunMetrics;
         py::dict d;
-        d["success"] = task_column<bool>(out, [](const R& r) { return r.success; });
-        d["tracking_met"] = task_column<bool>(out, [](const R& r) { return r.tracking_met; });
-        d["recovery_met"] = task_column<bool>(out, [](const R& r) { return r.recovery_met; });
-        d["torque_met"] = task_column<bool>(out, [](const R& r) { return r.torque_met; });
-        d["chattering_met"] = task_column<bool>(out, [](const R& r) { return r.chattering_met; });
-        d["max_e_mm"] = task_column<double>(out, [](const R& r) { return r.m.max_e_mm; });
-        d["rms_e_outside_mm"] = task_column<double>(out, [](const R& r) { return r.rms_e_outside_mm; });
-        d["rms_e_mm"] = task_column<double>(out, [](const R& r) { return r.m.rms_e_mm; });
-        d["max_e_deg"] = task_column<double>(out, [](const R& r) { return r.orientation ? r.m.max_e_deg : NAN; });
-        d["max_e_after_event_mm"] = task_column<double>(out, [](const R& r) { return r.m.max_e_after_event_mm; });
-        d["recovery_s"] = task_column<double>(out, [](const R& r) { return r.m.recovery_s; });
-        d["torque_ratio"] = task_column<double>(out, [](const R& r) { return r.m.torque_ratio; });
-        d["peak_tau_Nm"] = task_column<double>(out, [](const R& r) { return r.peak_tau_Nm; });
-        d["chattering_Nm"] = task_column<double>(out, [](const R& r) { return r.m.chattering; });
-        d["payload_mass_end_kg"] = task_column<double>(out, [](const R& r) { return r.payload_mass_end; });
-        d["event"] = task_column<bool>(out, [](const R& r) { return r.event; });
-        d["diverged"] = task_column<bool>(out, [](const R& r) { return r.diverged; });
-        d["divergence_time_s"] = task_column<double>(out, [](const R& r) { return r.divergence_time_s; });
-        d["fault_samples"] = task_column<std::int64_t>(out, [](const R& r) { return r.fault_samples; });
-        d["status_union"] = task_column<std::uint32_t>(out, [](const R& r) { return r.status_union; });
-        d["duration_s"] = task_column<double>(out, [](const R& r) { return r.duration_s; });
+        d["success"] = racpy::column<bool>(out, [](const R& r) { return r.success; });
+        d["tracking_met"] = racpy::column<bool>(out, [](const R& r) { return r.tracking_met; });
+        d["recovery_met"] = racpy::column<bool>(out, [](const R& r) { return r.recovery_met; });
+        d["torque_met"] = racpy::column<bool>(out, [](const R& r) { return r.torque_met; });
+        d["chattering_met"] = racpy::column<bool>(out, [](const R& r) { return r.chattering_met; });
+        d["max_e_mm"] = racpy::column<double>(out, [](const R& r) { return r.m.max_e_mm; });
+        d["rms_e_outside_mm"] = racpy::column<double>(out, [](const R& r) { return r.rms_e_outside_mm; });
+        d["rms_e_mm"] = racpy::column<double>(out, [](const R& r) { return r.m.rms_e_mm; });
+        d["max_e_deg"] = racpy::column<double>(out, [](const R& r) { return r.orientation ? r.m.max_e_deg : NAN; });
+        d["max_e_after_event_mm"] = racpy::column<double>(out, [](const R& r) { return r.m.max_e_after_event_mm; });
+        d["recovery_s"] = racpy::column<double>(out, [](const R& r) { return r.m.recovery_s; });
+        d["torque_ratio"] = racpy::column<double>(out, [](const R& r) { return r.m.torque_ratio; });
+        d["peak_tau_Nm"] = racpy::column<double>(out, [](const R& r) { return r.peak_tau_Nm; });
+        d["chattering_Nm"] = racpy::column<double>(out, [](const R& r) { return r.m.chattering; });
+        d["payload_mass_end_kg"] = racpy::column<double>(out, [](const R& r) { return r.payload_mass_end; });
+        d["event"] = racpy::column<bool>(out, [](const R& r) { return r.event; });
+        d["diverged"] = racpy::column<bool>(out, [](const R& r) { return r.diverged; });
+        d["divergence_time_s"] = racpy::column<double>(out, [](const R& r) { return r.divergence_time_s; });
+        d["fault_samples"] = racpy::column<std::int64_t>(out, [](const R& r) { return r.fault_samples; });
+        d["status_union"] = racpy::column<std::uint32_t>(out, [](const R& r) { return r.status_union; });
+        d["duration_s"] = racpy::column<double>(out, [](const R& r) { return r.duration_s; });
         return d;
       },
       py::arg("specs"), py::arg("threads") = 2, py::arg("t_from_s") = 1.0, py::arg("recovery_window_s") = 0.5,
