@@ -244,6 +244,26 @@ def test_missing_pandas_names_the_extra(monkeypatch):
         rac.simulate("tuned", duration=0.1).to_dataframe()
 
 
+@pytest.mark.parametrize("call", ["compare", "compare_task", "run_specs", "summarize"])
+def test_the_study_without_pandas_names_the_extra(monkeypatch, call):
+    """After ``pip install .`` alone (no study extra) every study entry point that returns a
+    DataFrame raises rac.MissingDependency naming the extra, not a bare ModuleNotFoundError."""
+    import sys
+
+    from rac import study
+
+    monkeypatch.setitem(sys.modules, "pandas", None)  # import pandas now raises ImportError
+    with pytest.raises(rac.MissingDependency, match=r"needs pandas.*pip install 'rac-control\[study\]'"):
+        if call == "compare":
+            study.compare(laws=["proposed"], conditions=["nominal"], duration=0.05, progress=False)
+        elif call == "compare_task":
+            study.compare(laws=["proposed"], conditions=["nominal"], base="ur5_pose", duration=0.05, progress=False)
+        elif call == "run_specs":
+            study.run_specs(study.make_specs(["proposed"], ["nominal"], runs=1, duration=0.05), progress=False)
+        else:
+            study.summarize(None)
+
+
 # ---- status flags and batched model functions -----------------------------------------------
 
 def test_status_is_an_intflag():

@@ -10,6 +10,7 @@ import numpy as np
 from .conditions import Condition
 from .laws import LAWS
 from .runs import build_scenario, is_task_base, make_specs, run_specs, task_spec
+from .._optional import require
 
 def compare(laws: Sequence[str] = LAWS, conditions: Sequence[str | Condition] = ("nominal",), base: str = "tuned",
             duration: float | None = None, threads: int = 2, progress: bool = True, seed: int = 0,
@@ -24,7 +25,7 @@ def compare(laws: Sequence[str] = LAWS, conditions: Sequence[str | Condition] = 
     :func:`run_specs` for task scenarios (the claim's figures); ``threshold_mm`` and
     ``after_s`` are the bound on |e_p| and the time errors count from.
     """
-    import pandas as pd
+    pd = require("pandas", "study", "rac.study.compare()")
     from ..run import simulate_many
 
     specs = make_specs(laws, conditions, runs=1, seed=seed, base=base, duration=duration)
@@ -48,7 +49,7 @@ def compare(laws: Sequence[str] = LAWS, conditions: Sequence[str | Condition] = 
 
 
 def _compare_task(specs, threads, progress, threshold_mm, after_s):
-    import pandas as pd
+    pd = require("pandas", "study", "rac.study.compare()")
     from .. import _core
     from ..task_scenarios import TaskResult
     from .runs import TASK_COLUMNS

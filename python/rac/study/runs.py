@@ -22,6 +22,7 @@ from .. import _core
 from ..task_scenarios import TASK_SCENARIOS
 from .conditions import Condition, condition
 from .laws import LAWS, law_scenario
+from .._optional import require
 
 def draw_parameters(seed: int, spread: float) -> dict:
     """Random plant draw for one Monte Carlo run (reproducible from ``seed``).
@@ -280,7 +281,7 @@ def _is_dask_client(ex) -> bool:
 
 
 def _frame(cols: dict):
-    import pandas as pd
+    pd = require("pandas", "study", "rac.study.run_specs()")
 
     df = pd.DataFrame(cols)
     if "rms_error_x_mm" not in df:  # a task scenario: the norms come from C++

@@ -8,11 +8,12 @@ import math
 import numpy as np
 
 from .laws import LAWS
+from .._optional import require
 
 def summarize(df):
     """One row per (condition, law): runs, success rate, error, torque, chattering
     (task scenarios: also the orientation error, recovery and torque / effort ratio)."""
-    import pandas as pd
+    pd = require("pandas", "study", "rac.study.summarize()")
 
     g = df.groupby(["condition", "law"], sort=False)
     if "torque_ratio" in df:  # task scenarios: the figures of their claim
