@@ -90,10 +90,9 @@ if(RAC_BUILD_PYTHON)
   # units GCC's LTO inlines less of the chain loops; the 10 s Panda loop from Python took
   # 111 ms with it and 96 ms without (two-link simulate 2.15 vs 2.21 ms), bench/README.md.
   set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
-  pybind11_add_module(_core MODULE python/src/bindings.cpp python/src/bind_study.cpp python/src/bind_chain.cpp
-    python/src/bind_task.cpp)
-  target_link_libraries(_core PRIVATE rac::rac)
-  install(TARGETS _core DESTINATION rac)
+  # The module's target lives in python/src/CMakeLists.txt so that its objects sit in
+  # build/python/src/CMakeFiles, which survives a new isolated environment (see there).
+  add_subdirectory(python/src)
 endif()
 
 if(RAC_BUILD_TESTS)
