@@ -38,7 +38,11 @@ def cpp_build():
     if not (ROOT / "CMakeLists.txt").is_file():
         pytest.skip("not run from a source checkout")
     gen = ["-G", "Ninja"] if shutil.which("ninja") else []
-    _run([_cmake(), "-S", ROOT, "-B", BUILD, *gen, "-DRAC_BUILD_TESTS=ON", "-DRAC_BUILD_EXAMPLES=ON",
+    # No RAC_BUILD_EXAMPLES: no CTest runs them here; installed_examples below builds and runs
+    # them against the installed package, as a C++ user would. Building them here too cost
+    # about 10 minutes of compile CPU for nothing (.ninja_log, two jobs: rt_loop 89 s,
+    # panda_loop 225 s, urdf_loop 294 s).
+    _run([_cmake(), "-S", ROOT, "-B", BUILD, *gen, "-DRAC_BUILD_TESTS=ON", "-DRAC_BUILD_EXAMPLES=OFF",
           f"-DPython_EXECUTABLE={sys.executable}", "-DCMAKE_BUILD_TYPE=Release"])
     _run([_cmake(), "--build", BUILD, "--parallel", str(os.cpu_count() or 2)], timeout=3600)
     return BUILD
