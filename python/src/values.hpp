@@ -291,15 +291,19 @@ T from_py(const py::handle& v, const std::string& name) {
 /// Getter and setter of field `pm` for class_::def_property (which returns the getter's
 /// reference with reference_internal: sub-structs are edited in place); vectors come
 /// back as read-only copies. RAC_FIELD(Cls, f) spells both, naming "Cls.f" on error.
-template <typename C, typename T>
+/// Cls is the bound class; the field may be declared in a base C of it (rac::ControllerConfig's
+/// adaptation::LawOptions), and the accessors still take Cls, the type pybind11 knows.
+template <typename Cls, typename C, typename T>
 auto getter(T C::*pm) {
-  if constexpr (is_eigen_vec<T>::value) return [pm](const C& s) { return ro_copy(s.*pm); };
-  else return [pm](C& s) -> T& { return s.*pm; };
+  static_assert(std::is_base_of_v<C, Cls>, "the field must belong to the bound class or a base of it");
+  if constexpr (is_eigen_vec<T>::value) return [pm](const Cls& s) { return ro_copy(s.*pm); };
+  else return [pm](Cls& s) -> T& { return s.*pm; };
 }
-template <typename C, typename T>
+template <typename Cls, typename C, typename T>
 auto setter(T C::*pm, const char* name) {
-  return [pm, name](C& s, const py::handle& v) { s.*pm = from_py<T>(v, name); };
+  static_assert(std::is_base_of_v<C, Cls>, "the field must belong to the bound class or a base of it");
+  return [pm, name](Cls& s, const py::handle& v) { s.*pm = from_py<T>(v, name); };
 }
-#define RAC_FIELD(Cls, f) racpy::getter(&Cls::f), racpy::setter(&Cls::f, #Cls "." #f)
+#define RAC_FIELD(Cls, f) racpy::getter<Cls>(&Cls::f), racpy::setter<Cls>(&Cls::f, #Cls "." #f)
 
 }  // namespace racpy

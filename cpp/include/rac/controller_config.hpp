@@ -30,7 +30,7 @@ using JointTerms = Eigen::Matrix<double, 6, 1>;
 
 /// Everything the controller needs, validated once by Controller's constructor.
 /// Defaults are Table 2 with the corrected equations (the `paper` scenario).
-struct ControllerConfig {
+struct ControllerConfig : adaptation::LawOptions<JointTerms> {
   Law law = Law::proposed;
   ArmParameters known = table2_known_arm();  ///< nominal model M_k, C_k, G_k (Table 2)
   Vec2 jacobian_lengths = Vec2(1.0, 1.0);    ///< l1, l2 used for J and Jdot (true: 1, 1; nominal: 0.9, 0.9)
@@ -46,26 +46,12 @@ struct ControllerConfig {
   bool projection = false;                   ///< clip P_hat to [P_min, P_max] after each update
   Vec5 P_min = Vec5::Constant(-1e3);
   Vec5 P_max = Vec5::Constant(1e3);
-  // ---- adaptive law (rac/adaptation/, docs/adaptation.md) ----
-  Estimator estimator = Estimator::gradient;
-  double prediction_bandwidth = 20.0;       ///< composite: lambda of the filtered torque model [rad/s]
-  double prediction_gain = 1.0;             ///< composite: kappa, weight of W_f^T eps against W^T Z_q
-  double prediction_normalisation = 0.0;    ///< composite: nu of m^2 = 1 + nu |W_f|^2
-  adaptation::GainUpdate gain_update = adaptation::GainUpdate::constant;  ///< composite: Gamma constant or bounded-gain forgetting
-  double forgetting = 1.0;                  ///< lambda_0 of bounded-gain forgetting [1/s]
-  double gain_bound = 1e4;                  ///< k_0: |Gamma|_F stays below it
-  double dead_zone = 0.0;                   ///< no tracking-driven adaptation while |Z_q| <= dead_zone [rad/s]
-  adaptation::Leakage leakage = adaptation::Leakage::none;  ///< sigma- or e-modification towards P_hat0
-  double leakage_gain = 0.0;                ///< sigma [1/s] or e-modification gain [s/rad]
-  JointTerms Gamma_joint = JointTerms::Zero();  ///< gains of the joint terms (0 = not estimated)
-  JointTerms joint_max = JointTerms::Constant(10.0);  ///< with projection: |b| <= max, 0 <= F_v, F_c <= max
-  double coulomb_velocity = 0.05;           ///< F_c column uses tanh(qd / coulomb_velocity) [rad/s]
-  double prediction_gate_velocity = 0.0;    ///< composite: joint i's prediction row only while |qd_i| >= it (rac/task/controller.hpp) [rad/s]; 0 = off
+  // The adaptive law beyond the gradient step (regressor form, estimator, composite law,
+  // modifications, joint terms): the base adaptation::LawOptions (rac/adaptation/options.hpp,
+  // docs/adaptation.md), shared with TaskControllerConfig.
   bool torque_limit = false;                 ///< clip tau to [-tau_max, tau_max]
   Vec2 tau_max = Vec2(1e3, 1e3);             ///< [N m]
   bool freeze_adaptation_when_saturated = false;  ///< skip the P_hat update on saturated samples
-  RegressorForm regressor = RegressorForm::slotine_li;
-  double qdd_filter_time_constant = 0.0;     ///< low-pass of qdd_hat (acceleration form) [s]; 0 = none
   double dt = 1e-3;                          ///< controller period [s]
   double singular_det = 0.05;                ///< |det J| [m^2] below which the damped inverse is used
   double damping = 0.05;                     ///< damping lambda at det J = 0 [m]
@@ -88,49 +74,16 @@ struct ControllerConfig {
     auto need = [&](bool ok, const std::string& name, const std::string& rule) {
       if (!ok) throw std::invalid_argument(w + name + " " + rule);
     };
-    const int lw = static_cast<int>(law);
-    need(lw >= 0 && lw <= 4, "law", "must be one of proposed, computed_torque, adaptive, robust, pd_gravity");
     known.validate(w + "known");
     need(all_finite(jacobian_lengths) && (jacobian_lengths.array() > 0.0).all(), "jacobian_lengths",
          "must be finite and > 0");
-    need(std::isfinite(alpha) && alpha > 0.0, "alpha", "must be finite and > 0");
-    need(all_finite(K) && (K.array() > 0.0).all(), "K", "must be finite and > 0 per joint");
-    const int rm = static_cast<int>(rho_mode), bm = static_cast<int>(robust_mode), rf = static_cast<int>(regressor);
-    need(rm == 0 || rm == 1, "rho_mode", "must be constant or bound");
-    need(bm == 0 || bm == 1, "robust_mode", "must be discontinuous or boundary_layer");
-    need(rf == 0 || rf == 1, "regressor", "must be slotine_li or acceleration");
-    need(std::isfinite(rho) && rho >= 0.0, "rho", "must be finite and >= 0");
-    need(std::isfinite(xi_f0) && xi_f0 >= 0.0, "xi_f0", "must be finite and >= 0");
-    need(std::isfinite(xi_f1) && xi_f1 >= 0.0, "xi_f1", "must be finite and >= 0");
-    need(std::isfinite(xi_t) && xi_t >= 0.0, "xi_t", "must be finite and >= 0");
-    need(std::isfinite(boundary_layer) && boundary_layer > 0.0, "boundary_layer", "must be finite and > 0");
-    need(all_finite(Gamma), "Gamma", "must be finite");
-    if (adapts()) {
-      need((Gamma - Gamma.transpose()).cwiseAbs().maxCoeff() <= 1e-12 * (1.0 + Gamma.cwiseAbs().maxCoeff()),
-           "Gamma", "must be symmetric");
-      Eigen::LLT<Mat5> llt(Gamma);
-      need(llt.info() == Eigen::Success, "Gamma", "must be positive definite");
-    }
-    need(all_finite(P_hat0), "P_hat0", "must be finite");
-    adaptation::validate_law_options(*this, need);  // estimator, composite law, joint terms
+    adaptation::validate_gains(*this, need);        // law, gains, bounds, limits, period
+    adaptation::validate_law_options(*this, need);  // regressor form, estimator, composite law, joint terms
     if (adapts() && gain_update == adaptation::GainUpdate::bounded_forgetting)
       need(std::sqrt(Gamma.squaredNorm() + Gamma_joint.squaredNorm()) <= gain_bound, "gain_bound",
            "must be >= |Gamma|_F (the initial gain, joint terms included)");
-    need(all_finite(P_min) && all_finite(P_max) && (P_min.array() <= P_max.array()).all(), "P_min/P_max",
-         "must be finite with P_min <= P_max");
-    if (projection)
-      need((P_hat0.array() >= P_min.array()).all() && (P_hat0.array() <= P_max.array()).all(), "P_hat0",
-           "must lie inside [P_min, P_max] when projection is on");
-    need(all_finite(tau_max) && (tau_max.array() > 0.0).all(), "tau_max", "must be finite and > 0");
-    need(std::isfinite(qdd_filter_time_constant) && qdd_filter_time_constant >= 0.0, "qdd_filter_time_constant",
-         "must be finite and >= 0");
-    need(std::isfinite(dt) && dt > 0.0 && dt <= 1.0, "dt", "must be finite, > 0 and <= 1 s");
     need(std::isfinite(singular_det) && singular_det > 0.0, "singular_det", "must be finite and > 0");
-    need(std::isfinite(damping) && damping > 0.0, "damping", "must be finite and > 0");
-    need(std::isfinite(input_limit) && input_limit > 0.0, "input_limit", "must be finite and > 0");
     validate_fault_policy(fault_policy, fault_damping, fault_hold_time, "ControllerConfig");
-    need(all_finite(Kp) && (Kp.array() >= 0.0).all(), "Kp", "must be finite and >= 0");
-    need(all_finite(Kd) && (Kd.array() >= 0.0).all(), "Kd", "must be finite and >= 0");
     need(all_finite(theta_true), "theta_true", "must be finite");
   }
 };

@@ -117,8 +117,12 @@ struct has_torque_model<M, std::void_t<decltype(std::declval<M&>().torque_model(
 /// the model's num_parameters(), those of the joint fields its joint count: for a model
 /// with N = kDynamicJoints (ChainModel<kDynamicJoints>) the joint fields start empty,
 /// sized by Config(num_parameters, dof) or resize_joints(dof).
+/// The joint terms of an N-joint configuration, [b_1 .. b_N, F_v,1 .. F_v,N, F_c,1 .. F_c,N].
+template <int N>
+using JointTermVector = BoundedMatrix<per_joint_v<N, 3>, 1, max_per_joint_v<N, 3>, 1>;
+
 template <class Model, int M>
-struct TaskControllerConfig {
+struct TaskControllerConfig : adaptation::LawOptions<JointTermVector<Model::N>> {
   static constexpr int N = Model::N;
   using VecN = BoundedMatrix<N, 1, max_joints_v<N>, 1>;
   using VecM = Eigen::Matrix<double, M, 1>;
@@ -126,7 +130,7 @@ struct TaskControllerConfig {
   using ParamVector = typename Model::ParamVector;
   using ParamMatrix = typename Model::ParamMatrix;
   /// Joint terms, in the order [b_1 .. b_N, F_v,1 .. F_v,N, F_c,1 .. F_c,N].
-  using JointVector = BoundedMatrix<per_joint_v<N, 3>, 1, max_per_joint_v<N, 3>, 1>;
+  using JointVector = JointTermVector<N>;
   static constexpr bool kExtendedLaw =
       task_detail::has_filtered_torque_model<Model>::value || task_detail::has_torque_model<Model>::value;
 
@@ -176,23 +180,8 @@ struct TaskControllerConfig {
   double consistent_gain = 1.0;  ///< bregman: gamma of the block (its Gamma entries unused); projected: Gamma's block
   adaptation::RigidBodyPrior consistent_prior;         ///< mass interval, CoM box of the whole body
   Eigen::Matrix<double, 10, 1> consistent_offset = Eigen::Matrix<double, 10, 1>::Zero();  ///< pi_0
-  // ---- regressor form and the adaptive law beyond the gradient (header; kExtendedLaw models) ----
-  RegressorForm regressor = RegressorForm::slotine_li;
-  double qdd_filter_time_constant = 0.0;    ///< low-pass of qdd_hat (acceleration form) [s]; 0 = none
-  Estimator estimator = Estimator::gradient;
-  double prediction_bandwidth = 20.0;       ///< composite: lambda of the filtered torque model [rad/s]
-  double prediction_gain = 1.0;             ///< composite: kappa, weight of W_f^T eps against W^T Z_q
-  double prediction_normalisation = 0.0;    ///< composite: nu of m^2 = 1 + nu |W_f|^2
-  adaptation::GainUpdate gain_update = adaptation::GainUpdate::constant;  ///< composite: Gamma constant or bounded-gain forgetting
-  double forgetting = 1.0;                  ///< lambda_0 of bounded-gain forgetting [1/s]
-  double gain_bound = 1e4;                  ///< k_0: |Gamma|_F stays below it
-  double dead_zone = 0.0;                   ///< no tracking-driven adaptation while |Z_q| <= dead_zone [rad/s]
-  adaptation::Leakage leakage = adaptation::Leakage::none;  ///< sigma- or e-modification towards P_hat0
-  double leakage_gain = 0.0;                ///< sigma [1/s] or e-modification gain [s/rad]
-  JointVector Gamma_joint = zero_or_empty<JointVector>();        ///< gains of the joint terms (0 = not estimated)
-  JointVector joint_max = constant_or_empty<JointVector>(10.0);  ///< with projection: |b| <= max, 0 <= F_v, F_c <= max
-  double coulomb_velocity = 0.05;           ///< F_c column uses tanh(qd / coulomb_velocity) [rad/s]
-  double prediction_gate_velocity = 0.0;    ///< composite: joint i's prediction row only while |qd_i| >= it (header) [rad/s]; 0 = off
+  // The regressor form and the adaptive law beyond the gradient (header; kExtendedLaw
+  // models): the base adaptation::LawOptions<JointVector> (rac/adaptation/options.hpp).
 
   explicit TaskControllerConfig(int num_parameters = ParamVector::RowsAtCompileTime > 0
                                                          ? int(ParamVector::RowsAtCompileTime)
@@ -204,7 +193,7 @@ struct TaskControllerConfig {
   /// the target's bounds must hold the source's sizes).
   template <class OtherModel>
   explicit TaskControllerConfig(const TaskControllerConfig<OtherModel, M>& o)
-      : law(o.law), alpha(o.alpha), K(o.K), K_full(o.K_full), K_matrix(o.K_matrix), rho_mode(o.rho_mode),
+      : adaptation::LawOptions<JointVector>(o.law_options()), law(o.law), alpha(o.alpha), K(o.K), K_full(o.K_full), K_matrix(o.K_matrix), rho_mode(o.rho_mode),
         rho(o.rho), xi_f0(o.xi_f0), xi_f1(o.xi_f1), xi_t(o.xi_t), robust_mode(o.robust_mode),
         boundary_layer(o.boundary_layer), Gamma(o.Gamma), P_hat0(o.P_hat0), projection(o.projection),
         P_min(o.P_min), P_max(o.P_max), torque_limit(o.torque_limit), tau_max(o.tau_max),
@@ -214,13 +203,7 @@ struct TaskControllerConfig {
         posture_gain(o.posture_gain), q_posture(o.q_posture), posture_amplitude(o.posture_amplitude),
         posture_omega(o.posture_omega), posture_phase(o.posture_phase), consistent_block(o.consistent_block),
         consistent_mode(o.consistent_mode), consistent_gain(o.consistent_gain),
-        consistent_prior(o.consistent_prior), consistent_offset(o.consistent_offset), regressor(o.regressor),
-        qdd_filter_time_constant(o.qdd_filter_time_constant), estimator(o.estimator),
-        prediction_bandwidth(o.prediction_bandwidth), prediction_gain(o.prediction_gain),
-        prediction_normalisation(o.prediction_normalisation), gain_update(o.gain_update),
-        forgetting(o.forgetting), gain_bound(o.gain_bound), dead_zone(o.dead_zone), leakage(o.leakage),
-        leakage_gain(o.leakage_gain), Gamma_joint(o.Gamma_joint), joint_max(o.joint_max),
-        coulomb_velocity(o.coulomb_velocity), prediction_gate_velocity(o.prediction_gate_velocity) {}
+        consistent_prior(o.consistent_prior), consistent_offset(o.consistent_offset) {}
   /// P parameters and `dof` joints (the joint fields at their defaults): the constructor
   /// for N = kDynamicJoints; for a fixed N, dof must be N (std::invalid_argument).
   TaskControllerConfig(int num_parameters, int dof) {
@@ -244,8 +227,8 @@ struct TaskControllerConfig {
     posture_amplitude = VecN::Zero(dof);
     posture_omega = VecN::Zero(dof);
     posture_phase = VecN::Zero(dof);
-    Gamma_joint = JointVector::Zero(3 * dof);
-    joint_max = JointVector::Constant(3 * dof, 10.0);
+    this->Gamma_joint = JointVector::Zero(3 * dof);
+    this->joint_max = JointVector::Constant(3 * dof, 10.0);
   }
   /// The joint count the joint fields are sized for (N for a fixed N).
   int dof() const noexcept {
@@ -264,14 +247,14 @@ struct TaskControllerConfig {
 
   bool adapts() const noexcept { return law == Law::proposed || law == Law::adaptive; }
   bool uses_robust() const noexcept { return law == Law::proposed || law == Law::robust; }
-  bool estimates_joint_terms() const noexcept { return (Gamma_joint.array() != 0.0).any(); }
+  bool estimates_joint_terms() const noexcept { return (this->Gamma_joint.array() != 0.0).any(); }
   /// The composite law of rac/adaptation/ runs (instead of the gradient step) when the
   /// configuration asks for more than the gradient law: composite, joint terms, dead zone
   /// or leakage.
   bool uses_extended_law() const noexcept {
-    return adapts() && regressor == RegressorForm::slotine_li &&
-           (estimator == Estimator::composite || estimates_joint_terms() || dead_zone > 0.0 ||
-            leakage != adaptation::Leakage::none);
+    return adapts() && this->regressor == RegressorForm::slotine_li &&
+           (this->estimator == Estimator::composite || estimates_joint_terms() || this->dead_zone > 0.0 ||
+            this->leakage != adaptation::Leakage::none);
   }
 
   void validate(int num_parameters, const std::string& w = "TaskControllerConfig.") const {
@@ -301,13 +284,15 @@ struct TaskControllerConfig {
       sized(posture_amplitude.size(), dof, "posture_amplitude");
       sized(posture_omega.size(), dof, "posture_omega");
       sized(posture_phase.size(), dof, "posture_phase");
-      sized(Gamma_joint.size(), 3 * dof, "Gamma_joint");
-      sized(joint_max.size(), 3 * dof, "joint_max");
+      sized(this->Gamma_joint.size(), 3 * dof, "Gamma_joint");
+      sized(this->joint_max.size(), 3 * dof, "joint_max");
     }
-    const int lw = static_cast<int>(law);
-    need(lw >= 0 && lw <= 4, "law", "must be one of proposed, computed_torque, adaptive, robust, pd_gravity");
-    need(std::isfinite(alpha) && alpha > 0.0, "alpha", "must be finite and > 0");
-    need(all_finite(K) && (K.array() > 0.0).all(), "K", "must be finite and > 0 per joint");
+    const int P = num_parameters;
+    const std::string ps = std::to_string(P);
+    need(Gamma.rows() == P && Gamma.cols() == P, "Gamma", "must be " + ps + " x " + ps + " (the model's parameters)");
+    need(P_hat0.size() == P, "P_hat0", "must have " + ps + " entries");
+    need(P_min.size() == P && P_max.size() == P, "P_min/P_max", "must have " + ps + " entries");
+    adaptation::validate_gains(*this, need);  // law, gains, bounds, limits, period (rac/adaptation/options.hpp)
     if (K_full) {
       need(all_finite(K_matrix) && (K_matrix - K_matrix.transpose()).cwiseAbs().maxCoeff() <=
                                        1e-12 * (1.0 + K_matrix.cwiseAbs().maxCoeff()),
@@ -315,39 +300,7 @@ struct TaskControllerConfig {
       Eigen::LLT<MatN> kl(K_matrix);
       need(kl.info() == Eigen::Success, "K_matrix", "must be positive definite");
     }
-    const int rm = static_cast<int>(rho_mode), bm = static_cast<int>(robust_mode);
-    need(rm == 0 || rm == 1, "rho_mode", "must be constant or bound");
-    need(bm == 0 || bm == 1, "robust_mode", "must be discontinuous or boundary_layer");
-    need(std::isfinite(rho) && rho >= 0.0, "rho", "must be finite and >= 0");
-    need(std::isfinite(xi_f0) && xi_f0 >= 0.0, "xi_f0", "must be finite and >= 0");
-    need(std::isfinite(xi_f1) && xi_f1 >= 0.0, "xi_f1", "must be finite and >= 0");
-    need(std::isfinite(xi_t) && xi_t >= 0.0, "xi_t", "must be finite and >= 0");
-    need(std::isfinite(boundary_layer) && boundary_layer > 0.0, "boundary_layer", "must be finite and > 0");
-    const int P = num_parameters;
-    const std::string ps = std::to_string(P);
-    need(Gamma.rows() == P && Gamma.cols() == P, "Gamma", "must be " + ps + " x " + ps + " (the model's parameters)");
-    need(P_hat0.size() == P, "P_hat0", "must have " + ps + " entries");
-    need(P_min.size() == P && P_max.size() == P, "P_min/P_max", "must have " + ps + " entries");
-    need(all_finite(Gamma), "Gamma", "must be finite");
-    if (adapts() && P > 0) {
-      need((Gamma - Gamma.transpose()).cwiseAbs().maxCoeff() <= 1e-12 * (1.0 + Gamma.cwiseAbs().maxCoeff()), "Gamma",
-           "must be symmetric");
-      Eigen::LLT<ParamMatrix> llt(Gamma);
-      need(llt.info() == Eigen::Success, "Gamma", "must be positive definite");
-    }
-    need(all_finite(P_hat0), "P_hat0", "must be finite");
-    need(all_finite(P_min) && all_finite(P_max) && (P_min.array() <= P_max.array()).all(), "P_min/P_max",
-         "must be finite with P_min <= P_max");
-    if (projection)
-      need((P_hat0.array() >= P_min.array()).all() && (P_hat0.array() <= P_max.array()).all(), "P_hat0",
-           "must lie inside [P_min, P_max] when projection is on");
-    need(all_finite(tau_max) && (tau_max.array() > 0.0).all(), "tau_max", "must be finite and > 0");
-    need(std::isfinite(dt) && dt > 0.0 && dt <= 1.0, "dt", "must be finite, > 0 and <= 1 s");
     need(std::isfinite(singular_threshold) && singular_threshold > 0.0, "singular_threshold", "must be finite and > 0");
-    need(std::isfinite(damping) && damping > 0.0, "damping", "must be finite and > 0");
-    need(std::isfinite(input_limit) && input_limit > 0.0, "input_limit", "must be finite and > 0");
-    need(all_finite(Kp) && (Kp.array() >= 0.0).all(), "Kp", "must be finite and >= 0");
-    need(all_finite(Kd) && (Kd.array() >= 0.0).all(), "Kd", "must be finite and >= 0");
     validate_fault_policy(fault_policy, fault_damping, fault_hold_time, w.substr(0, w.size() - 1));
     need(std::isfinite(posture_gain) && posture_gain >= 0.0, "posture_gain", "must be finite and >= 0");
     need(all_finite(q_posture), "q_posture", "must be finite");
@@ -371,19 +324,15 @@ struct TaskControllerConfig {
            "+ P_hat0 must be a body with a positive definite pseudo-inertia (the natural gradient starts inside)");
     }
     // ---- regressor form, composite law, joint terms ----
-    const int rf = static_cast<int>(regressor);
-    need(rf == 0 || rf == 1, "regressor", "must be slotine_li or acceleration");
-    need(std::isfinite(qdd_filter_time_constant) && qdd_filter_time_constant >= 0.0, "qdd_filter_time_constant",
-         "must be finite and >= 0");
-    adaptation::validate_law_options(*this, need);  // estimator, composite law, joint terms
+    adaptation::validate_law_options(*this, need);  // regressor form, estimator, composite law, joint terms
     if (uses_extended_law()) {
       need(kExtendedLaw, "estimator",
            "composite adaptation, joint terms, dead_zone and leakage need a model with a filtered torque model "
            "(TwoLinkModel, ChainModel); this model offers the gradient law of eq. (36) only");
       need(consistent_block < 0, "consistent_block",
            "must be -1 with composite adaptation, joint terms, dead_zone or leakage");
-      if (gain_update == adaptation::GainUpdate::bounded_forgetting)
-        need(std::sqrt(Gamma.squaredNorm() + Gamma_joint.squaredNorm()) <= gain_bound, "gain_bound",
+      if (this->gain_update == adaptation::GainUpdate::bounded_forgetting)
+        need(std::sqrt(Gamma.squaredNorm() + this->Gamma_joint.squaredNorm()) <= this->gain_bound, "gain_bound",
              "must be >= |Gamma|_F (the initial gain, joint terms included)");
     }
   }

@@ -51,22 +51,8 @@ inline TwoLinkTaskController::Config two_link_task_config(const ControllerConfig
   t.fault_policy = c.fault_policy;
   t.fault_damping = c.fault_damping;
   t.fault_hold_time = c.fault_hold_time;
-  t.regressor = c.regressor;
-  t.qdd_filter_time_constant = c.qdd_filter_time_constant;
-  t.estimator = c.estimator;
-  t.prediction_bandwidth = c.prediction_bandwidth;
-  t.prediction_gain = c.prediction_gain;
-  t.prediction_normalisation = c.prediction_normalisation;
-  t.gain_update = c.gain_update;
-  t.forgetting = c.forgetting;
-  t.gain_bound = c.gain_bound;
-  t.dead_zone = c.dead_zone;
-  t.leakage = c.leakage;
-  t.leakage_gain = c.leakage_gain;
-  t.Gamma_joint = c.Gamma_joint;
-  t.joint_max = c.joint_max;
-  t.coulomb_velocity = c.coulomb_velocity;
-  t.prediction_gate_velocity = c.prediction_gate_velocity;
+  using LawOptions = adaptation::LawOptions<TwoLinkTaskController::Config::JointVector>;
+  t.law_options() = LawOptions(c.law_options());  // regressor form, estimator, composite law, joint terms
   return t;
 }
 
