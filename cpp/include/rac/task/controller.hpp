@@ -112,15 +112,15 @@ struct has_torque_model<M, std::void_t<decltype(std::declval<M&>().torque_model(
                                std::declval<typename M::VecN&>()))>> : std::true_type {};
 }  // namespace task_detail
 
+/// The joint terms of an N-joint configuration, [b_1 .. b_N, F_v,1 .. F_v,N, F_c,1 .. F_c,N].
+template <int N>
+using JointTermVector = BoundedMatrix<per_joint_v<N, 3>, 1, max_per_joint_v<N, 3>, 1>;
+
 /// Configuration of TaskController<Model, Task>; validated once at construction
 /// (std::invalid_argument naming the field). Sizes of the parameter fields must equal
 /// the model's num_parameters(), those of the joint fields its joint count: for a model
 /// with N = kDynamicJoints (ChainModel<kDynamicJoints>) the joint fields start empty,
 /// sized by Config(num_parameters, dof) or resize_joints(dof).
-/// The joint terms of an N-joint configuration, [b_1 .. b_N, F_v,1 .. F_v,N, F_c,1 .. F_c,N].
-template <int N>
-using JointTermVector = BoundedMatrix<per_joint_v<N, 3>, 1, max_per_joint_v<N, 3>, 1>;
-
 template <class Model, int M>
 struct TaskControllerConfig : adaptation::LawOptions<JointTermVector<Model::N>> {
   static constexpr int N = Model::N;
@@ -193,7 +193,8 @@ struct TaskControllerConfig : adaptation::LawOptions<JointTermVector<Model::N>> 
   /// the target's bounds must hold the source's sizes).
   template <class OtherModel>
   explicit TaskControllerConfig(const TaskControllerConfig<OtherModel, M>& o)
-      : adaptation::LawOptions<JointVector>(o.law_options()), law(o.law), alpha(o.alpha), K(o.K), K_full(o.K_full), K_matrix(o.K_matrix), rho_mode(o.rho_mode),
+      : adaptation::LawOptions<JointVector>(o.law_options()), law(o.law), alpha(o.alpha), K(o.K), K_full(o.K_full),
+        K_matrix(o.K_matrix), rho_mode(o.rho_mode),
         rho(o.rho), xi_f0(o.xi_f0), xi_f1(o.xi_f1), xi_t(o.xi_t), robust_mode(o.robust_mode),
         boundary_layer(o.boundary_layer), Gamma(o.Gamma), P_hat0(o.P_hat0), projection(o.projection),
         P_min(o.P_min), P_max(o.P_max), torque_limit(o.torque_limit), tau_max(o.tau_max),
