@@ -30,7 +30,7 @@ def compare(laws: Sequence[str] = LAWS, conditions: Sequence[str | Condition] = 
 
     specs = make_specs(laws, conditions, runs=1, seed=seed, base=base, duration=duration)
     if is_task_base(base):
-        return _compare_task(specs, threads, progress, threshold_mm, after_s)
+        return _compare_task(pd, specs, threads, progress, threshold_mm, after_s)
     scs = [build_scenario(sp) for sp in specs]
     names = [f"{sp['condition']}/{sp['law']}" for sp in specs]
     res = simulate_many(scs, threads=threads, progress=progress, names=names)
@@ -48,8 +48,7 @@ def compare(laws: Sequence[str] = LAWS, conditions: Sequence[str | Condition] = 
     return pd.DataFrame(rows), results
 
 
-def _compare_task(specs, threads, progress, threshold_mm, after_s):
-    pd = require("pandas", "study", "rac.study.compare()")
+def _compare_task(pd, specs, threads, progress, threshold_mm, after_s):
     from .. import _core
     from ..task_scenarios import TaskResult
     from .runs import TASK_COLUMNS
